@@ -1,0 +1,5 @@
+//! The `tql_planner` command line.
+
+fn main() {
+    std::process::exit(tql_planner::cli::main());
+}

@@ -1,0 +1,95 @@
+//! Command-line flags (all of them, in one place).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Plans paths on occupancy grids by tentative Q-learning with rolling-window knowledge transfer.
+#[derive(Debug, Parser)]
+#[command(name = "tql_planner", version)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Learn a path for one query and report it against A*.
+    Plan(PlanArgs),
+    /// Show how a map file was read: size, resolution, origin and cell counts.
+    MapInfo(MapInfoArgs),
+}
+
+impl Command {
+    /// Whether JSON output was asked for.
+    pub fn json(&self) -> bool {
+        match self {
+            Command::Plan(a) => a.json,
+            Command::MapInfo(a) => a.json,
+        }
+    }
+}
+
+/// Flags shared by the commands that learn.
+#[derive(Debug, Args, Clone)]
+pub struct LearnArgs {
+    /// Map file: map_server YAML (.yaml/.yml) or Moving AI (.map).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Parameters file (ROS 2 params file or a plain YAML mapping of setting names).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Learner: q_boltzmann, q_egreedy, tql or tql_rwkt.
+    #[arg(long)]
+    pub method: Option<String>,
+    /// Seed of the learner's random numbers.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Most episodes to learn for.
+    #[arg(long)]
+    pub max_episodes: Option<u32>,
+    /// Wall-time budget per plan in seconds (0: none).
+    #[arg(long)]
+    pub time_budget: Option<f64>,
+    /// Any setting, as NAME=VALUE (repeatable; applied after --config).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Flags of `plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Shared learning flags.
+    #[command(flatten)]
+    pub learn: LearnArgs,
+    /// Start cell X,Y in the map file's convention.
+    #[arg(long, requires = "goal", conflicts_with = "scen")]
+    pub start: Option<String>,
+    /// Goal cell X,Y.
+    #[arg(long, requires = "start")]
+    pub goal: Option<String>,
+    /// Moving AI scenario file to take the query from.
+    #[arg(long, requires = "query")]
+    pub scen: Option<PathBuf>,
+    /// Index (0-based) of the query in the scenario file.
+    #[arg(long, requires = "scen")]
+    pub query: Option<usize>,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `map-info`.
+#[derive(Debug, Args)]
+pub struct MapInfoArgs {
+    /// Map file: map_server YAML (.yaml/.yml) or Moving AI (.map).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Occupancy at or above which a cell counts as occupied.
+    #[arg(long, default_value_t = 65)]
+    pub occupied_threshold: i16,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}

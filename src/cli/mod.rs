@@ -1,0 +1,48 @@
+//! The `tql_planner` command line: flags parsed and validated here, work done by [`crate::core`].
+
+mod args;
+mod error;
+mod map_info;
+mod plan;
+mod setup;
+
+pub use args::{Cli, Command};
+pub use error::CliError;
+
+use clap::Parser;
+use serde_json::Value;
+
+/// Runs the command line and returns the process exit status.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let json = cli.command.json();
+    let result = match cli.command {
+        Command::Plan(a) => plan::run(&a),
+        Command::MapInfo(a) => map_info::run(&a),
+    };
+    report(result, json)
+}
+
+/// Prints a command's outcome (JSON on stdout with `--json`, text otherwise) and gives its exit status.
+fn report(result: Result<(Value, String), CliError>, json: bool) -> i32 {
+    match result {
+        Ok((value, text)) => {
+            if json {
+                println!("{value}");
+            } else {
+                print!("{text}");
+            }
+            0
+        }
+        Err(e) => {
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"status": "error", "error": {"code": e.code, "message": e.message}})
+                );
+            }
+            eprintln!("tql_planner: error [{}]: {}", e.code, e.message);
+            e.exit_status
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! `tql_planner plan`.
+
+use super::args::PlanArgs;
+use super::error::CliError;
+use super::setup::{self, Deadline};
+use crate::core::cell::Coord;
+use crate::core::planner::{self, Query};
+use crate::core::reference;
+use crate::io;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde_json::{json, Value};
+use std::time::Instant;
+
+/// Learns one query and reports it against A*.
+pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
+    let settings = setup::settings(&args.learn)?;
+    let query = query(args)?;
+    let (_map, grid) = setup::map_and_grid(&args.learn, &settings)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let mut deadline = Deadline::after(settings.time_budget_s);
+    let t0 = Instant::now();
+    let plan = planner::plan(&grid, query, &settings.learning, &mut rng, &mut deadline)?;
+    let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (start, goal) = planner::resolve(&grid, query)?;
+    let t1 = Instant::now();
+    let optimal = reference::astar(&grid, start, goal).map(|p| p.moves());
+    let astar_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let learning = &plan.learning;
+    let path = learning
+        .path
+        .as_ref()
+        .ok_or(planner::PlanError::NoPathWithinBudget {
+            episodes: learning.episodes,
+        })?;
+    let cells: Vec<[i64; 2]> = path
+        .cells()
+        .iter()
+        .map(|c| {
+            let p = grid.coord(*c);
+            [p.x, p.y]
+        })
+        .collect();
+    let method = settings.learning.method.name();
+    let value = json!({
+        "status": "ok",
+        "method": method,
+        "tql_bootstrap": settings.learning.tql_bootstrap.name(),
+        "seed": settings.seed,
+        "start": [query.start.x, query.start.y],
+        "goal": [query.goal.x, query.goal.y],
+        "path": cells,
+        "path_length": path.moves(),
+        "optimal_length": optimal,
+        "converged": learning.converged(),
+        "converged_at_episode": learning.converged_at_episode,
+        "stop_reason": format!("{:?}", learning.stop).to_lowercase(),
+        "episodes": learning.episodes,
+        "episode_lengths": learning.episode_lengths,
+        "windows_set": learning.windows_set,
+        "learn_ms": learn_ms,
+        "astar_ms": astar_ms,
+    });
+    let text = format!(
+        "{method}: path of {} moves (A*: {}), {} after {} episodes{}, learned in {:.1} ms (A* {:.3} ms)\n",
+        path.moves(),
+        optimal.map_or("none".to_string(), |o| o.to_string()),
+        if learning.converged() { "converged" } else { "not converged" },
+        learning.episodes,
+        learning
+            .converged_at_episode
+            .map_or(String::new(), |e| format!(" (settled at episode {e})")),
+        learn_ms,
+        astar_ms
+    );
+    Ok((value, text))
+}
+
+fn query(args: &PlanArgs) -> Result<Query, CliError> {
+    match (&args.start, &args.goal, &args.scen, args.query) {
+        (Some(s), Some(g), None, None) => Ok(Query {
+            start: setup::parse_coord("start", s)?,
+            goal: setup::parse_coord("goal", g)?,
+        }),
+        (None, None, Some(scen), Some(n)) => {
+            let queries = io::load_scen(scen)?;
+            let q = queries.get(n).ok_or_else(|| {
+                CliError::usage(format!(
+                    "--query {n}: the scenario file has {} queries",
+                    queries.len()
+                ))
+            })?;
+            Ok(Query {
+                start: Coord::new(q.start_x, q.start_y),
+                goal: Coord::new(q.goal_x, q.goal_y),
+            })
+        }
+        _ => Err(CliError::usage(
+            "give either --start and --goal, or --scen and --query",
+        )),
+    }
+}

@@ -1,0 +1,90 @@
+//! Turning flags into validated settings, a grid and queries.
+
+use super::args::LearnArgs;
+use super::error::CliError;
+use crate::core::cell::Coord;
+use crate::core::episodes::Monitor;
+use crate::core::grid::Grid;
+use crate::core::maps::OccupancyMap;
+use crate::io;
+use crate::settings::{ParamValue, Settings};
+use std::time::{Duration, Instant};
+
+/// Settings from defaults, then `--config`, then `--set`, then the dedicated flags.
+pub fn settings(args: &LearnArgs) -> Result<Settings, CliError> {
+    let mut s = Settings::default();
+    if let Some(path) = &args.config {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CliError::new("invalid_parameters", format!("{}: {e}", path.display()), 4)
+        })?;
+        s.apply_params_file(&text, "tql_planner")?;
+    }
+    for item in &args.set {
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| CliError::usage(format!("--set expects NAME=VALUE, got '{item}'")))?;
+        s.set(name.trim(), &parse_value(value.trim()))?;
+    }
+    if let Some(m) = &args.method {
+        s.set("method", &ParamValue::String(m.clone()))?;
+    }
+    if let Some(seed) = args.seed {
+        s.seed = seed;
+    }
+    if let Some(n) = args.max_episodes {
+        s.set("max_episodes", &ParamValue::Integer(n.into()))?;
+    }
+    if let Some(t) = args.time_budget {
+        s.set("time_budget_s", &ParamValue::Double(t))?;
+    }
+    Ok(s)
+}
+
+/// A command-line value: bool, integer, number, else string.
+fn parse_value(v: &str) -> ParamValue {
+    if let Ok(b) = v.parse::<bool>() {
+        ParamValue::Bool(b)
+    } else if let Ok(i) = v.parse::<i64>() {
+        ParamValue::Integer(i)
+    } else if let Ok(d) = v.parse::<f64>() {
+        ParamValue::Double(d)
+    } else {
+        ParamValue::String(v.to_string())
+    }
+}
+
+/// Loads the map and builds its grid.
+pub fn map_and_grid(
+    args: &LearnArgs,
+    settings: &Settings,
+) -> Result<(OccupancyMap, Grid), CliError> {
+    let map = io::load_map(&args.map)?;
+    let grid = map.to_grid(&settings.grid)?;
+    Ok((map, grid))
+}
+
+/// Parses `X,Y`.
+pub fn parse_coord(flag: &str, text: &str) -> Result<Coord, CliError> {
+    let bad = || CliError::usage(format!("--{flag} expects X,Y (two integers), got '{text}'"));
+    let (x, y) = text.split_once(',').ok_or_else(bad)?;
+    Ok(Coord::new(
+        x.trim().parse().map_err(|_| bad())?,
+        y.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// Stops learning when the wall-time budget runs out.
+pub struct Deadline(Option<Instant>);
+
+impl Deadline {
+    /// A deadline `seconds` from now; 0 means none.
+    pub fn after(seconds: f64) -> Self {
+        Deadline((seconds > 0.0).then(|| Instant::now() + Duration::from_secs_f64(seconds)))
+    }
+}
+
+impl Monitor for Deadline {
+    fn should_stop(&mut self) -> bool {
+        self.0.is_some_and(|d| Instant::now() >= d)
+    }
+}

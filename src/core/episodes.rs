@@ -1,0 +1,330 @@
+//! The learning loop: episodes from start to goal until the greedy path settles.
+//!
+//! After every episode the greedy path (argmax from the start, lowest action on exact ties) is read
+//! off the Q-table. Learning has converged when that path is valid and the same after
+//! `convergence_episodes` consecutive episodes; `converged_at_episode` is the first of them. The
+//! result is the converged greedy path, or when learning stops unconverged the shortest valid path
+//! seen (greedy paths and loop-erased episode trajectories), flagged as not converged.
+
+use crate::core::cell::CellId;
+use crate::core::env::Env;
+use crate::core::grid::Grid;
+use crate::core::learners::qlearning::{self, Selection};
+use crate::core::learners::tql::{self, TqlRule};
+use crate::core::learners::{EpisodeTrace, LoopErasedPath};
+use crate::core::params::{LearningParams, Method};
+use crate::core::path::Path;
+use crate::core::qtable::QTable;
+use crate::core::transfer::{RollingWindows, SourceTasks};
+use rand::Rng;
+
+/// Progress of learning, after one episode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeReport {
+    /// The episode just finished (1-based).
+    pub episode: u32,
+    /// Moves it took.
+    pub steps: u64,
+    /// Whether it reached the goal.
+    pub reached: bool,
+    /// Moves of the greedy path after it, if that path is valid.
+    pub greedy_length: Option<usize>,
+    /// For how many consecutive episodes the greedy path has been this one.
+    pub stable_for: u32,
+}
+
+/// What the caller can see and steer while learning runs: cancellation and progress.
+pub trait Monitor {
+    /// Asked between episodes and every so many moves; `true` ends learning.
+    fn should_stop(&mut self) -> bool {
+        false
+    }
+    /// Told after each episode.
+    fn episode_done(&mut self, _report: &EpisodeReport) {}
+}
+
+/// A monitor that never stops learning and ignores progress.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Unmonitored;
+
+impl Monitor for Unmonitored {}
+
+impl<F: FnMut() -> bool> Monitor for F {
+    fn should_stop(&mut self) -> bool {
+        self()
+    }
+}
+
+/// Why learning ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// The greedy path settled.
+    Converged,
+    /// `max_episodes` were run.
+    MaxEpisodes,
+    /// The monitor asked to stop (time budget, preemption, shutdown).
+    Cancelled,
+}
+
+/// The outcome of a learning run.
+#[derive(Clone, Debug)]
+pub struct Learning {
+    /// Episodes run.
+    pub episodes: u32,
+    /// Moves of each episode.
+    pub episode_lengths: Vec<u64>,
+    /// First episode of the settled greedy path, when converged.
+    pub converged_at_episode: Option<u32>,
+    /// Why learning ended.
+    pub stop: StopReason,
+    /// The result: the converged greedy path, else the shortest valid path seen, if any.
+    pub path: Option<Path>,
+    /// Rolling windows set by the transfer (0 unless `tql_rwkt` ran its first episode).
+    pub windows_set: u32,
+}
+
+impl Learning {
+    /// Whether the greedy path settled.
+    pub fn converged(&self) -> bool {
+        self.stop == StopReason::Converged
+    }
+}
+
+/// Learns one query on one grid; keeps its Q-table so that a changed map can be re-learned warm.
+#[derive(Clone, Debug)]
+pub struct Learner<'g> {
+    grid: &'g Grid,
+    start: CellId,
+    goal: CellId,
+    params: LearningParams,
+    q: QTable,
+    warm: bool,
+}
+
+impl<'g> Learner<'g> {
+    /// A learner with a zero Q-table. `params` must be validated.
+    pub fn new(grid: &'g Grid, start: CellId, goal: CellId, params: LearningParams) -> Self {
+        let q = QTable::new(grid.len(), grid.connectivity().action_count());
+        Learner {
+            grid,
+            start,
+            goal,
+            params,
+            q,
+            warm: false,
+        }
+    }
+
+    /// A learner that continues from `q` (same grid shape): no transfer episode is run, since the
+    /// table already holds knowledge of this map. Returns `None` when `q` does not fit the grid.
+    pub fn warm(
+        grid: &'g Grid,
+        start: CellId,
+        goal: CellId,
+        params: LearningParams,
+        q: QTable,
+    ) -> Option<Self> {
+        if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
+            return None;
+        }
+        Some(Learner {
+            grid,
+            start,
+            goal,
+            params,
+            q,
+            warm: true,
+        })
+    }
+
+    /// The Q-table as learned so far.
+    pub fn q_table(&self) -> &QTable {
+        &self.q
+    }
+
+    /// Gives up the Q-table.
+    pub fn into_q_table(self) -> QTable {
+        self.q
+    }
+
+    /// Runs episodes until convergence, `max_episodes`, or the monitor stops it.
+    pub fn run(&mut self, rng: &mut impl Rng, monitor: &mut dyn Monitor) -> Learning {
+        let p = self.params.clone();
+        let env = Env::new(self.grid, self.goal, &p);
+        let cells = self.grid.len();
+        let cap = if p.max_steps_per_episode == 0 {
+            20 * cells as u64
+        } else {
+            p.max_steps_per_episode
+        };
+        let rule = TqlRule {
+            alpha: p.alpha,
+            gamma: p.gamma,
+            bootstrap: p.tql_bootstrap,
+        };
+        let sources = (p.method == Method::TqlRwkt && !self.warm)
+            .then(|| SourceTasks::learn(&p, self.grid.connectivity(), rng).ok())
+            .flatten();
+        let mut recorder = LoopErasedPath::new(cells);
+        let mut greedy_scratch = GreedyScratch::new(cells);
+        let mut out = Learning {
+            episodes: 0,
+            episode_lengths: Vec::new(),
+            converged_at_episode: None,
+            stop: StopReason::MaxEpisodes,
+            path: None,
+            windows_set: 0,
+        };
+        if self.start == self.goal {
+            out.stop = StopReason::Converged;
+            out.converged_at_episode = Some(0);
+            out.path = Some(Path::new(vec![self.start]));
+            return out;
+        }
+        let mut best: Option<Path> = None;
+        let mut last_greedy: Option<Path> = None;
+        let mut stable_for = 0u32;
+        for episode in 1..=p.max_episodes {
+            if monitor.should_stop() {
+                out.stop = StopReason::Cancelled;
+                break;
+            }
+            let mut stop = || monitor.should_stop();
+            let trace: EpisodeTrace = match p.method {
+                Method::QBoltzmann | Method::QEgreedy => {
+                    let selection = if p.method == Method::QBoltzmann {
+                        Selection::Boltzmann {
+                            temperature: p.temperature(episode),
+                        }
+                    } else {
+                        Selection::Egreedy {
+                            greedy_probability: p.greedy_probability(episode),
+                        }
+                    };
+                    qlearning::run_episode(
+                        &env,
+                        &mut self.q,
+                        p.alpha,
+                        p.gamma,
+                        selection,
+                        self.start,
+                        cap,
+                        &mut recorder,
+                        rng,
+                        &mut stop,
+                    )
+                }
+                Method::Tql | Method::TqlRwkt => match (&sources, episode) {
+                    (Some(src), 1) => {
+                        let target = self.grid.coord(self.goal);
+                        let mut windows = RollingWindows::new(src, target, cells, p.r_b);
+                        let grid = self.grid;
+                        let trace = tql::run_episode(
+                            &env,
+                            &mut self.q,
+                            rule,
+                            self.start,
+                            cap,
+                            &mut recorder,
+                            rng,
+                            &mut stop,
+                            &mut |q, c| windows.before_step(grid, q, c),
+                        );
+                        out.windows_set = windows.windows_set;
+                        trace
+                    }
+                    _ => tql::run_episode(
+                        &env,
+                        &mut self.q,
+                        rule,
+                        self.start,
+                        cap,
+                        &mut recorder,
+                        rng,
+                        &mut stop,
+                        &mut |_, _| {},
+                    ),
+                },
+            };
+            out.episodes = episode;
+            out.episode_lengths.push(trace.steps);
+            if trace.reached {
+                keep_shorter(&mut best, recorder.path());
+            }
+            if trace.cancelled {
+                out.stop = StopReason::Cancelled;
+                break;
+            }
+            let greedy = greedy_scratch.path(self.grid, &self.q, self.start, self.goal);
+            match (&greedy, &last_greedy) {
+                (Some(g), Some(l)) if g == l => stable_for += 1,
+                (Some(g), _) => {
+                    stable_for = 1;
+                    keep_shorter(&mut best, g.cells());
+                }
+                (None, _) => stable_for = 0,
+            }
+            monitor.episode_done(&EpisodeReport {
+                episode,
+                steps: trace.steps,
+                reached: trace.reached,
+                greedy_length: greedy.as_ref().map(Path::moves),
+                stable_for,
+            });
+            last_greedy = greedy;
+            if stable_for >= p.convergence_episodes {
+                out.stop = StopReason::Converged;
+                out.converged_at_episode = Some(episode + 1 - stable_for);
+                break;
+            }
+        }
+        out.path = if out.stop == StopReason::Converged {
+            last_greedy
+        } else {
+            best
+        };
+        out
+    }
+}
+
+fn keep_shorter(best: &mut Option<Path>, cells: &[CellId]) {
+    if best.as_ref().is_none_or(|b| cells.len() < b.cells().len()) {
+        *best = Some(Path::new(cells.to_vec()));
+    }
+}
+
+/// Reusable visited marks for reading greedy paths (a stamp per cell, so no clearing).
+struct GreedyScratch {
+    stamp: Vec<u32>,
+    current: u32,
+}
+
+impl GreedyScratch {
+    fn new(cells: usize) -> Self {
+        GreedyScratch {
+            stamp: vec![0; cells],
+            current: 0,
+        }
+    }
+
+    /// The greedy path from `start`, or `None` when it loops or runs into a refused move.
+    fn path(&mut self, grid: &Grid, q: &QTable, start: CellId, goal: CellId) -> Option<Path> {
+        self.current = self.current.wrapping_add(1);
+        if self.current == 0 {
+            self.stamp.fill(0);
+            self.current = 1;
+        }
+        let mut cells = vec![start];
+        let mut c = start;
+        self.stamp[c.index()] = self.current;
+        while c != goal {
+            c = grid.can_move(c, q.argmax_first(c))?;
+            if self.stamp[c.index()] == self.current {
+                return None;
+            }
+            self.stamp[c.index()] = self.current;
+            cells.push(c);
+        }
+        Some(Path::new(cells))
+    }
+}

@@ -1,0 +1,332 @@
+//! The planning grid: which cells are blocked, built from OccupancyGrid semantics.
+
+use super::actions::Connectivity;
+use super::cell::{CellId, Coord};
+use serde::{Deserialize, Serialize};
+
+/// How occupancy values become blocked or free cells.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridParams {
+    /// A cell whose occupancy is at least this (1..=100) is an obstacle.
+    pub occupied_threshold: i16,
+    /// Whether unknown cells (-1) may be crossed; if not they are obstacles.
+    pub allow_unknown: bool,
+    /// Obstacles are inflated by this many cells (Euclidean disc).
+    pub robot_radius_cells: u32,
+    /// 4 (the paper) or 8 neighbours.
+    pub connectivity: Connectivity,
+}
+
+impl Default for GridParams {
+    fn default() -> Self {
+        GridParams {
+            occupied_threshold: 65,
+            allow_unknown: false,
+            robot_radius_cells: 0,
+            connectivity: Connectivity::Four,
+        }
+    }
+}
+
+/// Why a grid could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridError {
+    /// The map has no cells.
+    #[error("map is empty ({width}x{height})")]
+    Empty {
+        /// Width in cells.
+        width: u32,
+        /// Height in cells.
+        height: u32,
+    },
+    /// The occupancy data does not hold `width * height` values.
+    #[error("map data holds {actual} values, but width*height is {expected}")]
+    DataLength {
+        /// `width * height`.
+        expected: u64,
+        /// Length of the data.
+        actual: u64,
+    },
+    /// More cells than a `CellId` can index.
+    #[error("map of {cells} cells is too large (at most {max})")]
+    TooLarge {
+        /// Cell count asked for.
+        cells: u64,
+        /// Largest supported cell count.
+        max: u64,
+    },
+    /// `occupied_threshold` outside 1..=100.
+    #[error("occupied_threshold must be in 1..=100, got {0}")]
+    Threshold(i16),
+}
+
+/// A rectangular grid of free and blocked cells. Dense storage, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    width: u32,
+    height: u32,
+    blocked: Vec<bool>,
+    connectivity: Connectivity,
+}
+
+/// Largest number of cells a grid may have.
+const MAX_CELLS: u64 = u32::MAX as u64 / 2;
+
+impl Grid {
+    /// Builds a grid from OccupancyGrid data (0..=100 occupancy, -1 unknown), row-major.
+    pub fn from_occupancy(
+        width: u32,
+        height: u32,
+        data: &[i8],
+        params: &GridParams,
+    ) -> Result<Grid, GridError> {
+        if !(1..=100).contains(&params.occupied_threshold) {
+            return Err(GridError::Threshold(params.occupied_threshold));
+        }
+        let cells = check_size(width, height)?;
+        if data.len() as u64 != cells {
+            return Err(GridError::DataLength {
+                expected: cells,
+                actual: data.len() as u64,
+            });
+        }
+        let blocked = data
+            .iter()
+            .map(|&v| is_obstacle(v, params.occupied_threshold, params.allow_unknown))
+            .collect();
+        let mut grid = Grid {
+            width,
+            height,
+            blocked,
+            connectivity: params.connectivity,
+        };
+        grid.inflate(params.robot_radius_cells);
+        Ok(grid)
+    }
+
+    /// Builds a grid from a blocked mask, row-major.
+    pub fn from_blocked(
+        width: u32,
+        height: u32,
+        blocked: Vec<bool>,
+        connectivity: Connectivity,
+    ) -> Result<Grid, GridError> {
+        let cells = check_size(width, height)?;
+        if blocked.len() as u64 != cells {
+            return Err(GridError::DataLength {
+                expected: cells,
+                actual: blocked.len() as u64,
+            });
+        }
+        Ok(Grid {
+            width,
+            height,
+            blocked,
+            connectivity,
+        })
+    }
+
+    /// Width in cells.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in cells.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.blocked.len()
+    }
+
+    /// Whether the grid has no cells (never true for a built grid).
+    pub fn is_empty(&self) -> bool {
+        self.blocked.is_empty()
+    }
+
+    /// The neighbourhood used for moves.
+    pub fn connectivity(&self) -> Connectivity {
+        self.connectivity
+    }
+
+    /// The cell at `coord`, if it is inside the grid.
+    pub fn cell(&self, coord: Coord) -> Option<CellId> {
+        if coord.x < 0
+            || coord.y < 0
+            || coord.x >= self.width as i64
+            || coord.y >= self.height as i64
+        {
+            return None;
+        }
+        Some(CellId((coord.y * self.width as i64 + coord.x) as u32))
+    }
+
+    /// The coordinates of `cell`.
+    pub fn coord(&self, cell: CellId) -> Coord {
+        let w = self.width as i64;
+        let i = cell.0 as i64;
+        Coord::new(i % w, i / w)
+    }
+
+    /// Whether `cell` is an obstacle.
+    #[inline]
+    pub fn is_blocked(&self, cell: CellId) -> bool {
+        self.blocked[cell.index()]
+    }
+
+    /// Marks `cell` blocked or free.
+    pub fn set_blocked(&mut self, cell: CellId, blocked: bool) {
+        self.blocked[cell.index()] = blocked;
+    }
+
+    /// Number of free cells.
+    pub fn free_count(&self) -> usize {
+        self.blocked.iter().filter(|b| !**b).count()
+    }
+
+    /// Where `action` leads from `cell`: `None` when it leaves the map.
+    #[inline]
+    pub fn target(&self, cell: CellId, action: usize) -> Option<CellId> {
+        let (dx, dy) = self.connectivity.offsets()[action];
+        let c = self.coord(cell);
+        self.cell(Coord::new(c.x + dx, c.y + dy))
+    }
+
+    /// Whether `action` from the free `cell` is a legal move (in the map, into a free cell,
+    /// and for diagonals not cutting past a blocked cell).
+    #[inline]
+    pub fn can_move(&self, cell: CellId, action: usize) -> Option<CellId> {
+        let next = self.target(cell, action)?;
+        if self.is_blocked(next) {
+            return None;
+        }
+        let (dx, dy) = self.connectivity.offsets()[action];
+        if dx != 0 && dy != 0 {
+            let c = self.coord(cell);
+            let side_a = self.cell(Coord::new(c.x + dx, c.y))?;
+            let side_b = self.cell(Coord::new(c.x, c.y + dy))?;
+            if self.is_blocked(side_a) || self.is_blocked(side_b) {
+                return None;
+            }
+        }
+        Some(next)
+    }
+
+    /// Free cells reachable in one legal move from `cell`.
+    pub fn neighbours(&self, cell: CellId) -> impl Iterator<Item = CellId> + '_ {
+        (0..self.connectivity.action_count()).filter_map(move |a| self.can_move(cell, a))
+    }
+
+    /// Blocks every free cell within `radius` cells (Euclidean) of an obstacle.
+    fn inflate(&mut self, radius: u32) {
+        if radius == 0 {
+            return;
+        }
+        let r = radius as i64;
+        let disc: Vec<(i64, i64)> = (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter(|(dx, dy)| dx * dx + dy * dy <= r * r)
+            .collect();
+        let original = self.blocked.clone();
+        for i in 0..original.len() {
+            if !original[i] {
+                continue;
+            }
+            let c = self.coord(CellId(i as u32));
+            // Only obstacles that border a free cell can inflate anything new.
+            let borders_free = [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+                self.cell(Coord::new(c.x + dx, c.y + dy))
+                    .is_some_and(|n| !original[n.index()])
+            });
+            if !borders_free {
+                continue;
+            }
+            for (dx, dy) in &disc {
+                if let Some(n) = self.cell(Coord::new(c.x + dx, c.y + dy)) {
+                    self.blocked[n.index()] = true;
+                }
+            }
+        }
+    }
+}
+
+/// Whether an occupancy value is an obstacle under the given threshold.
+pub fn is_obstacle(value: i8, occupied_threshold: i16, allow_unknown: bool) -> bool {
+    if value < 0 {
+        !allow_unknown
+    } else {
+        value as i16 >= occupied_threshold
+    }
+}
+
+fn check_size(width: u32, height: u32) -> Result<u64, GridError> {
+    let cells = width as u64 * height as u64;
+    if cells == 0 {
+        return Err(GridError::Empty { width, height });
+    }
+    if cells > MAX_CELLS {
+        return Err(GridError::TooLarge {
+            cells,
+            max: MAX_CELLS,
+        });
+    }
+    Ok(cells)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thresholds_and_unknown_follow_occupancy_grid_semantics() {
+        let data = [0, 64, 65, 100, -1];
+        let g = Grid::from_occupancy(5, 1, &data, &GridParams::default()).unwrap();
+        let blocked: Vec<bool> = (0..5).map(|i| g.is_blocked(CellId(i))).collect();
+        assert_eq!(blocked, vec![false, false, true, true, true]);
+        let p = GridParams {
+            allow_unknown: true,
+            ..GridParams::default()
+        };
+        let g = Grid::from_occupancy(5, 1, &data, &p).unwrap();
+        assert!(!g.is_blocked(CellId(4)));
+    }
+
+    #[test]
+    fn wrong_data_length_is_rejected() {
+        let err = Grid::from_occupancy(3, 3, &[0; 8], &GridParams::default()).unwrap_err();
+        assert_eq!(
+            err,
+            GridError::DataLength {
+                expected: 9,
+                actual: 8
+            }
+        );
+    }
+
+    #[test]
+    fn inflation_blocks_a_disc_around_obstacles() {
+        let mut data = vec![0i8; 49];
+        data[3 * 7 + 3] = 100;
+        let p = GridParams {
+            robot_radius_cells: 1,
+            ..GridParams::default()
+        };
+        let g = Grid::from_occupancy(7, 7, &data, &p).unwrap();
+        assert_eq!(g.free_count(), 49 - 5);
+        assert!(g.is_blocked(g.cell(Coord::new(3, 4)).unwrap()));
+        assert!(!g.is_blocked(g.cell(Coord::new(4, 4)).unwrap()));
+    }
+
+    #[test]
+    fn diagonal_moves_do_not_cut_corners() {
+        let mut blocked = vec![false; 4];
+        blocked[1] = true; // (1,0)
+        let g = Grid::from_blocked(2, 2, blocked, Connectivity::Eight).unwrap();
+        let diag = Connectivity::Eight.action_of((1, 1)).unwrap();
+        assert_eq!(g.can_move(CellId(0), diag), None);
+        assert_eq!(g.can_move(CellId(0), 1), Some(CellId(2)));
+    }
+}

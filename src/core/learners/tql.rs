@@ -1,0 +1,212 @@
+//! Tentative Q-learning (formulas 2-4).
+//!
+//! In each state `s_t` the robot first *tests* every action `a_ti` without moving: it looks at the
+//! reward `r_ti` of the successor `s_ti` and updates `Q(s_t, a_ti)` (formula 2). It then picks
+//! `k = argmax_i Q(s_t, a_ti)`, updates that value a second time with `V(s_t)` (formulas 3-4), and
+//! moves to `s_tk`. Selection is greedy: the paper calls TQL "a deterministic search algorithm".
+//!
+//! # Interpretations of the printed formulas
+//!
+//! - **Formula 2's bracket.** As printed it reads `r_ti + gamma * Q_{t-1}(s_t, a_ti)`: the pair's own
+//!   value, where ordinary Q-learning (formula 1) bootstraps from the successor, `max_a Q(s_ti, a)`.
+//!   Both readings are implemented ([`Bootstrap::Printed`], [`Bootstrap::Successor`]). Under the printed
+//!   one the update's fixed point is `r_ti / (1 - gamma)`: values never carry the goal's reward beyond
+//!   its neighbours, so learning reduces to a visit-count-driven walk. Measured with
+//!   `tql_planner bench` on `random-32-32-10` (20 `.scen` queries, 400 episodes, seed 1): `successor` converged on
+//!   20/20 queries, `printed` on 6/20, and `printed` returned far longer paths; `successor` is the default.
+//! - **Formula 4's `V(s_t) = max{Q_{t-1}(s_ti, a_ti)}`.** The same index pair `(s_ti, a_ti)` names the
+//!   tentative values, and `k` is their argmax, so under the printed reading `V(s_t)` is the best
+//!   tentative value `Q(s_t, a_tk)` just computed by formula 2 (a second reinforcement of the choice,
+//!   "which strengthen the choice for the second time"). Under the successor reading it is the
+//!   chosen successor's value `max_a Q(s_tk, a)`, which makes formula 3 a second Q-learning update.
+//! - **Values after the test.** `k` is chosen on the values formula 2 has just written (the "test
+//!   results"), not on the values before it.
+//! - **Ties.** Exact ties (above all the zeros of an untouched table) are broken uniformly at random
+//!   with the caller's RNG; with a fixed seed the run is still reproducible.
+//! - **Refused moves.** A test of a move into an obstacle or off the map earns `reward_obstacle` or
+//!   `reward_edge` with the robot's own cell as successor. The goal is terminal: its bootstrap is 0.
+
+use super::{EpisodeTrace, LoopErasedPath, STOP_POLL_STEPS};
+use crate::core::cell::CellId;
+use crate::core::env::{Env, Transition};
+use crate::core::params::Bootstrap;
+use crate::core::qtable::QTable;
+use rand::Rng;
+
+/// The TQL update constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TqlRule {
+    /// Learning rate.
+    pub alpha: f64,
+    /// Discount factor.
+    pub gamma: f64,
+    /// Reading of formulas 2 and 4.
+    pub bootstrap: Bootstrap,
+}
+
+impl TqlRule {
+    /// One TQL step from `s`: test every action (formula 2), reinforce the best (formulas 3-4),
+    /// and return the chosen move's transition.
+    #[inline]
+    pub fn step(&self, env: &Env<'_>, q: &mut QTable, s: CellId, rng: &mut impl Rng) -> Transition {
+        let n = env.actions();
+        let mut tests = [None; 8];
+        for (a, slot) in tests.iter_mut().enumerate().take(n) {
+            let t = env.step(s, a);
+            let old = q.get(s, a);
+            let bootstrap = match self.bootstrap {
+                Bootstrap::Printed => old,
+                Bootstrap::Successor if t.terminal => 0.0,
+                Bootstrap::Successor => q.max(t.next),
+            };
+            q.set(s, a, self.blend(old, t.reward, bootstrap));
+            *slot = Some(t);
+        }
+        let k = q.argmax_random(s, rng);
+        let Some(chosen) = tests[k] else {
+            return env.step(s, k);
+        };
+        let v = match self.bootstrap {
+            Bootstrap::Printed => q.get(s, k),
+            Bootstrap::Successor if chosen.terminal => 0.0,
+            Bootstrap::Successor => q.max(chosen.next),
+        };
+        let old = q.get(s, k);
+        q.set(s, k, self.blend(old, chosen.reward, v));
+        chosen
+    }
+
+    #[inline]
+    fn blend(&self, old: f64, reward: f64, bootstrap: f64) -> f64 {
+        (1.0 - self.alpha) * old + self.alpha * (reward + self.gamma * bootstrap)
+    }
+}
+
+/// One TQL episode from `start`. `before_step` runs before each step with the robot's cell
+/// (the rolling-window transfer hooks in there).
+#[allow(clippy::too_many_arguments)]
+pub fn run_episode(
+    env: &Env<'_>,
+    q: &mut QTable,
+    rule: TqlRule,
+    start: CellId,
+    step_cap: u64,
+    recorder: &mut LoopErasedPath,
+    rng: &mut impl Rng,
+    stop: &mut dyn FnMut() -> bool,
+    before_step: &mut dyn FnMut(&mut QTable, CellId),
+) -> EpisodeTrace {
+    let mut s = start;
+    recorder.restart(start);
+    let mut steps = 0;
+    while steps < step_cap {
+        if steps % STOP_POLL_STEPS == STOP_POLL_STEPS - 1 && stop() {
+            return EpisodeTrace {
+                steps,
+                reached: false,
+                cancelled: true,
+            };
+        }
+        before_step(q, s);
+        let t = rule.step(env, q, s, rng);
+        steps += 1;
+        s = t.next;
+        recorder.push(s);
+        if t.terminal {
+            return EpisodeTrace {
+                steps,
+                reached: true,
+                cancelled: false,
+            };
+        }
+    }
+    EpisodeTrace {
+        steps,
+        reached: false,
+        cancelled: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Connectivity;
+    use crate::core::grid::Grid;
+    use crate::core::params::LearningParams;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn corridor() -> Grid {
+        // 3x1: start 0, goal 2.
+        Grid::from_blocked(3, 1, vec![false; 3], Connectivity::Four).unwrap()
+    }
+
+    #[test]
+    fn printed_reading_tests_every_action_with_its_own_value() {
+        let grid = corridor();
+        let env = Env::new(&grid, CellId(2), &LearningParams::default());
+        let mut q = QTable::new(3, 4);
+        let rule = TqlRule {
+            alpha: 0.5,
+            gamma: 0.8,
+            bootstrap: Bootstrap::Printed,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let t = rule.step(&env, &mut q, CellId(1), &mut rng);
+        // Right is the goal: test 0.5*100 = 50, then reinforced: 0.5*50 + 0.5*(100 + 0.8*50) = 95.
+        assert_eq!(q.get(CellId(1), 0), 95.0);
+        // Left is a free step: 0.5*(-1 + 0.8*0) = -0.5. Up and down leave the map: -150.
+        assert_eq!(q.get(CellId(1), 2), -0.5);
+        assert_eq!(q.get(CellId(1), 1), -150.0);
+        assert_eq!(q.get(CellId(1), 3), -150.0);
+        assert!(t.terminal);
+        assert_eq!(t.next, CellId(2));
+    }
+
+    #[test]
+    fn successor_reading_bootstraps_from_the_next_state() {
+        let grid = corridor();
+        let env = Env::new(&grid, CellId(2), &LearningParams::default());
+        let mut q = QTable::new(3, 4);
+        q.set(CellId(1), 0, 40.0);
+        let rule = TqlRule {
+            alpha: 0.5,
+            gamma: 0.8,
+            bootstrap: Bootstrap::Successor,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let t = rule.step(&env, &mut q, CellId(0), &mut rng);
+        // Right: test 0.5*(-1 + 0.8*40) = 15.5, then reinforced: 0.5*15.5 + 0.5*(-1 + 0.8*40) = 23.25.
+        assert_eq!(q.get(CellId(0), 0), 23.25);
+        assert_eq!(t.next, CellId(1));
+        assert!(!t.terminal);
+    }
+
+    #[test]
+    fn an_episode_reaches_the_goal_in_a_corridor() {
+        let grid = corridor();
+        let params = LearningParams::default();
+        let env = Env::new(&grid, CellId(2), &params);
+        let mut q = QTable::new(3, 4);
+        let rule = TqlRule {
+            alpha: 0.5,
+            gamma: 0.8,
+            bootstrap: Bootstrap::Successor,
+        };
+        let mut rec = LoopErasedPath::new(3);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let trace = run_episode(
+            &env,
+            &mut q,
+            rule,
+            CellId(0),
+            100,
+            &mut rec,
+            &mut rng,
+            &mut || false,
+            &mut |_, _| {},
+        );
+        assert!(trace.reached);
+        assert_eq!(rec.path(), &[CellId(0), CellId(1), CellId(2)]);
+    }
+}

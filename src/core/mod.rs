@@ -1,0 +1,16 @@
+//! The planning core: no I/O, no ROS, no clock. Randomness comes in as `&mut impl Rng`,
+//! cancellation and progress through [`episodes::Monitor`].
+
+pub mod actions;
+pub mod cell;
+pub mod env;
+pub mod episodes;
+pub mod grid;
+pub mod learners;
+pub mod maps;
+pub mod params;
+pub mod path;
+pub mod planner;
+pub mod qtable;
+pub mod reference;
+pub mod transfer;

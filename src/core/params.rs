@@ -1,0 +1,336 @@
+//! Learning parameters, with the paper's defaults, and their validation.
+
+use serde::{Deserialize, Serialize};
+
+/// Which learner plans.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Q-learning (formula 1) with Boltzmann (softmax) selection and a cooling temperature.
+    QBoltzmann,
+    /// Q-learning (formula 1) with segmented epsilon-greedy selection.
+    QEgreedy,
+    /// Tentative Q-learning (formulas 2-4).
+    Tql,
+    /// The full TQL-RWKT-RRL: rolling-window knowledge transfer in the first episode, then TQL.
+    #[default]
+    TqlRwkt,
+}
+
+impl Method {
+    /// Every method, in the order the paper presents them.
+    pub const ALL: [Method; 4] = [
+        Method::QBoltzmann,
+        Method::QEgreedy,
+        Method::Tql,
+        Method::TqlRwkt,
+    ];
+
+    /// The method's name as used on the command line and in parameters.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::QBoltzmann => "q_boltzmann",
+            Method::QEgreedy => "q_egreedy",
+            Method::Tql => "tql",
+            Method::TqlRwkt => "tql_rwkt",
+        }
+    }
+
+    /// The method called `name`.
+    pub fn from_name(name: &str) -> Result<Method, ParamError> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| ParamError::UnknownMethod(name.to_string()))
+    }
+}
+
+/// What formulas 2 and 4 bootstrap from. See `learners::tql` for the discussion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Bootstrap {
+    /// As printed: formula 2 uses `Q(s_t, a_ti)` itself, formula 4 the best tentative value.
+    Printed,
+    /// As Q-learning would: the successor state's best value `max_a Q(s_ti, a)`.
+    #[default]
+    Successor,
+}
+
+impl Bootstrap {
+    /// The reading's parameter name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Bootstrap::Printed => "printed",
+            Bootstrap::Successor => "successor",
+        }
+    }
+
+    /// The reading called `name`.
+    pub fn from_name(name: &str) -> Result<Bootstrap, ParamError> {
+        match name {
+            "printed" => Ok(Bootstrap::Printed),
+            "successor" => Ok(Bootstrap::Successor),
+            other => Err(ParamError::UnknownBootstrap(other.to_string())),
+        }
+    }
+}
+
+/// One stage of the segmented epsilon-greedy schedule.
+///
+/// The paper's convention is inverted: epsilon is the probability of the *greedy* action,
+/// and it is raised in stages as learning goes on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EgreedyStage {
+    /// First episode (1-based) of the stage.
+    pub from_episode: u32,
+    /// Probability of taking the greedy action in this stage.
+    pub greedy_probability: f64,
+}
+
+/// Everything the learners need besides the grid and the query.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearningParams {
+    /// Which learner.
+    pub method: Method,
+    /// Learning rate, in (0, 1].
+    pub alpha: f64,
+    /// Discount factor, in [0, 1).
+    pub gamma: f64,
+    /// Reward for a move into an obstacle (the robot stays).
+    pub reward_obstacle: f64,
+    /// Reward for a move off the map (the robot stays).
+    pub reward_edge: f64,
+    /// Reward for reaching the goal.
+    pub reward_goal: f64,
+    /// Reward for any other move.
+    pub reward_step: f64,
+    /// Formula 5: added to transferred Q-values of moves into obstacles.
+    pub r_b: f64,
+    /// Side of the rolling window and of the source tasks, in cells (the paper: 4).
+    pub window: u32,
+    /// Episodes of TQL used to learn each obstacle-free source task.
+    pub source_episodes: u32,
+    /// Reading of formulas 2 and 4.
+    pub tql_bootstrap: Bootstrap,
+    /// Most episodes to learn for.
+    pub max_episodes: u32,
+    /// Most moves in one episode; 0 picks `20 * cells`.
+    pub max_steps_per_episode: u64,
+    /// Converged when the greedy path stays the same this many consecutive episodes.
+    pub convergence_episodes: u32,
+    /// Boltzmann temperature in the first episode.
+    pub boltzmann_temperature: f64,
+    /// Factor applied to the temperature after each episode.
+    pub boltzmann_decay: f64,
+    /// Lowest temperature.
+    pub boltzmann_min_temperature: f64,
+    /// Segmented epsilon-greedy schedule, ordered by `from_episode`, the first from episode 1.
+    pub egreedy_stages: Vec<EgreedyStage>,
+}
+
+impl Default for LearningParams {
+    fn default() -> Self {
+        LearningParams {
+            method: Method::TqlRwkt,
+            alpha: 0.5,
+            gamma: 0.8,
+            reward_obstacle: -300.0,
+            reward_edge: -300.0,
+            reward_goal: 100.0,
+            reward_step: -1.0,
+            r_b: -300.0,
+            window: 4,
+            source_episodes: 50,
+            tql_bootstrap: Bootstrap::Successor,
+            max_episodes: 400,
+            max_steps_per_episode: 0,
+            convergence_episodes: 3,
+            boltzmann_temperature: 10.0,
+            boltzmann_decay: 0.98,
+            boltzmann_min_temperature: 0.1,
+            egreedy_stages: vec![
+                EgreedyStage {
+                    from_episode: 1,
+                    greedy_probability: 0.6,
+                },
+                EgreedyStage {
+                    from_episode: 100,
+                    greedy_probability: 0.8,
+                },
+                EgreedyStage {
+                    from_episode: 200,
+                    greedy_probability: 0.95,
+                },
+            ],
+        }
+    }
+}
+
+/// Why a set of learning parameters was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// A number that must be finite is NaN or infinite.
+    #[error("{0} must be a finite number")]
+    NotFinite(&'static str),
+    /// `alpha` outside (0, 1].
+    #[error("alpha must be in (0, 1], got {0}")]
+    Alpha(f64),
+    /// `gamma` outside [0, 1).
+    #[error("gamma must be in [0, 1), got {0}")]
+    Gamma(f64),
+    /// `window` below 2.
+    #[error("window must be at least 2 cells, got {0}")]
+    Window(u32),
+    /// A count that must be positive is zero.
+    #[error("{0} must be at least 1")]
+    Zero(&'static str),
+    /// A Boltzmann temperature setting out of range.
+    #[error("boltzmann temperatures must be > 0 and the decay in (0, 1]: {0}")]
+    Temperature(String),
+    /// The epsilon-greedy schedule is malformed.
+    #[error("egreedy_stages: {0}")]
+    Egreedy(String),
+    /// No learner has this name.
+    #[error("unknown method '{0}' (expected one of q_boltzmann, q_egreedy, tql, tql_rwkt)")]
+    UnknownMethod(String),
+    /// No reading of formula 2 has this name.
+    #[error("unknown tql_bootstrap '{0}' (expected printed or successor)")]
+    UnknownBootstrap(String),
+}
+
+impl LearningParams {
+    /// Checks every field; the learners assume a validated set.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let finite = [
+            ("alpha", self.alpha),
+            ("gamma", self.gamma),
+            ("reward_obstacle", self.reward_obstacle),
+            ("reward_edge", self.reward_edge),
+            ("reward_goal", self.reward_goal),
+            ("reward_step", self.reward_step),
+            ("r_b", self.r_b),
+            ("boltzmann_temperature", self.boltzmann_temperature),
+            ("boltzmann_decay", self.boltzmann_decay),
+            ("boltzmann_min_temperature", self.boltzmann_min_temperature),
+        ];
+        if let Some((name, _)) = finite.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(ParamError::NotFinite(name));
+        }
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return Err(ParamError::Alpha(self.alpha));
+        }
+        if !(self.gamma >= 0.0 && self.gamma < 1.0) {
+            return Err(ParamError::Gamma(self.gamma));
+        }
+        if self.window < 2 {
+            return Err(ParamError::Window(self.window));
+        }
+        for (name, v) in [
+            ("max_episodes", self.max_episodes),
+            ("convergence_episodes", self.convergence_episodes),
+            ("source_episodes", self.source_episodes),
+        ] {
+            if v == 0 {
+                return Err(ParamError::Zero(name));
+            }
+        }
+        if self.boltzmann_temperature <= 0.0
+            || self.boltzmann_min_temperature <= 0.0
+            || !(self.boltzmann_decay > 0.0 && self.boltzmann_decay <= 1.0)
+        {
+            return Err(ParamError::Temperature(format!(
+                "temperature {}, min {}, decay {}",
+                self.boltzmann_temperature, self.boltzmann_min_temperature, self.boltzmann_decay
+            )));
+        }
+        self.validate_egreedy()
+    }
+
+    fn validate_egreedy(&self) -> Result<(), ParamError> {
+        let stages = &self.egreedy_stages;
+        match stages.first() {
+            None => return Err(ParamError::Egreedy("needs at least one stage".into())),
+            Some(s) if s.from_episode != 1 => {
+                return Err(ParamError::Egreedy(
+                    "the first stage must start at episode 1".into(),
+                ))
+            }
+            Some(_) => {}
+        }
+        if stages
+            .windows(2)
+            .any(|w| w[1].from_episode <= w[0].from_episode)
+        {
+            return Err(ParamError::Egreedy(
+                "stages must be in increasing from_episode order".into(),
+            ));
+        }
+        if let Some(s) = stages
+            .iter()
+            .find(|s| !(0.0..=1.0).contains(&s.greedy_probability))
+        {
+            return Err(ParamError::Egreedy(format!(
+                "greedy_probability must be in [0, 1], got {}",
+                s.greedy_probability
+            )));
+        }
+        Ok(())
+    }
+
+    /// Probability of the greedy action in `episode` (1-based) under the segmented schedule.
+    pub fn greedy_probability(&self, episode: u32) -> f64 {
+        self.egreedy_stages
+            .iter()
+            .rev()
+            .find(|s| s.from_episode <= episode)
+            .map_or(0.0, |s| s.greedy_probability)
+    }
+
+    /// Boltzmann temperature in `episode` (1-based).
+    pub fn temperature(&self, episode: u32) -> f64 {
+        let t = self.boltzmann_temperature * self.boltzmann_decay.powi(episode as i32 - 1);
+        t.max(self.boltzmann_min_temperature)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_defaults_are_valid() {
+        let p = LearningParams::default();
+        p.validate().unwrap();
+        assert_eq!((p.alpha, p.gamma, p.r_b, p.window), (0.5, 0.8, -300.0, 4));
+    }
+
+    #[test]
+    fn out_of_range_values_are_rejected_with_the_field_named() {
+        let bad = |f: fn(&mut LearningParams)| {
+            let mut p = LearningParams::default();
+            f(&mut p);
+            p.validate().unwrap_err()
+        };
+        assert_eq!(bad(|p| p.alpha = 0.0), ParamError::Alpha(0.0));
+        assert_eq!(bad(|p| p.gamma = 1.0), ParamError::Gamma(1.0));
+        assert_eq!(bad(|p| p.alpha = f64::NAN), ParamError::NotFinite("alpha"));
+        assert_eq!(bad(|p| p.window = 0), ParamError::Window(0));
+        assert_eq!(
+            bad(|p| p.max_episodes = 0),
+            ParamError::Zero("max_episodes")
+        );
+        assert!(matches!(
+            bad(|p| p.egreedy_stages[1].greedy_probability = 1.5),
+            ParamError::Egreedy(_)
+        ));
+    }
+
+    #[test]
+    fn egreedy_schedule_is_segmented_and_rising() {
+        let p = LearningParams::default();
+        assert_eq!(p.greedy_probability(1), 0.6);
+        assert_eq!(p.greedy_probability(150), 0.8);
+        assert_eq!(p.greedy_probability(400), 0.95);
+    }
+}

@@ -1,0 +1,110 @@
+//! Paths and their validation.
+
+use crate::core::cell::CellId;
+use crate::core::grid::Grid;
+
+/// A sequence of cells from start to goal, each one legal move from the last.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Path {
+    cells: Vec<CellId>,
+}
+
+/// Why a sequence of cells is not a valid path.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PathDefect {
+    /// No cells at all.
+    #[error("the path is empty")]
+    Empty,
+    /// The first cell is not the start, or the last not the goal.
+    #[error("the path does not run from the start to the goal")]
+    WrongEnds,
+    /// A cell outside the grid.
+    #[error("cell {0} is outside the map")]
+    OutOfBounds(u32),
+    /// A blocked cell.
+    #[error("cell {0} is blocked")]
+    Blocked(u32),
+    /// Two consecutive cells are not one legal move apart.
+    #[error("cells {0} and {1} are not one legal move apart")]
+    Gap(u32, u32),
+    /// A cell appears twice.
+    #[error("cell {0} appears twice")]
+    Loop(u32),
+}
+
+impl Path {
+    /// A path from its cells (not checked: see [`Path::validate`]).
+    pub fn new(cells: Vec<CellId>) -> Self {
+        Path { cells }
+    }
+
+    /// The cells, start first.
+    pub fn cells(&self) -> &[CellId] {
+        &self.cells
+    }
+
+    /// Number of moves (cells minus one).
+    pub fn moves(&self) -> usize {
+        self.cells.len().saturating_sub(1)
+    }
+
+    /// Checks that the path is contiguous, in bounds, obstacle-free, loop-free, from `start` to `goal`.
+    pub fn validate(&self, grid: &Grid, start: CellId, goal: CellId) -> Result<(), PathDefect> {
+        let (first, last) = match (self.cells.first(), self.cells.last()) {
+            (Some(f), Some(l)) => (*f, *l),
+            _ => return Err(PathDefect::Empty),
+        };
+        if first != start || last != goal {
+            return Err(PathDefect::WrongEnds);
+        }
+        let mut seen = vec![false; grid.len()];
+        for (i, &c) in self.cells.iter().enumerate() {
+            if c.index() >= grid.len() {
+                return Err(PathDefect::OutOfBounds(c.0));
+            }
+            if grid.is_blocked(c) {
+                return Err(PathDefect::Blocked(c.0));
+            }
+            if std::mem::replace(&mut seen[c.index()], true) {
+                return Err(PathDefect::Loop(c.0));
+            }
+            if i > 0 {
+                let prev = self.cells[i - 1];
+                if !grid.neighbours(prev).any(|n| n == c) {
+                    return Err(PathDefect::Gap(prev.0, c.0));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Connectivity;
+
+    #[test]
+    fn defects_are_named() {
+        let g = Grid::from_blocked(3, 1, vec![false, true, false], Connectivity::Four).unwrap();
+        let p = |v: &[u32]| Path::new(v.iter().map(|&i| CellId(i)).collect());
+        assert_eq!(
+            p(&[]).validate(&g, CellId(0), CellId(2)),
+            Err(PathDefect::Empty)
+        );
+        assert_eq!(
+            p(&[0, 2]).validate(&g, CellId(0), CellId(2)),
+            Err(PathDefect::Gap(0, 2))
+        );
+        assert_eq!(
+            p(&[0, 1, 2]).validate(&g, CellId(0), CellId(2)),
+            Err(PathDefect::Blocked(1))
+        );
+        let open = Grid::from_blocked(3, 1, vec![false; 3], Connectivity::Four).unwrap();
+        assert_eq!(
+            p(&[0, 1, 0, 1, 2]).validate(&open, CellId(0), CellId(2)),
+            Err(PathDefect::Loop(0))
+        );
+        assert_eq!(p(&[0, 1, 2]).validate(&open, CellId(0), CellId(2)), Ok(()));
+    }
+}

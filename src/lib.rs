@@ -1,0 +1,15 @@
+//! # tql_planner
+//!
+//! Path planning on occupancy grids by reinforcement learning: tentative Q-learning with
+//! rolling-window knowledge transfer (TQL-RWKT-RRL), and the paper's Q-learning baselines.
+//!
+//! - [`core`]: the planner itself: grids, learners, transfer, episodes, A* reference, map parsers.
+//! - [`settings`]: every tunable by name, shared by the CLI's config files and the node's parameters.
+//! - [`io`]: reading maps and scenario files from disk.
+//! - [`cli`]: the `tql_planner` command line.
+#![forbid(missing_docs)]
+
+pub mod cli;
+pub mod core;
+pub mod io;
+pub mod settings;

@@ -1,0 +1,391 @@
+//! Every tunable of the planner by name: the single place that maps parameter names to the core's
+//! parameter structs. The CLI's `--config` files and the node's ROS parameters both go through it.
+
+use crate::core::actions::Connectivity;
+use crate::core::grid::GridParams;
+use crate::core::params::{Bootstrap, EgreedyStage, LearningParams, Method};
+use serde_yaml::Value;
+
+/// A parameter value, typed as ROS 2 parameters are.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamValue {
+    /// `bool`.
+    Bool(bool),
+    /// `integer` (i64).
+    Integer(i64),
+    /// `double`.
+    Double(f64),
+    /// `string`.
+    String(String),
+}
+
+/// The type a parameter is declared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParamType {
+    /// `bool`.
+    Bool,
+    /// `integer`.
+    Integer,
+    /// `double` (integers are accepted and widened).
+    Double,
+    /// `string`.
+    String,
+}
+
+/// Why a setting was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// No parameter has this name.
+    #[error("unknown parameter '{0}'")]
+    UnknownName(String),
+    /// The value has the wrong type.
+    #[error("parameter '{name}' must be of type {expected:?}")]
+    WrongType {
+        /// The parameter.
+        name: String,
+        /// Its declared type.
+        expected: ParamType,
+    },
+    /// The value is out of range or inconsistent with the others.
+    #[error("parameter '{name}': {reason}")]
+    Invalid {
+        /// The parameter.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// A parameters file could not be read.
+    #[error("parameters file: {0}")]
+    File(String),
+}
+
+/// The planner's settings: learning and grid parameters, plus the run's budget and seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Learner parameters.
+    pub learning: LearningParams,
+    /// How the map becomes a grid.
+    pub grid: GridParams,
+    /// Wall-time budget for one plan in seconds; 0 means none.
+    pub time_budget_s: f64,
+    /// Seed of the learner's random numbers.
+    pub seed: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            learning: LearningParams::default(),
+            grid: GridParams::default(),
+            time_budget_s: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// Names and types of every setting, in declaration order.
+pub const PARAMETERS: &[(&str, ParamType)] = &[
+    ("method", ParamType::String),
+    ("alpha", ParamType::Double),
+    ("gamma", ParamType::Double),
+    ("reward_obstacle", ParamType::Double),
+    ("reward_edge", ParamType::Double),
+    ("reward_goal", ParamType::Double),
+    ("reward_step", ParamType::Double),
+    ("r_b", ParamType::Double),
+    ("window", ParamType::Integer),
+    ("source_episodes", ParamType::Integer),
+    ("tql_bootstrap", ParamType::String),
+    ("max_episodes", ParamType::Integer),
+    ("max_steps_per_episode", ParamType::Integer),
+    ("convergence_episodes", ParamType::Integer),
+    ("boltzmann_temperature", ParamType::Double),
+    ("boltzmann_decay", ParamType::Double),
+    ("boltzmann_min_temperature", ParamType::Double),
+    ("egreedy_stages", ParamType::String),
+    ("occupied_threshold", ParamType::Integer),
+    ("allow_unknown", ParamType::Bool),
+    ("robot_radius_cells", ParamType::Integer),
+    ("connectivity", ParamType::Integer),
+    ("time_budget_s", ParamType::Double),
+    ("seed", ParamType::Integer),
+];
+
+impl Settings {
+    /// The current value of setting `name`.
+    pub fn get(&self, name: &str) -> Option<ParamValue> {
+        let l = &self.learning;
+        let g = &self.grid;
+        use ParamValue::*;
+        Some(match name {
+            "method" => String(l.method.name().into()),
+            "alpha" => Double(l.alpha),
+            "gamma" => Double(l.gamma),
+            "reward_obstacle" => Double(l.reward_obstacle),
+            "reward_edge" => Double(l.reward_edge),
+            "reward_goal" => Double(l.reward_goal),
+            "reward_step" => Double(l.reward_step),
+            "r_b" => Double(l.r_b),
+            "window" => Integer(l.window.into()),
+            "source_episodes" => Integer(l.source_episodes.into()),
+            "tql_bootstrap" => String(l.tql_bootstrap.name().into()),
+            "max_episodes" => Integer(l.max_episodes.into()),
+            "max_steps_per_episode" => Integer(l.max_steps_per_episode as i64),
+            "convergence_episodes" => Integer(l.convergence_episodes.into()),
+            "boltzmann_temperature" => Double(l.boltzmann_temperature),
+            "boltzmann_decay" => Double(l.boltzmann_decay),
+            "boltzmann_min_temperature" => Double(l.boltzmann_min_temperature),
+            "egreedy_stages" => String(format_stages(&l.egreedy_stages)),
+            "occupied_threshold" => Integer(g.occupied_threshold.into()),
+            "allow_unknown" => Bool(g.allow_unknown),
+            "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
+            "connectivity" => Integer(u8::from(g.connectivity).into()),
+            "time_budget_s" => Double(self.time_budget_s),
+            "seed" => Integer(self.seed as i64),
+            _ => return None,
+        })
+    }
+
+    /// Sets `name` to `value` if the result is valid as a whole; otherwise nothing changes.
+    pub fn set(&mut self, name: &str, value: &ParamValue) -> Result<(), SettingsError> {
+        let mut next = self.clone();
+        next.assign(name, value)?;
+        next.validate().map_err(|reason| SettingsError::Invalid {
+            name: name.to_string(),
+            reason,
+        })?;
+        *self = next;
+        Ok(())
+    }
+
+    /// Checks the whole set, as the learners and the grid builder would.
+    pub fn validate(&self) -> Result<(), String> {
+        self.learning.validate().map_err(|e| e.to_string())?;
+        if !(1..=100).contains(&self.grid.occupied_threshold) {
+            return Err(format!(
+                "occupied_threshold must be in 1..=100, got {}",
+                self.grid.occupied_threshold
+            ));
+        }
+        if !(self.time_budget_s.is_finite() && self.time_budget_s >= 0.0) {
+            return Err(format!(
+                "time_budget_s must be a finite number >= 0, got {}",
+                self.time_budget_s
+            ));
+        }
+        Ok(())
+    }
+
+    fn assign(&mut self, name: &str, value: &ParamValue) -> Result<(), SettingsError> {
+        let ty = PARAMETERS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| SettingsError::UnknownName(name.to_string()))?;
+        let wrong = || SettingsError::WrongType {
+            name: name.to_string(),
+            expected: ty,
+        };
+        let invalid = |reason: String| SettingsError::Invalid {
+            name: name.to_string(),
+            reason,
+        };
+        let double = || match value {
+            ParamValue::Double(d) => Ok(*d),
+            ParamValue::Integer(i) => Ok(*i as f64),
+            _ => Err(wrong()),
+        };
+        let int = |lo: i64, hi: i64| match value {
+            ParamValue::Integer(i) if (lo..=hi).contains(i) => Ok(*i),
+            ParamValue::Integer(i) => Err(invalid(format!("must be in {lo}..={hi}, got {i}"))),
+            _ => Err(wrong()),
+        };
+        let string = || match value {
+            ParamValue::String(s) => Ok(s.as_str()),
+            _ => Err(wrong()),
+        };
+        let u32_max = u32::MAX as i64;
+        let l = &mut self.learning;
+        let g = &mut self.grid;
+        match name {
+            "method" => {
+                l.method = Method::from_name(string()?).map_err(|e| invalid(e.to_string()))?
+            }
+            "alpha" => l.alpha = double()?,
+            "gamma" => l.gamma = double()?,
+            "reward_obstacle" => l.reward_obstacle = double()?,
+            "reward_edge" => l.reward_edge = double()?,
+            "reward_goal" => l.reward_goal = double()?,
+            "reward_step" => l.reward_step = double()?,
+            "r_b" => l.r_b = double()?,
+            "window" => l.window = int(0, 64)? as u32,
+            "source_episodes" => l.source_episodes = int(0, u32_max)? as u32,
+            "tql_bootstrap" => {
+                l.tql_bootstrap =
+                    Bootstrap::from_name(string()?).map_err(|e| invalid(e.to_string()))?
+            }
+            "max_episodes" => l.max_episodes = int(0, u32_max)? as u32,
+            "max_steps_per_episode" => l.max_steps_per_episode = int(0, i64::MAX)? as u64,
+            "convergence_episodes" => l.convergence_episodes = int(0, u32_max)? as u32,
+            "boltzmann_temperature" => l.boltzmann_temperature = double()?,
+            "boltzmann_decay" => l.boltzmann_decay = double()?,
+            "boltzmann_min_temperature" => l.boltzmann_min_temperature = double()?,
+            "egreedy_stages" => l.egreedy_stages = parse_stages(string()?).map_err(invalid)?,
+            "occupied_threshold" => g.occupied_threshold = int(1, 100)? as i16,
+            "allow_unknown" => match value {
+                ParamValue::Bool(b) => g.allow_unknown = *b,
+                _ => return Err(wrong()),
+            },
+            "robot_radius_cells" => g.robot_radius_cells = int(0, 1000)? as u32,
+            "connectivity" => {
+                g.connectivity = Connectivity::try_from(int(0, 255)? as u8).map_err(invalid)?
+            }
+            "time_budget_s" => self.time_budget_s = double()?,
+            "seed" => self.seed = int(0, i64::MAX)? as u64,
+            _ => return Err(SettingsError::UnknownName(name.to_string())),
+        }
+        Ok(())
+    }
+
+    /// Applies a YAML parameters file: a ROS 2 params file (`node_name: ros__parameters: {..}` or
+    /// `/**: ros__parameters: {..}`) or a plain mapping of names to values.
+    pub fn apply_params_file(&mut self, text: &str, node_name: &str) -> Result<(), SettingsError> {
+        let doc: Value =
+            serde_yaml::from_str(text).map_err(|e| SettingsError::File(e.to_string()))?;
+        let Some(map) = doc.as_mapping() else {
+            return Err(SettingsError::File("the file is not a mapping".into()));
+        };
+        let ros_sections: Vec<&Value> = ["/**", node_name, &format!("/{node_name}")]
+            .iter()
+            .filter_map(|k| map.get(*k))
+            .filter_map(|section| section.get("ros__parameters"))
+            .collect();
+        let sections = if ros_sections.is_empty()
+            && !map.values().any(|v| v.get("ros__parameters").is_some())
+        {
+            vec![&doc]
+        } else {
+            ros_sections
+        };
+        for section in sections {
+            let Some(params) = section.as_mapping() else {
+                return Err(SettingsError::File(
+                    "ros__parameters is not a mapping".into(),
+                ));
+            };
+            for (k, v) in params {
+                let name = k.as_str().ok_or_else(|| {
+                    SettingsError::File(format!("parameter name {k:?} is not a string"))
+                })?;
+                if PARAMETERS.iter().all(|(n, _)| *n != name) {
+                    // Other parameters (the node's own) are not this struct's business.
+                    continue;
+                }
+                let value = yaml_value(v).ok_or_else(|| {
+                    SettingsError::File(format!(
+                        "parameter '{name}' has an unsupported value {v:?}"
+                    ))
+                })?;
+                self.set(name, &value)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A YAML scalar as a parameter value.
+pub fn yaml_value(v: &Value) -> Option<ParamValue> {
+    match v {
+        Value::Bool(b) => Some(ParamValue::Bool(*b)),
+        Value::Number(n) if n.is_i64() => n.as_i64().map(ParamValue::Integer),
+        Value::Number(n) => n.as_f64().map(ParamValue::Double),
+        Value::String(s) => Some(ParamValue::String(s.clone())),
+        _ => None,
+    }
+}
+
+/// Formats stages as `episode:probability,...`.
+pub fn format_stages(stages: &[EgreedyStage]) -> String {
+    stages
+        .iter()
+        .map(|s| format!("{}:{}", s.from_episode, s.greedy_probability))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Parses `episode:probability,...` (e.g. `1:0.6,100:0.8,200:0.95`).
+pub fn parse_stages(text: &str) -> Result<Vec<EgreedyStage>, String> {
+    text.split(',')
+        .map(|part| {
+            let (e, p) = part
+                .trim()
+                .split_once(':')
+                .ok_or_else(|| format!("stage '{part}' is not episode:probability"))?;
+            Ok(EgreedyStage {
+                from_episode: e
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("bad episode in '{part}'"))?,
+                greedy_probability: p
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("bad probability in '{part}'"))?,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_declared_parameter_round_trips() {
+        let mut s = Settings::default();
+        for (name, _) in PARAMETERS {
+            let v = s.get(name).unwrap();
+            s.set(name, &v).unwrap();
+        }
+        assert_eq!(s, Settings::default());
+    }
+
+    #[test]
+    fn invalid_values_leave_the_settings_unchanged() {
+        let mut s = Settings::default();
+        let e = s.set("alpha", &ParamValue::Double(1.5)).unwrap_err();
+        assert!(matches!(e, SettingsError::Invalid { .. }), "{e}");
+        assert_eq!(s.learning.alpha, 0.5);
+        assert!(matches!(
+            s.set("alpha", &ParamValue::String("x".into())),
+            Err(SettingsError::WrongType { .. })
+        ));
+        assert!(matches!(
+            s.set("nope", &ParamValue::Bool(true)),
+            Err(SettingsError::UnknownName(_))
+        ));
+        s.set("alpha", &ParamValue::Integer(1)).unwrap();
+        assert_eq!(s.learning.alpha, 1.0);
+    }
+
+    #[test]
+    fn ros_params_files_and_plain_mappings_are_read() {
+        let mut s = Settings::default();
+        s.apply_params_file(
+            "tql_planner:\n  ros__parameters:\n    method: tql\n    gamma: 0.9\n    global_frame: map\n",
+            "tql_planner",
+        )
+        .unwrap();
+        assert_eq!((s.learning.method, s.learning.gamma), (Method::Tql, 0.9));
+        s.apply_params_file(
+            "/**:\n  ros__parameters:\n    max_episodes: 50\n",
+            "tql_planner",
+        )
+        .unwrap();
+        assert_eq!(s.learning.max_episodes, 50);
+        s.apply_params_file("connectivity: 8\negreedy_stages: '1:0.5,10:0.9'\n", "x")
+            .unwrap();
+        assert_eq!(s.grid.connectivity, Connectivity::Eight);
+        assert_eq!(s.learning.egreedy_stages.len(), 2);
+        assert!(s.apply_params_file("gamma: 2.0\n", "x").is_err());
+    }
+}
