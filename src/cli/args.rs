@@ -19,6 +19,8 @@ pub enum Command {
     Plan(PlanArgs),
     /// Show how a map file was read: size, resolution, origin and cell counts.
     MapInfo(MapInfoArgs),
+    /// Run many queries per method and report figures against A* on the same queries.
+    Bench(BenchArgs),
 }
 
 impl Command {
@@ -27,6 +29,7 @@ impl Command {
         match self {
             Command::Plan(a) => a.json,
             Command::MapInfo(a) => a.json,
+            Command::Bench(a) => a.json,
         }
     }
 }
@@ -89,6 +92,26 @@ pub struct MapInfoArgs {
     /// Occupancy at or above which a cell counts as occupied.
     #[arg(long, default_value_t = 65)]
     pub occupied_threshold: i16,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Shared learning flags (`--method` is ignored: see `--methods`).
+    #[command(flatten)]
+    pub learn: LearnArgs,
+    /// Moving AI scenario file to sample queries from; without it, random reachable pairs.
+    #[arg(long)]
+    pub scen: Option<PathBuf>,
+    /// Number of queries.
+    #[arg(long, default_value_t = 20)]
+    pub queries: usize,
+    /// Comma-separated methods (default: all four).
+    #[arg(long)]
+    pub methods: Option<String>,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -1,9 +1,12 @@
 //! The `tql_planner` command line: flags parsed and validated here, work done by [`crate::core`].
 
 mod args;
+mod bench;
 mod error;
 mod map_info;
+mod measure;
 mod plan;
+mod progress;
 mod setup;
 
 pub use args::{Cli, Command};
@@ -19,6 +22,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Plan(a) => plan::run(&a),
         Command::MapInfo(a) => map_info::run(&a),
+        Command::Bench(a) => bench::run(&a),
     };
     report(result, json)
 }

@@ -2,31 +2,20 @@
 
 use super::args::PlanArgs;
 use super::error::CliError;
-use super::setup::{self, Deadline};
+use super::measure::measure;
+use super::setup;
 use crate::core::cell::Coord;
 use crate::core::planner::{self, Query};
-use crate::core::reference;
 use crate::io;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
-use std::time::Instant;
 
 /// Learns one query and reports it against A*.
 pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
     let settings = setup::settings(&args.learn)?;
     let query = query(args)?;
     let (_map, grid) = setup::map_and_grid(&args.learn, &settings)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let mut deadline = Deadline::after(settings.time_budget_s);
-    let t0 = Instant::now();
-    let plan = planner::plan(&grid, query, &settings.learning, &mut rng, &mut deadline)?;
-    let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let (start, goal) = planner::resolve(&grid, query)?;
-    let t1 = Instant::now();
-    let optimal = reference::astar(&grid, start, goal).map(|p| p.moves());
-    let astar_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let learning = &plan.learning;
+    let m = measure(&grid, query, &settings)?;
+    let (learning, learn_ms, astar_ms) = (&m.learning, m.learn_ms, m.astar_ms);
     let path = learning
         .path
         .as_ref()
@@ -51,7 +40,7 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
         "goal": [query.goal.x, query.goal.y],
         "path": cells,
         "path_length": path.moves(),
-        "optimal_length": optimal,
+        "optimal_length": m.optimal_length,
         "converged": learning.converged(),
         "converged_at_episode": learning.converged_at_episode,
         "stop_reason": format!("{:?}", learning.stop).to_lowercase(),
@@ -64,7 +53,7 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
     let text = format!(
         "{method}: path of {} moves (A*: {}), {} after {} episodes{}, learned in {:.1} ms (A* {:.3} ms)\n",
         path.moves(),
-        optimal.map_or("none".to_string(), |o| o.to_string()),
+        m.optimal_length,
         if learning.converged() { "converged" } else { "not converged" },
         learning.episodes,
         learning

@@ -79,6 +79,8 @@ pub struct Learning {
     pub stop: StopReason,
     /// The result: the converged greedy path, else the shortest valid path seen, if any.
     pub path: Option<Path>,
+    /// The shortest valid path seen in any episode (loop-erased trajectories and greedy paths).
+    pub best_path: Option<Path>,
     /// Rolling windows set by the transfer (0 unless `tql_rwkt` ran its first episode).
     pub windows_set: u32,
 }
@@ -173,12 +175,14 @@ impl<'g> Learner<'g> {
             converged_at_episode: None,
             stop: StopReason::MaxEpisodes,
             path: None,
+            best_path: None,
             windows_set: 0,
         };
         if self.start == self.goal {
             out.stop = StopReason::Converged;
             out.converged_at_episode = Some(0);
             out.path = Some(Path::new(vec![self.start]));
+            out.best_path = out.path.clone();
             return out;
         }
         let mut best: Option<Path> = None;
@@ -281,8 +285,9 @@ impl<'g> Learner<'g> {
         out.path = if out.stop == StopReason::Converged {
             last_greedy
         } else {
-            best
+            best.clone()
         };
+        out.best_path = best;
         out
     }
 }

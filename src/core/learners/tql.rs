@@ -12,8 +12,11 @@
 //!   Both readings are implemented ([`Bootstrap::Printed`], [`Bootstrap::Successor`]). Under the printed
 //!   one the update's fixed point is `r_ti / (1 - gamma)`: values never carry the goal's reward beyond
 //!   its neighbours, so learning reduces to a visit-count-driven walk. Measured with
-//!   `tql_planner bench` on `random-32-32-10` (20 `.scen` queries, 400 episodes, seed 1): `successor` converged on
-//!   20/20 queries, `printed` on 6/20, and `printed` returned far longer paths; `successor` is the default.
+//!   `tql_planner bench --map config/maps/random-32-32-10.map --scen config/maps/random-32-32-10.map.scen
+//!   --queries 20 --seed 1 --methods tql,tql_rwkt [--set tql_bootstrap=printed]`:
+//!   `successor`: tql converged on 19/20 queries, tql_rwkt on 20/20, median learn time 0.7 and
+//!   1.0 ms; `printed`: tql converged on 1/20 (median learn time 54 ms), tql_rwkt found a path on
+//!   only 10/20 and converged on none. `successor` is the default.
 //! - **Formula 4's `V(s_t) = max{Q_{t-1}(s_ti, a_ti)}`.** The same index pair `(s_ti, a_ti)` names the
 //!   tentative values, and `k` is their argmax, so under the printed reading `V(s_t)` is the best
 //!   tentative value `Q(s_t, a_tk)` just computed by formula 2 (a second reinforcement of the choice,

@@ -1,0 +1,239 @@
+//! `tql_planner bench`: many queries per method, reported against A* on the same queries.
+
+use super::args::BenchArgs;
+use super::error::CliError;
+use super::measure::{measure, Measured};
+use super::progress::Progress;
+use super::setup;
+use crate::core::cell::Coord;
+use crate::core::grid::Grid;
+use crate::core::params::Method;
+use crate::core::planner::Query;
+use crate::core::reference;
+use crate::io;
+use crate::settings::ParamValue;
+use rand::seq::index::sample;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::{json, Map, Value};
+
+/// Runs the benchmark and reports a table and JSON.
+pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
+    let base = setup::settings(&args.learn)?;
+    let (_map, grid) = setup::map_and_grid(&args.learn, &base)?;
+    let methods = parse_methods(args.methods.as_deref())?;
+    let queries = sample_queries(args, &grid, base.seed)?;
+    let mut progress = Progress::new(methods.len() * queries.len(), args.json);
+    let mut report = Map::new();
+    let mut astar_ms = Vec::new();
+    let mut table = String::from(
+        "method        found  conv  optimal  mean_ratio  max_ratio  med_episodes  med_learn_ms  p95_learn_ms  med_x_astar  p95_x_astar  q_bytes/cell\n",
+    );
+    for method in &methods {
+        let mut settings = base.clone();
+        settings.set("method", &ParamValue::String(method.name().into()))?;
+        let mut runs: Vec<Measured> = Vec::new();
+        let mut failures: Vec<Value> = Vec::new();
+        for q in &queries {
+            progress.step(method.name());
+            match measure(&grid, *q, &settings) {
+                Ok(m) => {
+                    if astar_ms.len() < queries.len() {
+                        astar_ms.push(m.astar_ms);
+                    }
+                    runs.push(m);
+                }
+                Err(e) => failures.push(json!({
+                    "start": [q.start.x, q.start.y],
+                    "goal": [q.goal.x, q.goal.y],
+                    "code": e.code,
+                    "message": e.message,
+                })),
+            }
+        }
+        let mut s = summarize(&runs, failures.len(), grid.len());
+        s["failures"] = json!(failures);
+        table.push_str(&format!(
+            "{:<12} {:>6.2} {:>5.2} {:>8.2} {:>11.3} {:>10.3} {:>13} {:>13.2} {:>13.2} {:>12.1} {:>12.1} {:>13.1}\n",
+            method.name(),
+            s["found_share"].as_f64().unwrap_or(0.0),
+            s["converged_share"].as_f64().unwrap_or(0.0),
+            s["optimal_share"].as_f64().unwrap_or(0.0),
+            s["mean_length_ratio"].as_f64().unwrap_or(0.0),
+            s["max_length_ratio"].as_f64().unwrap_or(0.0),
+            s["median_episodes_to_convergence"]
+                .as_f64()
+                .map_or("-".to_string(), |v| format!("{v}")),
+            s["median_learn_ms"].as_f64().unwrap_or(0.0),
+            s["p95_learn_ms"].as_f64().unwrap_or(0.0),
+            s["median_time_over_astar"].as_f64().unwrap_or(0.0),
+            s["p95_time_over_astar"].as_f64().unwrap_or(0.0),
+            s["q_table_bytes_per_cell"].as_f64().unwrap_or(0.0),
+        ));
+        report.insert(method.name().to_string(), s);
+    }
+    progress.finish();
+    report.insert(
+        "astar_ms".into(),
+        json!({"median": percentile(&astar_ms, 0.5), "p95": percentile(&astar_ms, 0.95), "per_query": astar_ms}),
+    );
+    report.insert(
+        "queries".into(),
+        json!(queries
+            .iter()
+            .map(|q| [[q.start.x, q.start.y], [q.goal.x, q.goal.y]])
+            .collect::<Vec<_>>()),
+    );
+    report.insert("map".into(), json!(args.learn.map.display().to_string()));
+    report.insert("seed".into(), json!(base.seed));
+    report.insert(
+        "tql_bootstrap".into(),
+        json!(base.learning.tql_bootstrap.name()),
+    );
+    Ok((Value::Object(report), table))
+}
+
+/// The methods named in a comma-separated list (all four when none is given).
+pub fn parse_methods(list: Option<&str>) -> Result<Vec<Method>, CliError> {
+    match list {
+        None => Ok(Method::ALL.to_vec()),
+        Some(l) => l
+            .split(',')
+            .map(|n| Method::from_name(n.trim()).map_err(|e| CliError::usage(e.to_string())))
+            .collect(),
+    }
+}
+
+fn sample_queries(args: &BenchArgs, grid: &Grid, seed: u64) -> Result<Vec<Query>, CliError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_be4c);
+    let n = args.queries;
+    if let Some(scen) = &args.scen {
+        let all = io::load_scen(scen)?;
+        if all.is_empty() {
+            return Err(CliError::usage(format!("{}: no queries", scen.display())));
+        }
+        let mut picked: Vec<usize> = sample(&mut rng, all.len(), n.min(all.len())).into_vec();
+        picked.sort_unstable();
+        return Ok(picked
+            .into_iter()
+            .map(|i| Query {
+                start: Coord::new(all[i].start_x, all[i].start_y),
+                goal: Coord::new(all[i].goal_x, all[i].goal_y),
+            })
+            .collect());
+    }
+    random_reachable_queries(grid, n, &mut rng)
+}
+
+/// `n` random pairs of free cells joined by legal moves, start and goal distinct.
+pub fn random_reachable_queries(
+    grid: &Grid,
+    n: usize,
+    rng: &mut impl Rng,
+) -> Result<Vec<Query>, CliError> {
+    let free: Vec<u32> = (0..grid.len() as u32)
+        .filter(|&i| !grid.is_blocked(crate::core::cell::CellId(i)))
+        .collect();
+    if free.len() < 2 {
+        return Err(CliError::usage("the map has fewer than two free cells"));
+    }
+    let mut out = Vec::new();
+    let mut tries = 0;
+    while out.len() < n {
+        tries += 1;
+        if tries > 200 * n.max(1) {
+            return Err(CliError::usage(
+                "could not find enough reachable start/goal pairs",
+            ));
+        }
+        let s = crate::core::cell::CellId(free[rng.random_range(0..free.len())]);
+        let g = crate::core::cell::CellId(free[rng.random_range(0..free.len())]);
+        if s != g && reference::reachable(grid, s, g) {
+            out.push(Query {
+                start: grid.coord(s),
+                goal: grid.coord(g),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The `p` quantile (nearest rank) of `values`.
+pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    Some(v[rank - 1])
+}
+
+/// Per-method figures over a set of measured queries.
+///
+/// `failed` counts queries that produced no path at all: they count against every share, and
+/// the length ratios and times are over the queries that produced one.
+pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
+    let n = (runs.len() + failed).max(1) as f64;
+    let ratio = |m: &Measured| {
+        let len = m.learning.path.as_ref().map_or(0, |p| p.moves());
+        if m.optimal_length == 0 {
+            1.0
+        } else {
+            len as f64 / m.optimal_length as f64
+        }
+    };
+    let ratios: Vec<f64> = runs.iter().map(ratio).collect();
+    let converged: Vec<f64> = runs
+        .iter()
+        .filter_map(|m| m.learning.converged_at_episode.map(f64::from))
+        .collect();
+    let learn: Vec<f64> = runs.iter().map(|m| m.learn_ms).collect();
+    let over: Vec<f64> = runs
+        .iter()
+        .map(|m| m.learn_ms / m.astar_ms.max(1e-9))
+        .collect();
+    let optimal = runs
+        .iter()
+        .filter(|m| {
+            m.learning
+                .path
+                .as_ref()
+                .is_some_and(|p| p.moves() == m.optimal_length)
+        })
+        .count();
+    let best_optimal = runs
+        .iter()
+        .filter(|m| {
+            m.learning
+                .best_path
+                .as_ref()
+                .is_some_and(|p| p.moves() == m.optimal_length)
+        })
+        .count();
+    let peak_bytes = runs.iter().map(|m| m.q_table_bytes).max().unwrap_or(0);
+    let found = runs.len().max(1) as f64;
+    json!({
+        "queries": runs.len() + failed,
+        "found_share": runs.len() as f64 / n,
+        "converged_share": converged.len() as f64 / n,
+        "optimal_share": optimal as f64 / n,
+        "best_seen_optimal_share": best_optimal as f64 / n,
+        "mean_length_ratio": ratios.iter().sum::<f64>() / found,
+        "max_length_ratio": ratios.iter().copied().fold(0.0, f64::max),
+        "median_episodes_to_convergence": percentile(&converged, 0.5),
+        "median_learn_ms": percentile(&learn, 0.5),
+        "p95_learn_ms": percentile(&learn, 0.95),
+        "median_time_over_astar": percentile(&over, 0.5),
+        "p95_time_over_astar": percentile(&over, 0.95),
+        "q_table_bytes_per_cell": peak_bytes as f64 / cells.max(1) as f64,
+        "per_query": runs.iter().map(|m| json!({
+            "path_length": m.learning.path.as_ref().map(|p| p.moves()),
+            "optimal_length": m.optimal_length,
+            "converged_at_episode": m.learning.converged_at_episode,
+            "episodes": m.learning.episodes,
+            "learn_ms": m.learn_ms,
+            "astar_ms": m.astar_ms,
+        })).collect::<Vec<_>>(),
+    })
+}

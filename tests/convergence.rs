@@ -1,0 +1,135 @@
+//! Convergence on real benchmark maps: TQL and TQL-RWKT settle on a valid path close to A*.
+//!
+//! The thresholds are what was measured, with a margin (queries evenly spaced through the `.scen`
+//! file, seed 1, paper defaults; the run prints its figures): on `random-32-32-10` tql converged
+//! 20/20 with 15/20 optimal (mean length ratio 1.02), tql_rwkt 20/20 with 10/20 optimal (1.12). Optimality is not the norm: with gamma 0.8 and greedy selection
+//! TQL settles on a near-shortest path, and the measured shares are reported, not hidden.
+
+mod common;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use tql_planner::core::cell::Coord;
+use tql_planner::core::episodes::Unmonitored;
+use tql_planner::core::params::{LearningParams, Method};
+use tql_planner::core::planner::{plan, resolve, Query};
+use tql_planner::core::reference;
+
+struct Figures {
+    converged: usize,
+    optimal: usize,
+    mean_ratio: f64,
+}
+
+fn run(method: Method, map: &str, scen: &str, queries: usize, max_episodes: u32) -> Figures {
+    let grid = common::grid(map);
+    let all = tql_planner::io::load_scen(&common::map_path(scen)).unwrap();
+    let step = all.len() / queries;
+    let params = LearningParams {
+        method,
+        max_episodes,
+        ..LearningParams::default()
+    };
+    let mut f = Figures {
+        converged: 0,
+        optimal: 0,
+        mean_ratio: 0.0,
+    };
+    for q in all.iter().step_by(step).take(queries) {
+        let query = Query {
+            start: Coord::new(q.start_x, q.start_y),
+            goal: Coord::new(q.goal_x, q.goal_y),
+        };
+        let (s, g) = resolve(&grid, query).unwrap();
+        let p = plan(
+            &grid,
+            query,
+            &params,
+            &mut ChaCha8Rng::seed_from_u64(1),
+            &mut Unmonitored,
+        )
+        .unwrap();
+        let path = p.learning.path.as_ref().unwrap();
+        path.validate(&grid, s, g).unwrap();
+        let optimal = reference::astar(&grid, s, g).unwrap().moves();
+        assert!(path.moves() >= optimal);
+        f.converged += usize::from(p.learning.converged());
+        f.optimal += usize::from(path.moves() == optimal);
+        f.mean_ratio += path.moves() as f64 / optimal.max(1) as f64 / queries as f64;
+    }
+    eprintln!(
+        "{map} {method:?}: converged {}/{queries}, optimal {}/{queries}, mean ratio {:.3}",
+        f.converged, f.optimal, f.mean_ratio
+    );
+    f
+}
+
+#[test]
+fn tql_converges_near_optimal_on_random_32_32_10() {
+    let f = run(
+        Method::Tql,
+        "random-32-32-10.map",
+        "random-32-32-10.map.scen",
+        20,
+        400,
+    );
+    assert!(f.converged >= 17, "converged {}/20", f.converged);
+    assert!(f.optimal >= 11, "optimal {}/20", f.optimal);
+    assert!(f.mean_ratio <= 1.08, "mean ratio {}", f.mean_ratio);
+}
+
+#[test]
+fn tql_rwkt_converges_near_optimal_on_random_32_32_10() {
+    let f = run(
+        Method::TqlRwkt,
+        "random-32-32-10.map",
+        "random-32-32-10.map.scen",
+        20,
+        400,
+    );
+    assert!(f.converged >= 17, "converged {}/20", f.converged);
+    assert!(f.optimal >= 7, "optimal {}/20", f.optimal);
+    assert!(f.mean_ratio <= 1.18, "mean ratio {}", f.mean_ratio);
+}
+
+#[test]
+fn tql_rwkt_converges_on_a_dragon_age_map_given_more_episodes() {
+    // 5623 free cells: greedy TQL with a zero-initialised table explores nearly all of them
+    // before the path settles, so the default 400 episodes are not enough here.
+    let f = run(Method::TqlRwkt, "rmtst01.map", "rmtst01.map.scen", 10, 1500);
+    assert!(f.converged >= 6, "converged {}/10", f.converged);
+    assert!(f.mean_ratio <= 1.2, "mean ratio {}", f.mean_ratio);
+}
+
+#[test]
+fn every_method_learns_an_open_room_exactly() {
+    // 8x8 with no obstacles, corner to corner: small enough that each learner settles on a
+    // shortest path within the default 400 episodes.
+    let grid = tql_planner::core::grid::Grid::from_blocked(
+        8,
+        8,
+        vec![false; 64],
+        tql_planner::core::actions::Connectivity::Four,
+    )
+    .unwrap();
+    let q = Query {
+        start: Coord::new(0, 0),
+        goal: Coord::new(7, 7),
+    };
+    for method in Method::ALL {
+        let params = LearningParams {
+            method,
+            ..LearningParams::default()
+        };
+        let p = plan(
+            &grid,
+            q,
+            &params,
+            &mut ChaCha8Rng::seed_from_u64(3),
+            &mut Unmonitored,
+        )
+        .unwrap();
+        assert!(p.learning.converged(), "{method:?}");
+        assert_eq!(p.learning.path.unwrap().moves(), 14, "{method:?}");
+    }
+}
