@@ -99,6 +99,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("max_episodes", ParamType::Integer),
     ("max_steps_per_episode", ParamType::Integer),
     ("convergence_episodes", ParamType::Integer),
+    ("stop_on_convergence", ParamType::Bool),
     ("boltzmann_temperature", ParamType::Double),
     ("boltzmann_decay", ParamType::Double),
     ("boltzmann_min_temperature", ParamType::Double),
@@ -132,6 +133,7 @@ impl Settings {
             "max_episodes" => Integer(l.max_episodes.into()),
             "max_steps_per_episode" => Integer(l.max_steps_per_episode as i64),
             "convergence_episodes" => Integer(l.convergence_episodes.into()),
+            "stop_on_convergence" => Bool(l.stop_on_convergence),
             "boltzmann_temperature" => Double(l.boltzmann_temperature),
             "boltzmann_decay" => Double(l.boltzmann_decay),
             "boltzmann_min_temperature" => Double(l.boltzmann_min_temperature),
@@ -204,6 +206,10 @@ impl Settings {
             ParamValue::String(s) => Ok(s.as_str()),
             _ => Err(wrong()),
         };
+        let boolean = || match value {
+            ParamValue::Bool(b) => Ok(*b),
+            _ => Err(wrong()),
+        };
         let u32_max = u32::MAX as i64;
         let l = &mut self.learning;
         let g = &mut self.grid;
@@ -232,10 +238,8 @@ impl Settings {
             "boltzmann_min_temperature" => l.boltzmann_min_temperature = double()?,
             "egreedy_stages" => l.egreedy_stages = parse_stages(string()?).map_err(invalid)?,
             "occupied_threshold" => g.occupied_threshold = int(1, 100)? as i16,
-            "allow_unknown" => match value {
-                ParamValue::Bool(b) => g.allow_unknown = *b,
-                _ => return Err(wrong()),
-            },
+            "allow_unknown" => g.allow_unknown = boolean()?,
+            "stop_on_convergence" => l.stop_on_convergence = boolean()?,
             "robot_radius_cells" => g.robot_radius_cells = int(0, 1000)? as u32,
             "connectivity" => {
                 g.connectivity = Connectivity::try_from(int(0, 255)? as u8).map_err(invalid)?

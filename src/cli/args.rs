@@ -21,6 +21,8 @@ pub enum Command {
     MapInfo(MapInfoArgs),
     /// Run many queries per method and report figures against A* on the same queries.
     Bench(BenchArgs),
+    /// Reproduce the paper's experiments: learning curves, or episodes over random goals.
+    Experiment(ExperimentArgs),
 }
 
 impl Command {
@@ -30,6 +32,7 @@ impl Command {
             Command::Plan(a) => a.json,
             Command::MapInfo(a) => a.json,
             Command::Bench(a) => a.json,
+            Command::Experiment(a) => a.json,
         }
     }
 }
@@ -113,6 +116,38 @@ pub struct BenchArgs {
     #[arg(long)]
     pub methods: Option<String>,
     /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// Shared learning flags (`--method` and `--max-episodes` are ignored: see `--methods`, `--episodes`).
+    #[command(flatten)]
+    pub learn: LearnArgs,
+    /// Start cell X,Y.
+    #[arg(long)]
+    pub start: String,
+    /// Goal cell X,Y (not with --random-goals).
+    #[arg(long, conflicts_with = "random_goals")]
+    pub goal: Option<String>,
+    /// Comma-separated methods (default: all four; with --random-goals: tql_rwkt,tql).
+    #[arg(long)]
+    pub methods: Option<String>,
+    /// Episodes per run.
+    #[arg(long, default_value_t = 400)]
+    pub episodes: u32,
+    /// Runs per method (seeds seed, seed+1, ...).
+    #[arg(long, default_value_t = 5)]
+    pub runs: u32,
+    /// The paper's Fig. 9: this many random reachable goals from the start.
+    #[arg(long)]
+    pub random_goals: Option<usize>,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
 }

@@ -3,9 +3,11 @@
 mod args;
 mod bench;
 mod error;
+mod experiment;
 mod map_info;
 mod measure;
 mod plan;
+mod plots;
 mod progress;
 mod setup;
 
@@ -23,6 +25,7 @@ pub fn main() -> i32 {
         Command::Plan(a) => plan::run(&a),
         Command::MapInfo(a) => map_info::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Experiment(a) => experiment::run(&a),
     };
     report(result, json)
 }

@@ -86,9 +86,9 @@ pub struct Learning {
 }
 
 impl Learning {
-    /// Whether the greedy path settled.
+    /// Whether the greedy path settled (at `converged_at_episode`).
     pub fn converged(&self) -> bool {
-        self.stop == StopReason::Converged
+        self.converged_at_episode.is_some()
     }
 }
 
@@ -188,6 +188,7 @@ impl<'g> Learner<'g> {
         let mut best: Option<Path> = None;
         let mut last_greedy: Option<Path> = None;
         let mut stable_for = 0u32;
+        let mut converged_path: Option<Path> = None;
         for episode in 1..=p.max_episodes {
             if monitor.should_stop() {
                 out.stop = StopReason::Cancelled;
@@ -276,16 +277,22 @@ impl<'g> Learner<'g> {
                 stable_for,
             });
             last_greedy = greedy;
-            if stable_for >= p.convergence_episodes {
-                out.stop = StopReason::Converged;
+            if stable_for >= p.convergence_episodes && out.converged_at_episode.is_none() {
                 out.converged_at_episode = Some(episode + 1 - stable_for);
-                break;
+                converged_path = last_greedy.clone();
+                if p.stop_on_convergence {
+                    break;
+                }
             }
         }
-        out.path = if out.stop == StopReason::Converged {
-            last_greedy
-        } else {
-            best.clone()
+        if out.converged_at_episode.is_some() && out.stop != StopReason::Cancelled {
+            out.stop = StopReason::Converged;
+        }
+        out.path = match (out.converged_at_episode, last_greedy) {
+            // Learning that went on past convergence reports where it ended, if still valid.
+            (Some(_), Some(g)) => Some(g),
+            (Some(_), None) => converged_path,
+            (None, _) => best.clone(),
         };
         out.best_path = best;
         out

@@ -119,6 +119,8 @@ pub struct LearningParams {
     pub max_steps_per_episode: u64,
     /// Converged when the greedy path stays the same this many consecutive episodes.
     pub convergence_episodes: u32,
+    /// Whether learning ends at convergence; experiments turn this off to record whole curves.
+    pub stop_on_convergence: bool,
     /// Boltzmann temperature in the first episode.
     pub boltzmann_temperature: f64,
     /// Factor applied to the temperature after each episode.
@@ -146,6 +148,7 @@ impl Default for LearningParams {
             max_episodes: 400,
             max_steps_per_episode: 0,
             convergence_episodes: 3,
+            stop_on_convergence: true,
             boltzmann_temperature: 10.0,
             boltzmann_decay: 0.98,
             boltzmann_min_temperature: 0.1,

@@ -14,9 +14,9 @@
 //!   its neighbours, so learning reduces to a visit-count-driven walk. Measured with
 //!   `tql_planner bench --map config/maps/random-32-32-10.map --scen config/maps/random-32-32-10.map.scen
 //!   --queries 20 --seed 1 --methods tql,tql_rwkt [--set tql_bootstrap=printed]`:
-//!   `successor`: tql converged on 19/20 queries, tql_rwkt on 20/20, median learn time 0.7 and
-//!   1.0 ms; `printed`: tql converged on 1/20 (median learn time 54 ms), tql_rwkt found a path on
-//!   only 10/20 and converged on none. `successor` is the default.
+//!   `successor`: tql and tql_rwkt converged on 20/20 queries, median learn time 0.6 and 0.7 ms;
+//!   `printed`: tql converged on 0/20 (it still found paths, median learn time 58 ms), tql_rwkt
+//!   found a path on only 9/20 and converged on 1/20. `successor` is the default.
 //! - **Formula 4's `V(s_t) = max{Q_{t-1}(s_ti, a_ti)}`.** The same index pair `(s_ti, a_ti)` names the
 //!   tentative values, and `k` is their argmax, so under the printed reading `V(s_t)` is the best
 //!   tentative value `Q(s_t, a_tk)` just computed by formula 2 (a second reinforcement of the choice,
