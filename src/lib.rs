@@ -7,9 +7,12 @@
 //! - [`settings`]: every tunable by name, shared by the CLI's config files and the node's parameters.
 //! - [`io`]: reading maps and scenario files from disk.
 //! - [`cli`]: the `tql_planner` command line.
+//! - `ros` (feature `ros`, on by default): the `tql_planner_node` ROS 2 node.
 #![forbid(missing_docs)]
 
 pub mod cli;
 pub mod core;
 pub mod io;
+#[cfg(feature = "ros")]
+pub mod ros;
 pub mod settings;

@@ -251,50 +251,57 @@ impl Settings {
         Ok(())
     }
 
-    /// Applies a YAML parameters file: a ROS 2 params file (`node_name: ros__parameters: {..}` or
-    /// `/**: ros__parameters: {..}`) or a plain mapping of names to values.
+    /// Applies a YAML parameters file (see [`params_file_entries`]); names that are not settings
+    /// (a node's own parameters) are skipped.
     pub fn apply_params_file(&mut self, text: &str, node_name: &str) -> Result<(), SettingsError> {
-        let doc: Value =
-            serde_yaml::from_str(text).map_err(|e| SettingsError::File(e.to_string()))?;
-        let Some(map) = doc.as_mapping() else {
-            return Err(SettingsError::File("the file is not a mapping".into()));
-        };
-        let ros_sections: Vec<&Value> = ["/**", node_name, &format!("/{node_name}")]
-            .iter()
-            .filter_map(|k| map.get(*k))
-            .filter_map(|section| section.get("ros__parameters"))
-            .collect();
-        let sections = if ros_sections.is_empty()
-            && !map.values().any(|v| v.get("ros__parameters").is_some())
-        {
-            vec![&doc]
-        } else {
-            ros_sections
-        };
-        for section in sections {
-            let Some(params) = section.as_mapping() else {
-                return Err(SettingsError::File(
-                    "ros__parameters is not a mapping".into(),
-                ));
-            };
-            for (k, v) in params {
-                let name = k.as_str().ok_or_else(|| {
-                    SettingsError::File(format!("parameter name {k:?} is not a string"))
-                })?;
-                if PARAMETERS.iter().all(|(n, _)| *n != name) {
-                    // Other parameters (the node's own) are not this struct's business.
-                    continue;
-                }
-                let value = yaml_value(v).ok_or_else(|| {
-                    SettingsError::File(format!(
-                        "parameter '{name}' has an unsupported value {v:?}"
-                    ))
-                })?;
-                self.set(name, &value)?;
+        for (name, value) in params_file_entries(text, node_name)? {
+            if PARAMETERS.iter().any(|(n, _)| *n == name) {
+                self.set(&name, &value)?;
             }
         }
         Ok(())
     }
+}
+
+/// The `(name, value)` pairs of a parameters file that apply to `node_name`: a ROS 2 params file
+/// (`/**`, `node_name` or `/node_name` sections, each with `ros__parameters`, in that order) or a
+/// plain mapping of names to values.
+pub fn params_file_entries(
+    text: &str,
+    node_name: &str,
+) -> Result<Vec<(String, ParamValue)>, SettingsError> {
+    let doc: Value = serde_yaml::from_str(text).map_err(|e| SettingsError::File(e.to_string()))?;
+    let Some(map) = doc.as_mapping() else {
+        return Err(SettingsError::File("the file is not a mapping".into()));
+    };
+    let is_ros_file = map.values().any(|v| v.get("ros__parameters").is_some());
+    let sections: Vec<&Value> = if is_ros_file {
+        ["/**", node_name, &format!("/{node_name}")]
+            .iter()
+            .filter_map(|k| map.get(*k))
+            .filter_map(|section| section.get("ros__parameters"))
+            .collect()
+    } else {
+        vec![&doc]
+    };
+    let mut out = Vec::new();
+    for section in sections {
+        let Some(params) = section.as_mapping() else {
+            return Err(SettingsError::File(
+                "ros__parameters is not a mapping".into(),
+            ));
+        };
+        for (k, v) in params {
+            let name = k.as_str().ok_or_else(|| {
+                SettingsError::File(format!("parameter name {k:?} is not a string"))
+            })?;
+            let value = yaml_value(v).ok_or_else(|| {
+                SettingsError::File(format!("parameter '{name}' has an unsupported value {v:?}"))
+            })?;
+            out.push((name.to_string(), value));
+        }
+    }
+    Ok(out)
 }
 
 /// A YAML scalar as a parameter value.

@@ -1,0 +1,43 @@
+# Parameters of tql_planner_node (a standard ROS 2 parameters file):
+#   tql_planner_node --ros-args --params-file config/tql_planner.yaml
+# The same file works with `tql_planner plan --config` (node-only parameters are skipped there).
+tql_planner:
+  ros__parameters:
+    # Learner: q_boltzmann, q_egreedy, tql or tql_rwkt (TQL-RWKT-RRL).
+    method: tql_rwkt
+    alpha: 0.5
+    gamma: 0.8
+    reward_obstacle: -300.0
+    reward_edge: -300.0
+    reward_goal: 100.0
+    reward_step: -1.0
+    r_b: -300.0
+    window: 4
+    source_episodes: 50
+    tql_bootstrap: successor
+    max_episodes: 400
+    max_steps_per_episode: 0
+    convergence_episodes: 3
+    stop_on_convergence: true
+    boltzmann_temperature: 10.0
+    boltzmann_decay: 0.98
+    boltzmann_min_temperature: 0.1
+    egreedy_stages: "1:0.6,100:0.8,200:0.95"
+    time_budget_s: 10.0
+    seed: 1
+    # Grid.
+    occupied_threshold: 65
+    allow_unknown: false
+    connectivity: 4
+    robot_radius: 0.0
+    # Frames and TF.
+    global_frame: map
+    robot_base_frame: base_link
+    transform_tolerance: 0.5
+    goal_tolerance: 0.0
+    # Optional map_server YAML to load and publish on `map` at start.
+    map_yaml: ""
+    # Output.
+    max_marker_cells: 1000
+    max_marker_arrows: 300
+    status_every_episodes: 10

@@ -1,0 +1,166 @@
+//! Planning jobs as the node runs them, off the DDS executor: one learning run with
+//! cancellation (preemption, shutdown), a wall-time budget and progress reports.
+
+use crate::core::cell::Coord;
+use crate::core::episodes::{EpisodeReport, Monitor};
+use crate::core::grid::Grid;
+use crate::core::planner::{plan, replan, resolve, Plan, PlanError, Query};
+use crate::core::qtable::QTable;
+use crate::core::reference;
+use crate::settings::Settings;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// What to learn.
+#[derive(Clone, Debug)]
+pub struct JobInput {
+    /// The grid.
+    pub grid: Arc<Grid>,
+    /// Start and goal cells.
+    pub query: Query,
+    /// Settings at the time the job was made.
+    pub settings: Settings,
+    /// A Q-table kept from the previous plan on this grid, for a replan after a map change.
+    pub warm: Option<QTable>,
+}
+
+/// What a job produced.
+#[derive(Debug)]
+pub struct JobOutput {
+    /// The plan, or why there is none.
+    pub result: Result<Plan, PlanError>,
+    /// Wall time of learning.
+    pub learn_ms: f64,
+    /// A* length of the same query, when there is a path.
+    pub optimal_length: Option<usize>,
+}
+
+struct JobMonitor<'a> {
+    cancel: &'a AtomicBool,
+    deadline: Option<Instant>,
+    progress: &'a mut dyn FnMut(&EpisodeReport),
+}
+
+impl Monitor for JobMonitor<'_> {
+    fn should_stop(&mut self) -> bool {
+        self.cancel.load(Ordering::Relaxed) || self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    fn episode_done(&mut self, report: &EpisodeReport) {
+        (self.progress)(report);
+    }
+}
+
+/// Runs one job to its end (convergence, budget, or `cancel`).
+pub fn run(
+    input: JobInput,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&EpisodeReport),
+) -> JobOutput {
+    let s = &input.settings;
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let deadline =
+        (s.time_budget_s > 0.0).then(|| Instant::now() + Duration::from_secs_f64(s.time_budget_s));
+    let mut monitor = JobMonitor {
+        cancel,
+        deadline,
+        progress,
+    };
+    let t0 = Instant::now();
+    let result = match input.warm {
+        Some(q) => replan(
+            &input.grid,
+            input.query,
+            &s.learning,
+            q,
+            &mut rng,
+            &mut monitor,
+        ),
+        None => plan(
+            &input.grid,
+            input.query,
+            &s.learning,
+            &mut rng,
+            &mut monitor,
+        ),
+    };
+    let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let optimal_length = resolve(&input.grid, input.query)
+        .ok()
+        .and_then(|(a, b)| reference::astar(&input.grid, a, b))
+        .map(|p| p.moves());
+    JobOutput {
+        result,
+        learn_ms,
+        optimal_length,
+    }
+}
+
+/// The free cell nearest `goal` within `radius_cells` (Euclidean), `goal` itself when free.
+pub fn snap_to_free(grid: &Grid, goal: Coord, radius_cells: f64) -> Option<Coord> {
+    let free = |c: Coord| grid.cell(c).is_some_and(|id| !grid.is_blocked(id));
+    if free(goal) {
+        return Some(goal);
+    }
+    let r = radius_cells.floor() as i64;
+    let mut best: Option<(i64, Coord)> = None;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let d2 = dx * dx + dy * dy;
+            let c = Coord::new(goal.x + dx, goal.y + dy);
+            if (d2 as f64) <= radius_cells * radius_cells
+                && free(c)
+                && best.is_none_or(|(b, _)| d2 < b)
+            {
+                best = Some((d2, c));
+            }
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Connectivity;
+
+    #[test]
+    fn goals_in_obstacles_snap_within_the_tolerance_only() {
+        let mut blocked = vec![false; 25];
+        for i in [6, 7, 8, 11, 12, 13, 16, 17, 18] {
+            blocked[i] = true; // a 3x3 block in the middle of a 5x5 grid
+        }
+        let g = Grid::from_blocked(5, 5, blocked, Connectivity::Four).unwrap();
+        assert_eq!(snap_to_free(&g, Coord::new(2, 2), 1.5), None);
+        let s = snap_to_free(&g, Coord::new(2, 2), 2.0).unwrap();
+        assert_eq!((s.x - 2).abs() + (s.y - 2).abs(), 2);
+        assert_eq!(
+            snap_to_free(&g, Coord::new(0, 0), 0.0),
+            Some(Coord::new(0, 0))
+        );
+    }
+
+    #[test]
+    fn a_cancelled_job_stops_without_a_path() {
+        let g = Arc::new(Grid::from_blocked(30, 30, vec![false; 900], Connectivity::Four).unwrap());
+        let input = JobInput {
+            grid: g,
+            query: Query {
+                start: Coord::new(0, 0),
+                goal: Coord::new(29, 29),
+            },
+            settings: Settings::default(),
+            warm: None,
+        };
+        let cancel = AtomicBool::new(true);
+        let out = run(input, &cancel, &mut |_| {});
+        assert!(matches!(
+            out.result,
+            Err(PlanError::NoPathWithinBudget { .. })
+        ));
+        assert_eq!(out.optimal_length, Some(58));
+    }
+}

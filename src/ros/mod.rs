@@ -1,0 +1,19 @@
+//! The ROS 2 node: the only async code. The submodules other than [`node`] are plain logic.
+//!
+//! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID`.
+//! - [`names`]: name resolution and remapping.
+//! - [`params`]: the node's parameters.
+//! - [`msgs`]: message types.
+//! - [`tf`]: the TF buffer.
+//! - [`convert`]: between messages and the core.
+//! - [`jobs`]: planning jobs.
+//! - [`node`]: the node itself.
+
+pub mod args;
+pub mod convert;
+pub mod jobs;
+pub mod msgs;
+pub mod names;
+pub mod node;
+pub mod params;
+pub mod tf;

@@ -1,0 +1,67 @@
+//! This project's own interfaces, defined in `msg/*.msg`.
+
+use super::builtin_interfaces::Time;
+use serde::{Deserialize, Serialize};
+
+/// `tql_planner/msg/PlannerStatus` (`msg/PlannerStatus.msg`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlannerStatus {
+    /// When this status was made.
+    pub stamp: Time,
+    /// One of the state constants.
+    pub state: u8,
+    /// The learner.
+    pub method: String,
+    /// Episodes run so far in this plan.
+    pub episode: u32,
+    /// Moves of the last episode.
+    pub episode_steps: u64,
+    /// Moves of the current path, -1 when there is none.
+    pub path_length: i32,
+    /// A* moves for the same query, -1 when unknown.
+    pub optimal_length: i32,
+    /// Whether learning converged.
+    pub converged: bool,
+    /// Episodes the last replan after a map change took, 0 if none.
+    pub replan_episodes: u32,
+    /// What happened, for a person.
+    pub message: String,
+}
+
+impl PlannerStatus {
+    /// Waiting for a goal.
+    pub const IDLE: u8 = 0;
+    /// Learning a plan.
+    pub const LEARNING: u8 = 1;
+    /// A plan was published.
+    pub const SUCCEEDED: u8 = 2;
+    /// Learning ended without a path.
+    pub const FAILED: u8 = 3;
+    /// The input was refused (bad goal, map or start).
+    pub const REJECTED: u8 = 4;
+
+    /// Field names and `.msg` types in order, checked against `msg/PlannerStatus.msg` by a test.
+    pub const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("stamp", "builtin_interfaces/Time"),
+        ("state", "uint8"),
+        ("method", "string"),
+        ("episode", "uint32"),
+        ("episode_steps", "uint64"),
+        ("path_length", "int32"),
+        ("optimal_length", "int32"),
+        ("converged", "bool"),
+        ("replan_episodes", "uint32"),
+        ("message", "string"),
+    ];
+
+    /// Constant names and values, checked against the `.msg` file too.
+    pub const CONSTANTS: &'static [(&'static str, u8)] = &[
+        ("IDLE", Self::IDLE),
+        ("LEARNING", Self::LEARNING),
+        ("SUCCEEDED", Self::SUCCEEDED),
+        ("FAILED", Self::FAILED),
+        ("REJECTED", Self::REJECTED),
+    ];
+}
+
+super::messages!(PlannerStatus);

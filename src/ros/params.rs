@@ -1,0 +1,219 @@
+//! The node's parameters: every planner setting, plus the node's own (frames, tolerances,
+//! markers, `map_yaml`, robot radius in metres). `use_sim_time` is ros2-client's own.
+
+use crate::settings::{
+    params_file_entries, ParamType, ParamValue, Settings, SettingsError, PARAMETERS,
+};
+
+/// The node's own parameters, with their types.
+pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
+    ("global_frame", ParamType::String),
+    ("robot_base_frame", ParamType::String),
+    ("transform_tolerance", ParamType::Double),
+    ("goal_tolerance", ParamType::Double),
+    ("map_yaml", ParamType::String),
+    ("robot_radius", ParamType::Double),
+    ("max_marker_cells", ParamType::Integer),
+    ("max_marker_arrows", ParamType::Integer),
+    ("status_every_episodes", ParamType::Integer),
+];
+
+/// Planner settings the node does not expose (it takes `robot_radius` in metres instead).
+const HIDDEN: &[&str] = &["robot_radius_cells"];
+
+/// Every parameter the node declares, in order.
+pub fn declared() -> Vec<(&'static str, ParamType)> {
+    PARAMETERS
+        .iter()
+        .filter(|(n, _)| !HIDDEN.contains(n))
+        .chain(NODE_PARAMETERS)
+        .copied()
+        .collect()
+}
+
+/// All of the node's configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeParams {
+    /// Planner settings.
+    pub settings: Settings,
+    /// Frame of maps, goals and paths.
+    pub global_frame: String,
+    /// The robot's frame, looked up in TF for the start.
+    pub robot_base_frame: String,
+    /// Oldest acceptable age of a dynamic transform, seconds.
+    pub transform_tolerance: f64,
+    /// How far (metres) a goal in an obstacle may be moved to a free cell.
+    pub goal_tolerance: f64,
+    /// map_server YAML to load and publish on `map` at start ("" for none).
+    pub map_yaml: String,
+    /// Robot radius in metres: obstacles are inflated by `ceil(radius / resolution)` cells.
+    pub robot_radius: f64,
+    /// Most cells in the Q-value heat map.
+    pub max_marker_cells: i64,
+    /// Most policy arrows.
+    pub max_marker_arrows: i64,
+    /// Publish `planner_status` every this many episodes while learning.
+    pub status_every_episodes: i64,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        NodeParams {
+            settings: Settings::default(),
+            global_frame: "map".into(),
+            robot_base_frame: "base_link".into(),
+            transform_tolerance: 0.5,
+            goal_tolerance: 0.0,
+            map_yaml: String::new(),
+            robot_radius: 0.0,
+            max_marker_cells: 1000,
+            max_marker_arrows: 300,
+            status_every_episodes: 10,
+        }
+    }
+}
+
+impl NodeParams {
+    /// The value of parameter `name`.
+    pub fn get(&self, name: &str) -> Option<ParamValue> {
+        use ParamValue::*;
+        Some(match name {
+            "global_frame" => String(self.global_frame.clone()),
+            "robot_base_frame" => String(self.robot_base_frame.clone()),
+            "transform_tolerance" => Double(self.transform_tolerance),
+            "goal_tolerance" => Double(self.goal_tolerance),
+            "map_yaml" => String(self.map_yaml.clone()),
+            "robot_radius" => Double(self.robot_radius),
+            "max_marker_cells" => Integer(self.max_marker_cells),
+            "max_marker_arrows" => Integer(self.max_marker_arrows),
+            "status_every_episodes" => Integer(self.status_every_episodes),
+            n if HIDDEN.contains(&n) => return None,
+            n => return self.settings.get(n),
+        })
+    }
+
+    /// Sets `name` if the value is valid; otherwise nothing changes.
+    pub fn set(&mut self, name: &str, value: &ParamValue) -> Result<(), SettingsError> {
+        let invalid = |reason: &str| SettingsError::Invalid {
+            name: name.to_string(),
+            reason: reason.to_string(),
+        };
+        let wrong = |expected| SettingsError::WrongType {
+            name: name.to_string(),
+            expected,
+        };
+        let frame = |v: &ParamValue| match v {
+            ParamValue::String(s) if !s.trim().is_empty() && !s.contains(char::is_whitespace) => {
+                Ok(s.clone())
+            }
+            ParamValue::String(_) => Err(invalid("must be a non-empty frame name without spaces")),
+            _ => Err(wrong(ParamType::String)),
+        };
+        let non_negative = |v: &ParamValue| {
+            let d = match v {
+                ParamValue::Double(d) => *d,
+                ParamValue::Integer(i) => *i as f64,
+                _ => return Err(wrong(ParamType::Double)),
+            };
+            if d.is_finite() && d >= 0.0 {
+                Ok(d)
+            } else {
+                Err(invalid("must be a finite number >= 0"))
+            }
+        };
+        let count = |v: &ParamValue, min: i64| match v {
+            ParamValue::Integer(i) if *i >= min && *i <= 1_000_000 => Ok(*i),
+            ParamValue::Integer(_) => Err(invalid(&format!("must be in {min}..=1000000"))),
+            _ => Err(wrong(ParamType::Integer)),
+        };
+        match name {
+            "global_frame" => self.global_frame = frame(value)?,
+            "robot_base_frame" => self.robot_base_frame = frame(value)?,
+            "transform_tolerance" => self.transform_tolerance = non_negative(value)?,
+            "goal_tolerance" => self.goal_tolerance = non_negative(value)?,
+            "robot_radius" => self.robot_radius = non_negative(value)?,
+            "map_yaml" => match value {
+                ParamValue::String(s) => self.map_yaml = s.clone(),
+                _ => return Err(wrong(ParamType::String)),
+            },
+            "max_marker_cells" => self.max_marker_cells = count(value, 0)?,
+            "max_marker_arrows" => self.max_marker_arrows = count(value, 0)?,
+            "status_every_episodes" => self.status_every_episodes = count(value, 1)?,
+            n if HIDDEN.contains(&n) => return Err(SettingsError::UnknownName(n.to_string())),
+            n => self.settings.set(n, value)?,
+        }
+        Ok(())
+    }
+
+    /// Applies a ROS 2 parameters file; parameters the node does not declare are returned so the
+    /// caller can warn about them, as rcl ignores them.
+    pub fn apply_params_file(
+        &mut self,
+        text: &str,
+        node_name: &str,
+    ) -> Result<Vec<String>, SettingsError> {
+        let mut ignored = Vec::new();
+        for (name, value) in params_file_entries(text, node_name)? {
+            if name == "use_sim_time" {
+                continue;
+            }
+            if self.get(&name).is_none() {
+                ignored.push(name);
+                continue;
+            }
+            self.set(&name, &value)?;
+        }
+        Ok(ignored)
+    }
+
+    /// Obstacle inflation in cells for a map of this resolution.
+    pub fn radius_cells(&self, resolution: f64) -> u32 {
+        if self.robot_radius <= 0.0 || resolution <= 0.0 {
+            0
+        } else {
+            (self.robot_radius / resolution - 1e-9).ceil().min(1000.0) as u32
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_declared_parameter_has_a_value_that_can_be_set_back() {
+        let mut p = NodeParams::default();
+        for (name, _) in declared() {
+            let v = p.get(name).unwrap_or_else(|| panic!("{name}"));
+            p.set(name, &v).unwrap();
+        }
+        assert_eq!(p, NodeParams::default());
+    }
+
+    #[test]
+    fn the_bundled_parameters_file_is_valid() {
+        let text = include_str!("../../config/tql_planner.yaml");
+        let mut p = NodeParams::default();
+        let ignored = p.apply_params_file(text, "tql_planner").unwrap();
+        assert!(ignored.is_empty(), "{ignored:?}");
+    }
+
+    #[test]
+    fn invalid_values_are_refused_with_a_reason() {
+        let mut p = NodeParams::default();
+        assert!(p
+            .set("global_frame", &ParamValue::String("".into()))
+            .is_err());
+        assert!(p
+            .set("transform_tolerance", &ParamValue::Double(-1.0))
+            .is_err());
+        assert!(p.set("gamma", &ParamValue::Double(1.0)).is_err());
+        assert!(p
+            .set("robot_radius_cells", &ParamValue::Integer(1))
+            .is_err());
+        assert_eq!(p, NodeParams::default());
+        p.set("robot_radius", &ParamValue::Double(0.12)).unwrap();
+        assert_eq!(p.radius_cells(0.05), 3);
+        assert_eq!(p.radius_cells(0.06), 2);
+    }
+}
