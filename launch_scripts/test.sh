@@ -1,11 +1,17 @@
 #!/usr/bin/env bash
-# Runs every test: formatting and lints, the Rust unit and integration tests, and the
-# independent map-count check (Python standard library only).
+# Runs every test: formatting and lints, the core without ROS, the Rust unit and integration
+# tests, the independent map-count check, and the node's tests against real rclpy (Fast DDS) and
+# Cyclone DDS peers (installed into .venv by setup_python.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
+cargo check --release --no-default-features --all-targets
 cargo build --release --bins
 python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map
 cargo test --release
+
+bash launch_scripts/setup_python.sh
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros

@@ -20,7 +20,11 @@ fn parse(text: &str) -> MsgFile {
         let (ty, rest) = line.split_once(char::is_whitespace).expect("type and name");
         let rest = rest.trim();
         match rest.split_once('=') {
-            Some((name, value)) => constants.push((ty.to_string(), name.trim().to_string(), value.trim().to_string())),
+            Some((name, value)) => constants.push((
+                ty.to_string(),
+                name.trim().to_string(),
+                value.trim().to_string(),
+            )),
             None => fields.push((rest.to_string(), ty.to_string())),
         }
     }
@@ -29,7 +33,11 @@ fn parse(text: &str) -> MsgFile {
 
 #[test]
 fn planner_status_matches_its_msg_file() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/msg/PlannerStatus.msg")).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/msg/PlannerStatus.msg"
+    ))
+    .unwrap();
     let msg = parse(&text);
     let rust: Vec<(String, String)> = PlannerStatus::FIELDS
         .iter()
@@ -47,7 +55,12 @@ fn planner_status_matches_its_msg_file() {
 fn planner_status_serialises_exactly_the_declared_fields() {
     // serde's field names are the struct's; they must be the .msg names, all of them.
     let value = serde_json::to_value(PlannerStatus::default()).unwrap();
-    let mut names: Vec<&str> = value.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut names: Vec<&str> = value
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
     let mut declared: Vec<&str> = PlannerStatus::FIELDS.iter().map(|(n, _)| *n).collect();
     names.sort_unstable();
     declared.sort_unstable();

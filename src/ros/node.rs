@@ -483,7 +483,10 @@ impl NodeState {
             grid: Arc::clone(&grid),
         });
         if self.active.is_none() {
-            let _ = pubs.status.async_publish(self.status(PlannerStatus::IDLE, &received)).await;
+            let _ = pubs
+                .status
+                .async_publish(self.status(PlannerStatus::IDLE, &received))
+                .await;
         }
         if !same_geometry {
             // Size, resolution or origin changed: start afresh.
@@ -908,7 +911,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         .map_err(setup)?,
     );
     let spinner = node.spinner().map_err(setup)?;
-    tokio::spawn(spinner.spin());
+    let spinner_task = tokio::spawn(spinner.spin());
 
     let (events_tx, mut events_rx) = mpsc::unbounded_channel();
     let mut state = NodeState {
@@ -946,81 +949,92 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         .async_publish(state.status(PlannerStatus::IDLE, "ready"))
         .await;
 
-    let mut maps = std::pin::pin!(map_sub.async_stream());
-    let mut goals = std::pin::pin!(goal_sub.async_stream());
-    let mut inits = std::pin::pin!(init_sub.async_stream());
-    let mut tfs = std::pin::pin!(tf_sub.async_stream());
-    let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
-    let mut clocks = std::pin::pin!(clock_sub.async_stream());
-    let mut requests = std::pin::pin!(server.receive_request_stream());
-    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .map_err(|e| NodeError::Setup(e.to_string()))?;
     let mut service_cancels: Vec<Arc<AtomicBool>> = Vec::new();
-    loop {
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => break,
-            _ = sigterm.recv() => break,
-            Some(m) = maps.next() => match m {
-                Ok((msg, _)) => state.on_map(&pubs, msg).await,
-                Err(e) => state.reject(&pubs, &format!("map message could not be read: {e:?}")).await,
-            },
-            Some(g) = goals.next() => match g {
-                Ok((msg, _)) => state.on_goal(&pubs, msg).await,
-                Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
-            },
-            Some(Ok((msg, _))) = inits.next() => {
-                let pose = FramedPose::of(&PoseStamped { header: msg.header.clone(), pose: msg.pose.pose });
-                if pose.finite() {
-                    state.initial_pose = Some(pose);
-                } else {
-                    state.reject(&pubs, "initialpose rejected: pose is not finite").await;
-                }
-            }
-            Some(Ok((msg, _))) = tfs.next() => {
-                state.tf.insert(&msg.transforms, false);
-            }
-            Some(Ok((msg, _))) = tf_statics.next() => {
-                state.tf.insert(&msg.transforms, true);
-            }
-            Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
-            Some(req) = requests.next() => {
-                let Ok((req_id, req)) = req else { continue };
-                let params = state.params();
-                let header = state.header(&params.global_frame);
-                match state.service_query(&req) {
-                    Err(e) => {
-                        state.reject(&pubs, &format!("get_plan rejected: {e}")).await;
-                        let _ = server.async_send_response(req_id, GetPlanResponse { plan: Path { header, poses: Vec::new() } }).await;
+    {
+        let mut maps = std::pin::pin!(map_sub.async_stream());
+        let mut goals = std::pin::pin!(goal_sub.async_stream());
+        let mut inits = std::pin::pin!(init_sub.async_stream());
+        let mut tfs = std::pin::pin!(tf_sub.async_stream());
+        let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
+        let mut clocks = std::pin::pin!(clock_sub.async_stream());
+        let mut requests = std::pin::pin!(server.receive_request_stream());
+        let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+            .map_err(|e| NodeError::Setup(e.to_string()))?;
+        loop {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => break,
+                _ = sigterm.recv() => break,
+                Some(m) = maps.next() => match m {
+                    Ok((msg, _)) => state.on_map(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("map message could not be read: {e:?}")).await,
+                },
+                Some(g) = goals.next() => match g {
+                    Ok((msg, _)) => state.on_goal(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
+                },
+                Some(Ok((msg, _))) = inits.next() => {
+                    let pose = FramedPose::of(&PoseStamped { header: msg.header.clone(), pose: msg.pose.pose });
+                    if pose.finite() {
+                        state.log.info(&format!("initial pose ({:.3}, {:.3}) in '{}'", pose.x, pose.y, pose.frame));
+                        state.initial_pose = Some(pose);
+                    } else {
+                        state.reject(&pubs, "initialpose rejected: pose is not finite").await;
                     }
-                    Ok((input, yaw)) => {
-                        let cancel = Arc::new(AtomicBool::new(false));
-                        service_cancels.retain(|c| Arc::strong_count(c) > 1);
-                        service_cancels.push(Arc::clone(&cancel));
-                        let Some(map) = &state.map else { continue };
-                        let frame = map.frame.clone();
-                        let server = Arc::clone(&server);
-                        let handle = Arc::clone(&state.log.handle);
-                        tokio::spawn(async move {
-                            let grid = Arc::clone(&input.grid);
-                            let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
-                            let poses = match out {
-                                Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
-                                    convert::path_msg(&frame, &grid, p.cells(), header.clone(), Some(yaw)).poses
-                                }),
-                                Ok(JobOutput { result: Err(e), .. }) => {
-                                    rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan failed: {}", e);
-                                    None
+                }
+                Some(Ok((msg, _))) = tfs.next() => {
+                    state.tf.insert(&msg.transforms, false);
+                }
+                Some(Ok((msg, _))) = tf_statics.next() => {
+                    state.tf.insert(&msg.transforms, true);
+                }
+                Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
+                Some(req) = requests.next() => {
+                    let (req_id, req) = match req {
+                        Ok(r) => r,
+                        Err(e) => {
+                            state.reject(&pubs, &format!("get_plan request could not be read: {e:?}")).await;
+                            continue;
+                        }
+                    };
+                    let params = state.params();
+                    let header = state.header(&params.global_frame);
+                    match state.service_query(&req) {
+                        Err(e) => {
+                            state.reject(&pubs, &format!("get_plan rejected: {e}")).await;
+                            let _ = server.async_send_response(req_id, GetPlanResponse { plan: Path { header, poses: Vec::new() } }).await;
+                        }
+                        Ok((input, yaw)) => {
+                            let cancel = Arc::new(AtomicBool::new(false));
+                            service_cancels.retain(|c| Arc::strong_count(c) > 1);
+                            service_cancels.push(Arc::clone(&cancel));
+                            let Some(map) = &state.map else { continue };
+                            let frame = map.frame.clone();
+                            let server = Arc::clone(&server);
+                            let handle = Arc::clone(&state.log.handle);
+                            tokio::spawn(async move {
+                                let grid = Arc::clone(&input.grid);
+                                let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
+                                let poses = match out {
+                                    Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
+                                        convert::path_msg(&frame, &grid, p.cells(), header.clone(), Some(yaw)).poses
+                                    }),
+                                    Ok(JobOutput { result: Err(e), .. }) => {
+                                        rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan failed: {}", e);
+                                        None
+                                    }
+                                    Err(_) => None,
+                                };
+                                let plan = Path { header, poses: poses.unwrap_or_default() };
+                                if let Err(e) = server.async_send_response(req_id, GetPlanResponse { plan }).await {
+                                    rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan response not sent: {:?}", e);
                                 }
-                                Err(_) => None,
-                            };
-                            let plan = Path { header, poses: poses.unwrap_or_default() };
-                            let _ = server.async_send_response(req_id, GetPlanResponse { plan }).await;
-                        });
+                            });
+                        }
                     }
                 }
+                Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
+                Some(name) = param_rx.recv() => state.on_parameter(&name),
             }
-            Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
-            Some(name) = param_rx.recv() => state.on_parameter(&name),
         }
     }
     state.log.info("shutting down");
@@ -1030,5 +1044,27 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     for c in &service_cancels {
         c.store(true, Ordering::Relaxed);
     }
+    // Remove every endpoint and the participant explicitly, then give the DDS threads a moment
+    // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
+    drop((
+        map_sub,
+        goal_sub,
+        init_sub,
+        tf_sub,
+        tf_static_sub,
+        clock_sub,
+        pubs,
+        map_pub,
+        state,
+    ));
+    drop(server);
+    // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
+    // goes (its own shutdown stops the loop right after queueing the disposes).
+    tokio::time::sleep(std::time::Duration::from_millis(400)).await;
+    node.stop_spinner();
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(2), spinner_task).await;
+    drop(node);
+    drop(context);
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
     Ok(())
 }

@@ -1,0 +1,149 @@
+"""A Cyclone DDS peer for what rclpy cannot do here: /tf (no tf2_msgs wheel) and this project's own
+PlannerStatus message. The IDL structs use ROS 2's DDS type names, so they interoperate with ROS."""
+import threading
+import time
+from dataclasses import dataclass
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32, uint64
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+    transforms: sequence[TransformStamped]
+
+
+@dataclass
+class PlannerStatus(IdlStruct, typename="tql_planner::msg::dds_::PlannerStatus_"):
+    """msg/PlannerStatus.msg, field for field."""
+    stamp: Time
+    state: uint8
+    method: str
+    episode: uint32
+    episode_steps: uint64
+    path_length: int32
+    optimal_length: int32
+    converged: bool
+    replan_episodes: uint32
+    message: str
+
+
+IDLE, LEARNING, SUCCEEDED, FAILED, REJECTED = range(5)
+
+
+def now_stamp(offset=0.0):
+    t = time.time() + offset
+    return Time(int(t), int((t % 1) * 1e9))
+
+
+def transform(parent, child, x, y, yaw=0.0, stamp=None):
+    import math
+    return TransformStamped(Header(stamp or now_stamp(), parent), child,
+                            Transform(Vector3(x, y, 0.0),
+                                      Quaternion(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))))
+
+
+class CyclonePeer:
+    def __init__(self, domain):
+        self.dp = DomainParticipant(domain)
+        self._stop = threading.Event()
+        self._threads = []
+
+    def tf_static(self, transforms):
+        """Latches static transforms on /tf_static."""
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
+                  Policy.History.KeepLast(100))
+        self._static_writer = DataWriter(self.dp, Topic(self.dp, "rt/tf_static", TFMessage, qos=qos), qos=qos)
+        self._static_writer.write(TFMessage(transforms))
+
+    def tf_broadcast(self, make_transforms, hz=20.0):
+        """Publishes make_transforms() on /tf at hz until close()."""
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                  Policy.History.KeepLast(100))
+        writer = DataWriter(self.dp, Topic(self.dp, "rt/tf", TFMessage, qos=qos), qos=qos)
+
+        def loop():
+            while not self._stop.is_set():
+                writer.write(TFMessage(make_transforms()))
+                self._stop.wait(1.0 / hz)
+
+        t = threading.Thread(target=loop, daemon=True)
+        t.start()
+        self._threads.append(t)
+
+    def status_reader(self, topic="rt/planner_status"):
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                  Policy.History.KeepLast(100))
+        return StatusCollector(DataReader(self.dp, Topic(self.dp, topic, PlannerStatus, qos=qos), qos=qos))
+
+    def close(self):
+        self._stop.set()
+        for t in self._threads:
+            t.join(2)
+
+
+class StatusCollector:
+    def __init__(self, reader):
+        self.reader = reader
+        self.seen = []
+
+    def poll(self):
+        for s in self.reader.take(N=100):
+            if isinstance(s, PlannerStatus):
+                self.seen.append(s)
+        return self.seen
+
+    def wait_for(self, predicate, timeout=15.0):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            for s in self.poll():
+                if predicate(s):
+                    return s
+            time.sleep(0.05)
+        raise AssertionError("no matching status; saw: " + repr([(s.state, s.message) for s in self.seen]))
