@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The main job on the bundled default: learn a path with TQL-RWKT on the Moving AI map
-# random-32-32-10 (query 1 of its scenario file) and report it against A*.
-# Extra arguments are passed to `tql_planner plan` (e.g. --method tql --json).
+# The main job on the bundled default: tql_planner_node on the TurtleBot3 world map, which it
+# loads and publishes on /map itself. Send it goals from RViz ("2D Goal Pose") or with
+#   launch_scripts/send_goal.sh 0.5 0.5 --start -2.0 -0.5
+# Extra arguments go to the node (e.g. --ros-args -p method:=tql). Ctrl-C stops it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet --bin tql_planner
-exec target/release/tql_planner plan \
-  --map config/maps/random-32-32-10.map \
-  --scen config/maps/random-32-32-10.map.scen --query 1 "$@"
+cargo build --release --quiet --bin tql_planner_node
+exec target/release/tql_planner_node --ros-args \
+  --params-file config/tql_planner.yaml \
+  -p map_yaml:=config/maps/turtlebot3_world.yaml "$@"

@@ -73,9 +73,6 @@ pub fn load_params(
         );
     }
     for (name, value) in &args.params {
-        if name == "use_sim_time" {
-            continue;
-        }
         p.set(name, value)
             .map_err(|e| NodeError::Parameters(e.to_string()))?;
     }
@@ -757,12 +754,6 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let sim_flag = Arc::clone(&use_sim_time);
     options = options
         .parameter_validator(Box::new(move |name, value| {
-            if name == "use_sim_time" {
-                return match value {
-                    ParameterValue::Boolean(_) => Ok(()),
-                    _ => Err("use_sim_time must be a bool".into()),
-                };
-            }
             let v = from_ros(value).ok_or_else(|| format!("unsupported type for '{name}'"))?;
             let mut trial = validator_params
                 .lock()
@@ -795,10 +786,10 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
             options,
         )
         .map_err(setup)?;
-    if let Some((_, ParamValue::Bool(b))) = args.params.iter().find(|(n, _)| n == "use_sim_time") {
-        node.set_parameter("use_sim_time", ParameterValue::Boolean(*b))
+    if params.use_sim_time {
+        node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
             .map_err(NodeError::Parameters)?;
-        use_sim_time.store(*b, Ordering::Relaxed);
+        use_sim_time.store(true, Ordering::Relaxed);
     }
     let log = Logger {
         handle: Arc::new(node.logging_handle()),

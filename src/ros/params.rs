@@ -54,6 +54,8 @@ pub struct NodeParams {
     pub max_marker_arrows: i64,
     /// Publish `planner_status` every this many episodes while learning.
     pub status_every_episodes: i64,
+    /// Stamp with the time on `/clock` (`rosgraph_msgs/Clock`); declared by ros2-client itself.
+    pub use_sim_time: bool,
 }
 
 impl Default for NodeParams {
@@ -69,6 +71,7 @@ impl Default for NodeParams {
             max_marker_cells: 1000,
             max_marker_arrows: 300,
             status_every_episodes: 10,
+            use_sim_time: false,
         }
     }
 }
@@ -87,6 +90,7 @@ impl NodeParams {
             "max_marker_cells" => Integer(self.max_marker_cells),
             "max_marker_arrows" => Integer(self.max_marker_arrows),
             "status_every_episodes" => Integer(self.status_every_episodes),
+            "use_sim_time" => Bool(self.use_sim_time),
             n if HIDDEN.contains(&n) => return None,
             n => return self.settings.get(n),
         })
@@ -139,6 +143,10 @@ impl NodeParams {
             "max_marker_cells" => self.max_marker_cells = count(value, 0)?,
             "max_marker_arrows" => self.max_marker_arrows = count(value, 0)?,
             "status_every_episodes" => self.status_every_episodes = count(value, 1)?,
+            "use_sim_time" => match value {
+                ParamValue::Bool(b) => self.use_sim_time = *b,
+                _ => return Err(wrong(ParamType::Bool)),
+            },
             n if HIDDEN.contains(&n) => return Err(SettingsError::UnknownName(n.to_string())),
             n => self.settings.set(n, value)?,
         }
@@ -154,9 +162,6 @@ impl NodeParams {
     ) -> Result<Vec<String>, SettingsError> {
         let mut ignored = Vec::new();
         for (name, value) in params_file_entries(text, node_name)? {
-            if name == "use_sim_time" {
-                continue;
-            }
             if self.get(&name).is_none() {
                 ignored.push(name);
                 continue;

@@ -76,3 +76,43 @@ def test_markers_and_status_describe_the_learning(peer, start_node, domain):
         assert done.converged and done.episode >= 1
     finally:
         cyclone.close()
+
+
+def test_use_sim_time_stamps_with_the_clock_topic(peer, start_node):
+    from rosgraph_msgs.msg import Clock
+    node = start_node("--ros-args", "-p", "use_sim_time:=true")
+    clock = peer.publisher(Clock, "/clock")
+    assert peer.spin_until(lambda: clock.get_subscription_count() > 0, 10)
+    tick = Clock()
+    tick.clock.sec, tick.clock.nanosec = 1234, 500
+    for _ in range(5):
+        clock.publish(tick)
+        peer.spin_for(0.1)
+    m = grid_msg(12, 12, WALL)
+    publish_when_matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED), m)
+    node.wait_for(r"map 12x12", 10)
+    plan = plan_once(peer, node, m)
+    assert (plan.header.stamp.sec, plan.header.stamp.nanosec) == (1234, 500)
+    assert all(p.header.stamp.sec == 1234 for p in plan.poses)
+
+
+def test_a_new_goal_preempts_learning_in_progress(peer, start_node):
+    # Learning that never converges and runs for its 3 s budget, so the first goal is still being
+    # learned when the second arrives.
+    node = start_node("--ros-args", "-p", "method:=q_boltzmann", "-p", "max_episodes:=1000000",
+                      "-p", "convergence_episodes:=1000000", "-p", "time_budget_s:=3.0")
+    m = grid_msg(12, 12, WALL)
+    publish_when_matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED), m)
+    node.wait_for(r"map 12x12", 10)
+    plans = peer.collect(Path, "/plan", LATCHED)
+    peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*START), r"initial pose")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.15, 1.05), r"new goal")
+    peer.spin_for(0.5)
+    mark = node.mark()
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*GOAL), r"new goal")
+    node.wait_for(r"plan: ", 15, since=mark)
+    assert peer.spin_until(lambda: plans, 10)
+    peer.spin_for(1.0)
+    assert len(plans) == 1, "the preempted goal's plan was published"
+    assert_valid_path(m, plans[0], cell_of(m, *START), cell_of(m, *GOAL))
+    assert len([l for l in node.lines if "plan: " in l]) == 1
