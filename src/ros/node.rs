@@ -362,8 +362,13 @@ impl NodeState {
         let every = params.status_every_episodes.max(1) as u32;
         tokio::task::spawn_blocking(move || {
             let progress_events = events.clone();
+            // Every `every` episodes, and at most ten times a second, so that fast learners
+            // cannot flood the node with status messages.
+            let mut last = None::<std::time::Instant>;
             let mut progress = |r: &EpisodeReport| {
-                if r.episode.is_multiple_of(every) || r.episode == 1 {
+                let due = last.is_none_or(|t| t.elapsed() >= std::time::Duration::from_millis(100));
+                if (r.episode.is_multiple_of(every) || r.episode == 1) && due {
+                    last = Some(std::time::Instant::now());
                     let _ = progress_events.send(Event::Progress(id, r.clone()));
                 }
             };
@@ -949,11 +954,15 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
         let mut clocks = std::pin::pin!(clock_sub.async_stream());
         let mut requests = std::pin::pin!(server.receive_request_stream());
+        // Both signal streams are made once: a signal that arrives while the loop body runs is
+        // kept for the next poll (a fresh ctrl_c() future per iteration could miss it).
+        let mut sigint = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
+            .map_err(|e| NodeError::Setup(e.to_string()))?;
         let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
             .map_err(|e| NodeError::Setup(e.to_string()))?;
         loop {
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => break,
+                _ = sigint.recv() => break,
                 _ = sigterm.recv() => break,
                 Some(m) = maps.next() => match m {
                     Ok((msg, _)) => state.on_map(&pubs, msg).await,

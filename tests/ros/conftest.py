@@ -101,10 +101,11 @@ class Peer:
         self._keep = getattr(self, "_keep", []) + [pub]  # a destroyed writer may not deliver
         return pub
 
-    def send(self, node, msg_type, topic, msg, ack, tries=5):
-        """Publishes `msg` until the node logs a line matching `ack` (a sample written just after
-        discovery can be lost while the other side has not matched the writer yet)."""
-        pub = self.publisher(msg_type, topic)
+    def send(self, node, msg_type, topic, msg, ack, tries=5, pub=None):
+        """Publishes `msg` (on `pub`, or a new publisher) until the node logs a line matching `ack`:
+        a sample written just after discovery can be lost while the other side has not matched
+        the writer yet."""
+        pub = pub or self.publisher(msg_type, topic)
         assert self.spin_until(lambda: pub.get_subscription_count() > 0, 10), f"nobody subscribed to {topic}"
         for _ in range(tries):
             mark = node.mark()

@@ -97,22 +97,23 @@ def test_use_sim_time_stamps_with_the_clock_topic(peer, start_node):
 
 
 def test_a_new_goal_preempts_learning_in_progress(peer, start_node):
-    # Learning that never converges and runs for its 3 s budget, so the first goal is still being
+    # Learning that never converges and runs for its 5 s budget, so the first goal is still being
     # learned when the second arrives.
-    node = start_node("--ros-args", "-p", "method:=q_boltzmann", "-p", "max_episodes:=1000000",
-                      "-p", "convergence_episodes:=1000000", "-p", "time_budget_s:=3.0")
+    node = start_node("--ros-args", "-p", "method:=q_boltzmann", "-p", "max_episodes:=10000000",
+                      "-p", "convergence_episodes:=1000000", "-p", "time_budget_s:=5.0")
     m = grid_msg(12, 12, WALL)
     publish_when_matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED), m)
     node.wait_for(r"map 12x12", 10)
     plans = peer.collect(Path, "/plan", LATCHED)
     peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*START), r"initial pose")
-    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.15, 1.05), r"new goal")
+    goals = peer.publisher(PoseStamped, "/goal_pose")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.15, 1.05), r"new goal", pub=goals)
     peer.spin_for(0.5)
     mark = node.mark()
-    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*GOAL), r"new goal")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*GOAL), r"new goal", pub=goals)
     node.wait_for(r"plan: ", 15, since=mark)
     assert peer.spin_until(lambda: plans, 10)
     peer.spin_for(1.0)
     assert len(plans) == 1, "the preempted goal's plan was published"
     assert_valid_path(m, plans[0], cell_of(m, *START), cell_of(m, *GOAL))
-    assert len([l for l in node.lines if "plan: " in l]) == 1
+    assert len([l for l in node.lines if "plan: " in l]) == 1, list(node.lines)
