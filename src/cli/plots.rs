@@ -1,6 +1,8 @@
 //! PNG plots in the style of the paper's figures, drawn with `plotters`.
 
 use super::error::CliError;
+use plotters::coord::combinators::LogCoord;
+use plotters::coord::types::RangedCoordu32;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -88,24 +90,7 @@ pub fn learning_curves(
                 ))
                 .map_err(plot_err)?;
         }
-        chart
-            .draw_series(LineSeries::new(
-                [
-                    (1, optimal.max(1) as f64),
-                    (episodes, optimal.max(1) as f64),
-                ],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(plot_err)?
-            .label(format!("A* optimum ({optimal})"))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 15, y)], BLACK));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        optimum_and_legend(&mut chart, optimal, episodes)?;
     }
     root.present().map_err(plot_err)
 }
@@ -150,14 +135,22 @@ pub fn mean_curves(
             .label(c.label)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 15, y)], colour.stroke_width(2)));
     }
+    optimum_and_legend(&mut chart, optimal, episodes)?;
+    root.present().map_err(plot_err)
+}
+
+type CurveChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordu32, LogCoord<f64>>>;
+
+/// The A* optimum as a horizontal line, and the legend.
+fn optimum_and_legend<'a, 'b: 'a>(
+    chart: &mut CurveChart<'a, 'b>,
+    optimal: usize,
+    episodes: u32,
+) -> Result<(), CliError> {
+    let y = optimal.max(1) as f64;
     chart
-        .draw_series(LineSeries::new(
-            [
-                (1, optimal.max(1) as f64),
-                (episodes, optimal.max(1) as f64),
-            ],
-            BLACK,
-        ))
+        .draw_series(LineSeries::new([(1, y), (episodes, y)], BLACK))
         .map_err(plot_err)?
         .label(format!("A* optimum ({optimal})"))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 15, y)], BLACK));
@@ -167,8 +160,7 @@ pub fn mean_curves(
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
-        .map_err(plot_err)?;
-    root.present().map_err(plot_err)
+        .map_err(plot_err)
 }
 
 /// Bottom of a log axis: a little below the smallest value and the optimum.

@@ -76,6 +76,7 @@ def test_obstacles_on_the_path_are_replanned_with_transfer_in_fewer_episodes_tha
         cold = s.next_status(SUCCEEDED, after=mark)
         assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
         assert replanned.replan_episodes == replanned.episode > 0
+        print(f"replan after the obstacle: {replanned.replan_episodes} episodes, cold start: {cold.episode}")
         assert replanned.replan_episodes < cold.episode, (replanned.replan_episodes, cold.episode)
         assert first.episode > 0
         # An unchanged map changes nothing: no new plan, no new status.
