@@ -1,0 +1,440 @@
+//! `tql_planner_node`: maps and goals in, paths, Q-value markers and status out.
+//!
+//! One tokio task owns all state and selects over the subscriptions, the `get_plan` service,
+//! finished learning jobs and parameter changes. Learning runs on tokio's blocking pool, so the
+//! node stays responsive; a new goal cancels the job in progress (the latest goal wins).
+
+use crate::ros::args::{LogLevel, RosArgs};
+use crate::ros::convert::{self, MapFrame};
+use crate::ros::jobs::{self, JobOutput};
+use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
+use crate::ros::msgs::nav_msgs::{GetPlanRequest, GetPlanResponse, OccupancyGrid, Path};
+use crate::ros::msgs::rosgraph_msgs::Clock;
+use crate::ros::msgs::tf2_msgs::TFMessage;
+use crate::ros::msgs::tql_planner::PlannerStatus;
+use crate::ros::names::Resolver;
+use crate::ros::params::{declared, NodeParams};
+use crate::ros::tf::TfBuffer;
+use crate::settings::ParamValue;
+use futures::StreamExt;
+use ros2_client::qos::{Durability, History};
+use ros2_client::{
+    rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions,
+    ParameterValue, Publisher, QosProfile, ServiceMapping, ServiceTypeName,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use tokio::sync::mpsc;
+
+mod state;
+
+use state::{FramedPose, Logger, NodeState, Publishers};
+/// Why the node could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// A parameter file or `-p` value was refused.
+    #[error("parameters: {0}")]
+    Parameters(String),
+    /// A name or namespace is invalid.
+    #[error("{0}")]
+    Name(#[from] super::names::NameError),
+    /// DDS or node creation failed.
+    #[error("ROS 2 setup failed: {0}")]
+    Setup(String),
+    /// `map_yaml` could not be loaded.
+    #[error("map_yaml: {0}")]
+    MapYaml(String),
+}
+
+fn setup<E: std::fmt::Debug>(e: E) -> NodeError {
+    NodeError::Setup(format!("{e:?}"))
+}
+
+/// Builds the node's parameters: defaults, then `--params-file`s in order, then `-p`s.
+pub fn load_params(
+    args: &RosArgs,
+    node_name: &str,
+) -> Result<(NodeParams, Vec<String>), NodeError> {
+    let mut p = NodeParams::default();
+    let mut ignored = Vec::new();
+    for file in &args.params_files {
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
+        ignored.extend(
+            p.apply_params_file(&text, node_name)
+                .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?,
+        );
+    }
+    for (name, value) in &args.params {
+        p.set(name, value)
+            .map_err(|e| NodeError::Parameters(e.to_string()))?;
+    }
+    Ok((p, ignored))
+}
+
+fn to_ros(v: &ParamValue) -> ParameterValue {
+    match v {
+        ParamValue::Bool(b) => ParameterValue::Boolean(*b),
+        ParamValue::Integer(i) => ParameterValue::Integer(*i),
+        ParamValue::Double(d) => ParameterValue::Double(*d),
+        ParamValue::String(s) => ParameterValue::String(s.clone()),
+    }
+}
+
+fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
+    Some(match v {
+        ParameterValue::Boolean(b) => ParamValue::Bool(*b),
+        ParameterValue::Integer(i) => ParamValue::Integer(*i),
+        ParameterValue::Double(d) => ParamValue::Double(*d),
+        ParameterValue::String(s) => ParamValue::String(s.clone()),
+        _ => return None,
+    })
+}
+
+fn qos(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
+    let base = QosProfile::subscription_default();
+    let base = if reliable {
+        base.reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
+    } else {
+        base.reliability_best_effort()
+    };
+    base.durability(if transient_local {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    })
+    .history(History::KeepLast { depth })
+}
+
+/// Runs the node until SIGINT or SIGTERM.
+pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
+    let node_name = args
+        .node_name
+        .clone()
+        .unwrap_or_else(|| "tql_planner".to_string());
+    let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let resolver = Resolver::new(&namespace, &node_name, &args.remaps)?;
+    let (params, ignored) = load_params(&args, &node_name)?;
+    let shared = Arc::new(Mutex::new(params.clone()));
+    let (param_tx, mut param_rx) = mpsc::unbounded_channel::<String>();
+    let mut options = NodeOptions::new().enable_rosout(true);
+    for (name, _) in declared() {
+        if let Some(v) = params.get(name) {
+            options = options.declare_parameter(name, to_ros(&v));
+        }
+    }
+    let validator_params = Arc::clone(&shared);
+    let action_params = Arc::clone(&shared);
+    let use_sim_time = Arc::new(AtomicBool::new(false));
+    let sim_flag = Arc::clone(&use_sim_time);
+    options = options
+        .parameter_validator(Box::new(move |name, value| {
+            let v = from_ros(value).ok_or_else(|| format!("unsupported type for '{name}'"))?;
+            let mut trial = validator_params
+                .lock()
+                .map_err(|_| "internal lock error".to_string())?
+                .clone();
+            trial.set(name, &v).map_err(|e| e.to_string())
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            if name == "use_sim_time" {
+                sim_flag.store(
+                    matches!(value, ParameterValue::Boolean(true)),
+                    Ordering::Relaxed,
+                );
+                return Ok(());
+            }
+            let v = from_ros(value).ok_or_else(|| format!("unsupported type for '{name}'"))?;
+            action_params
+                .lock()
+                .map_err(|_| "internal lock error".to_string())?
+                .set(name, &v)
+                .map_err(|e| e.to_string())?;
+            let _ = param_tx.send(name.to_string());
+            Ok(())
+        }));
+    let context =
+        Context::with_options(ContextOptions::new().domain_id(domain_id)).map_err(setup)?;
+    let mut node = context
+        .new_node(
+            NodeName::new(resolver.namespace(), &node_name).map_err(setup)?,
+            options,
+        )
+        .map_err(setup)?;
+    if params.use_sim_time {
+        node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
+            .map_err(NodeError::Parameters)?;
+        use_sim_time.store(true, Ordering::Relaxed);
+    }
+    let log = Logger {
+        handle: Arc::new(node.logging_handle()),
+        level: args.log_level.unwrap_or(LogLevel::Info),
+        name: node.fully_qualified_name(),
+    };
+    for name in ignored {
+        log.warn(&format!(
+            "parameter '{name}' in a parameters file is not declared by this node; ignored"
+        ));
+    }
+    let name = |n: &str| -> Result<Name, NodeError> {
+        let abs = resolver.resolve(n)?;
+        Name::parse(&abs).map_err(setup)
+    };
+    let topic = |node: &Node, n: &str, pkg: &str, ty: &str, q: &QosProfile| {
+        node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), q)
+            .map_err(setup)
+    };
+    let latched = qos(true, true, 1);
+    let reliable = qos(true, false, 10);
+    let map_topic = topic(&node, "map", "nav_msgs", "OccupancyGrid", &latched)?;
+    let map_sub = node
+        .create_subscription::<OccupancyGrid>(&map_topic, None)
+        .map_err(setup)?;
+    let goal_topic = topic(
+        &node,
+        "goal_pose",
+        "geometry_msgs",
+        "PoseStamped",
+        &reliable,
+    )?;
+    let goal_sub = node
+        .create_subscription::<PoseStamped>(&goal_topic, None)
+        .map_err(setup)?;
+    let init_topic = topic(
+        &node,
+        "initialpose",
+        "geometry_msgs",
+        "PoseWithCovarianceStamped",
+        &reliable,
+    )?;
+    let init_sub = node
+        .create_subscription::<PoseWithCovarianceStamped>(&init_topic, None)
+        .map_err(setup)?;
+    let tf_topic = topic(
+        &node,
+        "/tf",
+        "tf2_msgs",
+        "TFMessage",
+        &qos(true, false, 100),
+    )?;
+    let tf_sub = node
+        .create_subscription::<TFMessage>(&tf_topic, None)
+        .map_err(setup)?;
+    let tf_static_topic = topic(
+        &node,
+        "/tf_static",
+        "tf2_msgs",
+        "TFMessage",
+        &qos(true, true, 100),
+    )?;
+    let tf_static_sub = node
+        .create_subscription::<TFMessage>(&tf_static_topic, None)
+        .map_err(setup)?;
+    let clock_topic = topic(
+        &node,
+        "/clock",
+        "rosgraph_msgs",
+        "Clock",
+        &qos(false, false, 1),
+    )?;
+    let clock_sub = node
+        .create_subscription::<Clock>(&clock_topic, None)
+        .map_err(setup)?;
+    let plan_topic = topic(&node, "plan", "nav_msgs", "Path", &latched)?;
+    let markers_topic = topic(
+        &node,
+        "q_value_markers",
+        "visualization_msgs",
+        "MarkerArray",
+        &latched,
+    )?;
+    let status_topic = topic(
+        &node,
+        "planner_status",
+        "tql_planner",
+        "PlannerStatus",
+        &qos(true, false, 20),
+    )?;
+    let pubs = Publishers {
+        plan: node.create_publisher(&plan_topic, None).map_err(setup)?,
+        markers: node.create_publisher(&markers_topic, None).map_err(setup)?,
+        status: node.create_publisher(&status_topic, None).map_err(setup)?,
+    };
+    let map_pub: Option<Publisher<OccupancyGrid>> = if params.map_yaml.is_empty() {
+        None
+    } else {
+        Some(node.create_publisher(&map_topic, None).map_err(setup)?)
+    };
+    let service_qos = qos(true, false, 10);
+    let server = Arc::new(
+        node.create_server::<GetPlanRequest, GetPlanResponse>(
+            ServiceMapping::Enhanced,
+            &name("get_plan")?,
+            &ServiceTypeName::new("nav_msgs", "GetPlan"),
+            service_qos.clone(),
+            service_qos,
+        )
+        .map_err(setup)?,
+    );
+    let spinner = node.spinner().map_err(setup)?;
+    let spinner_task = tokio::spawn(spinner.spin());
+
+    let (events_tx, mut events_rx) = mpsc::unbounded_channel();
+    let mut state = NodeState {
+        params: Arc::clone(&shared),
+        log,
+        map: None,
+        plan: None,
+        active: None,
+        next_job: 0,
+        tf: TfBuffer::default(),
+        initial_pose: None,
+        sim_time: None,
+        use_sim_time,
+        events: events_tx,
+        last_replan_episodes: 0,
+        announced: params.clone(),
+    };
+    if let Some(publisher) = &map_pub {
+        let map = crate::io::load_map(std::path::Path::new(&params.map_yaml))
+            .map_err(|e| NodeError::MapYaml(e.to_string()))?;
+        let msg = convert::msg_from_occupancy(&map, &params.global_frame, state.now());
+        let frame = MapFrame::from_info(&msg.info);
+        let _ = publisher.async_publish(msg).await;
+        state.take_map(&pubs, frame, map).await;
+    }
+    state.log.info(&format!(
+        "ready: map {}, goals {}, plan {} (method {}, domain {domain_id})",
+        resolver.resolve("map")?,
+        resolver.resolve("goal_pose")?,
+        resolver.resolve("plan")?,
+        params.settings.learning.method.name()
+    ));
+    let _ = pubs
+        .status
+        .async_publish(state.status(PlannerStatus::IDLE, "ready"))
+        .await;
+
+    let mut service_cancels: Vec<Arc<AtomicBool>> = Vec::new();
+    {
+        let mut maps = std::pin::pin!(map_sub.async_stream());
+        let mut goals = std::pin::pin!(goal_sub.async_stream());
+        let mut inits = std::pin::pin!(init_sub.async_stream());
+        let mut tfs = std::pin::pin!(tf_sub.async_stream());
+        let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
+        let mut clocks = std::pin::pin!(clock_sub.async_stream());
+        let mut requests = std::pin::pin!(server.receive_request_stream());
+        // Both signal streams are made once: a signal that arrives while the loop body runs is
+        // kept for the next poll (a fresh ctrl_c() future per iteration could miss it).
+        let mut sigint = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
+            .map_err(|e| NodeError::Setup(e.to_string()))?;
+        let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+            .map_err(|e| NodeError::Setup(e.to_string()))?;
+        loop {
+            tokio::select! {
+                _ = sigint.recv() => break,
+                _ = sigterm.recv() => break,
+                Some(m) = maps.next() => match m {
+                    Ok((msg, _)) => state.on_map(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("map message could not be read: {e:?}")).await,
+                },
+                Some(g) = goals.next() => match g {
+                    Ok((msg, _)) => state.on_goal(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
+                },
+                Some(Ok((msg, _))) = inits.next() => {
+                    let pose = FramedPose::of(&PoseStamped { header: msg.header.clone(), pose: msg.pose.pose });
+                    if pose.finite() {
+                        state.log.info(&format!("initial pose ({:.3}, {:.3}) in '{}'", pose.x, pose.y, pose.frame));
+                        state.initial_pose = Some(pose);
+                    } else {
+                        state.reject(&pubs, "initialpose rejected: pose is not finite").await;
+                    }
+                }
+                Some(Ok((msg, _))) = tfs.next() => {
+                    state.tf.insert(&msg.transforms, false);
+                }
+                Some(Ok((msg, _))) = tf_statics.next() => {
+                    state.tf.insert(&msg.transforms, true);
+                }
+                Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
+                Some(req) = requests.next() => {
+                    let (req_id, req) = match req {
+                        Ok(r) => r,
+                        Err(e) => {
+                            state.reject(&pubs, &format!("get_plan request could not be read: {e:?}")).await;
+                            continue;
+                        }
+                    };
+                    let params = state.params();
+                    let header = state.header(&params.global_frame);
+                    match state.service_query(&req) {
+                        Err(e) => {
+                            state.reject(&pubs, &format!("get_plan rejected: {e}")).await;
+                            let _ = server.async_send_response(req_id, GetPlanResponse { plan: Path { header, poses: Vec::new() } }).await;
+                        }
+                        Ok((input, yaw)) => {
+                            let cancel = Arc::new(AtomicBool::new(false));
+                            service_cancels.retain(|c| Arc::strong_count(c) > 1);
+                            service_cancels.push(Arc::clone(&cancel));
+                            let Some(map) = &state.map else { continue };
+                            let frame = map.frame.clone();
+                            let server = Arc::clone(&server);
+                            let handle = Arc::clone(&state.log.handle);
+                            tokio::spawn(async move {
+                                let grid = Arc::clone(&input.grid);
+                                let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
+                                let poses = match out {
+                                    Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
+                                        convert::path_msg(&frame, &grid, p.cells(), header.clone(), Some(yaw)).poses
+                                    }),
+                                    Ok(JobOutput { result: Err(e), .. }) => {
+                                        rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan failed: {}", e);
+                                        None
+                                    }
+                                    Err(_) => None,
+                                };
+                                let plan = Path { header, poses: poses.unwrap_or_default() };
+                                if let Err(e) = server.async_send_response(req_id, GetPlanResponse { plan }).await {
+                                    rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan response not sent: {:?}", e);
+                                }
+                            });
+                        }
+                    }
+                }
+                Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
+                Some(name) = param_rx.recv() => state.on_parameter(&name),
+            }
+        }
+    }
+    state.log.info("shutting down");
+    if let Some(a) = &state.active {
+        a.cancel.store(true, Ordering::Relaxed);
+    }
+    for c in &service_cancels {
+        c.store(true, Ordering::Relaxed);
+    }
+    // Remove every endpoint and the participant explicitly, then give the DDS threads a moment
+    // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
+    drop((
+        map_sub,
+        goal_sub,
+        init_sub,
+        tf_sub,
+        tf_static_sub,
+        clock_sub,
+        pubs,
+        map_pub,
+        state,
+    ));
+    drop(server);
+    // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
+    // goes (its own shutdown stops the loop right after queueing the disposes).
+    tokio::time::sleep(std::time::Duration::from_millis(400)).await;
+    node.stop_spinner();
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(2), spinner_task).await;
+    drop(node);
+    drop(context);
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    Ok(())
+}

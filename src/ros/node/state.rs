@@ -1,0 +1,658 @@
+//! The node's state and its handlers: what each message, request and finished job does.
+
+use crate::core::cell::{CellId, Coord};
+use crate::core::episodes::EpisodeReport;
+use crate::core::grid::Grid;
+use crate::core::maps::OccupancyMap;
+use crate::core::planner::Query;
+use crate::core::qtable::QTable;
+use crate::core::transfer::penalize_moves_into;
+use crate::ros::args::LogLevel;
+use crate::ros::convert::{self, MapFrame, MarkerCaps};
+use crate::ros::jobs::{self, JobInput, JobOutput};
+use crate::ros::msgs::builtin_interfaces::Time;
+use crate::ros::msgs::geometry_msgs::PoseStamped;
+use crate::ros::msgs::nav_msgs::{GetPlanRequest, OccupancyGrid, Path};
+use crate::ros::msgs::std_msgs::Header;
+use crate::ros::msgs::tql_planner::PlannerStatus;
+use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::params::NodeParams;
+use crate::ros::tf::TfBuffer;
+use ros2_client::{rosout, NodeLoggingHandle, Publisher};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use tokio::sync::mpsc;
+
+/// Logs to stderr and `/rosout` at or above the chosen level.
+pub(super) struct Logger {
+    pub(super) handle: Arc<NodeLoggingHandle>,
+    pub(super) level: LogLevel,
+    pub(super) name: String,
+}
+
+impl Logger {
+    pub(super) fn log(&self, level: LogLevel, msg: &str) {
+        if level < self.level {
+            return;
+        }
+        let (tag, ros) = match level {
+            LogLevel::Debug => ("DEBUG", ros2_client::log::LogLevel::Debug),
+            LogLevel::Info => ("INFO", ros2_client::log::LogLevel::Info),
+            LogLevel::Warn => ("WARN", ros2_client::log::LogLevel::Warn),
+            LogLevel::Error => ("ERROR", ros2_client::log::LogLevel::Error),
+            LogLevel::Fatal => ("FATAL", ros2_client::log::LogLevel::Fatal),
+        };
+        eprintln!("[{tag}] [{}]: {msg}", self.name);
+        rosout!(*self.handle, ros, "{}", msg);
+    }
+    pub(super) fn info(&self, msg: &str) {
+        self.log(LogLevel::Info, msg);
+    }
+    pub(super) fn warn(&self, msg: &str) {
+        self.log(LogLevel::Warn, msg);
+    }
+}
+
+/// The map as the node holds it.
+pub(super) struct MapState {
+    pub(super) frame: MapFrame,
+    pub(super) occupancy: OccupancyMap,
+    pub(super) grid: Arc<Grid>,
+}
+
+/// The plan the node holds, for replanning when the map changes.
+pub(super) struct PlanState {
+    pub(super) query: Query,
+    pub(super) goal_yaw: f64,
+    pub(super) q_table: QTable,
+    pub(super) path: Vec<CellId>,
+}
+
+/// What a running job is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum JobKind {
+    Goal,
+    Replan { new_obstacles: usize },
+}
+
+pub(super) struct ActiveJob {
+    pub(super) id: u64,
+    pub(super) cancel: Arc<AtomicBool>,
+    pub(super) kind: JobKind,
+    pub(super) query: Query,
+    pub(super) goal_yaw: f64,
+}
+
+pub(super) enum Event {
+    Progress(u64, EpisodeReport),
+    Done(u64, Box<JobOutput>),
+}
+
+pub(super) struct Publishers {
+    pub(super) plan: Publisher<Path>,
+    pub(super) markers: Publisher<MarkerArray>,
+    pub(super) status: Publisher<PlannerStatus>,
+}
+
+/// A start or goal pose in some frame.
+pub(super) struct FramedPose {
+    pub(super) frame: String,
+    pub(super) x: f64,
+    pub(super) y: f64,
+    pub(super) yaw: f64,
+}
+
+impl FramedPose {
+    pub(super) fn of(p: &PoseStamped) -> FramedPose {
+        FramedPose {
+            frame: p.header.frame_id.trim_start_matches('/').to_string(),
+            x: p.pose.position.x,
+            y: p.pose.position.y,
+            yaw: p.pose.orientation.yaw(),
+        }
+    }
+    pub(super) fn finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
+    }
+}
+
+pub(super) struct NodeState {
+    pub(super) params: Arc<Mutex<NodeParams>>,
+    pub(super) log: Logger,
+    pub(super) map: Option<MapState>,
+    pub(super) plan: Option<PlanState>,
+    pub(super) active: Option<ActiveJob>,
+    pub(super) next_job: u64,
+    pub(super) tf: TfBuffer,
+    pub(super) initial_pose: Option<FramedPose>,
+    pub(super) sim_time: Option<Time>,
+    pub(super) use_sim_time: Arc<AtomicBool>,
+    pub(super) events: mpsc::UnboundedSender<Event>,
+    pub(super) last_replan_episodes: u32,
+    /// Parameters as last logged.
+    pub(super) announced: NodeParams,
+}
+
+pub(super) fn wall_time() -> Time {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time::from_secs_f64(d.as_secs_f64())
+}
+
+impl NodeState {
+    pub(super) fn params(&self) -> NodeParams {
+        match self.params.lock() {
+            Ok(p) => p.clone(),
+            Err(poisoned) => poisoned.into_inner().clone(),
+        }
+    }
+
+    pub(super) fn now(&self) -> Time {
+        match (self.use_sim_time.load(Ordering::Relaxed), self.sim_time) {
+            (true, Some(t)) => t,
+            _ => wall_time(),
+        }
+    }
+
+    pub(super) fn header(&self, frame: &str) -> Header {
+        Header {
+            stamp: self.now(),
+            frame_id: frame.to_string(),
+        }
+    }
+
+    pub(super) fn status(&self, state: u8, message: &str) -> PlannerStatus {
+        PlannerStatus {
+            stamp: self.now(),
+            state,
+            method: self.params().settings.learning.method.name().to_string(),
+            episode: 0,
+            episode_steps: 0,
+            path_length: self.plan.as_ref().map_or(-1, |p| p.path.len() as i32 - 1),
+            optimal_length: -1,
+            converged: false,
+            replan_episodes: self.last_replan_episodes,
+            message: message.to_string(),
+        }
+    }
+
+    /// A refused input: status REJECTED and a warning, state unchanged.
+    pub(super) async fn reject(&self, pubs: &Publishers, message: &str) {
+        self.log.warn(message);
+        let _ = pubs
+            .status
+            .async_publish(self.status(PlannerStatus::REJECTED, message))
+            .await;
+    }
+
+    /// `pose` in the global frame (through TF when it is in another frame).
+    pub(super) fn to_global(&self, pose: &FramedPose) -> Result<(f64, f64, f64), String> {
+        let p = self.params();
+        if pose.frame.is_empty() || pose.frame == p.global_frame {
+            return Ok((pose.x, pose.y, pose.yaw));
+        }
+        let now = self.now().as_secs_f64();
+        let t = self
+            .tf
+            .lookup(&p.global_frame, &pose.frame, now, p.transform_tolerance)
+            .map_err(|e| {
+                format!(
+                    "cannot transform from '{}' to '{}': {e}",
+                    pose.frame, p.global_frame
+                )
+            })?;
+        let q = t.apply([pose.x, pose.y, 0.0]);
+        Ok((q[0], q[1], pose.yaw + t.yaw()))
+    }
+
+    /// The robot's start: TF first, then the last `initialpose`.
+    pub(super) fn robot_start(&self) -> Result<(f64, f64), String> {
+        let p = self.params();
+        let now = self.now().as_secs_f64();
+        let tf_err = match self.tf.lookup(
+            &p.global_frame,
+            &p.robot_base_frame,
+            now,
+            p.transform_tolerance,
+        ) {
+            Ok(t) => {
+                let o = t.apply([0.0; 3]);
+                return Ok((o[0], o[1]));
+            }
+            Err(e) => e,
+        };
+        match &self.initial_pose {
+            Some(ip) => self.to_global(ip).map(|(x, y, _)| (x, y)),
+            None => Err(format!(
+                "no start: no transform {} -> {} ({tf_err}) and no initialpose received",
+                p.global_frame, p.robot_base_frame
+            )),
+        }
+    }
+
+    /// Resolves world start and goal positions into a query on the current map.
+    pub(super) fn query(
+        &self,
+        start: (f64, f64),
+        goal: (f64, f64),
+        tolerance_m: f64,
+    ) -> Result<Query, String> {
+        let map = self.map.as_ref().ok_or("no map received yet")?;
+        let cell = |(x, y): (f64, f64), what: &str| {
+            map.frame
+                .cell_of(x, y)
+                .ok_or_else(|| format!("{what} ({x:.3}, {y:.3}) is outside the map"))
+        };
+        let s = cell(start, "start")?;
+        let g = cell(goal, "goal")?;
+        let free = |c: Coord| map.grid.cell(c).is_some_and(|id| !map.grid.is_blocked(id));
+        if !free(s) {
+            return Err(format!(
+                "start ({:.3}, {:.3}) is in an obstacle",
+                start.0, start.1
+            ));
+        }
+        let snapped = jobs::snap_to_free(&map.grid, g, tolerance_m / map.frame.resolution)
+            .ok_or_else(|| format!("goal ({:.3}, {:.3}) is in an obstacle", goal.0, goal.1))?;
+        Ok(Query {
+            start: s,
+            goal: snapped,
+        })
+    }
+
+    pub(super) fn start_job(
+        &mut self,
+        query: Query,
+        goal_yaw: f64,
+        kind: JobKind,
+        warm: Option<QTable>,
+    ) -> Option<Publishers> {
+        let map = self.map.as_ref()?;
+        if let Some(old) = self.active.take() {
+            old.cancel.store(true, Ordering::Relaxed);
+        }
+        self.next_job += 1;
+        let id = self.next_job;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let params = self.params();
+        let input = JobInput {
+            grid: Arc::clone(&map.grid),
+            query,
+            settings: params.settings.clone(),
+            warm,
+        };
+        let events = self.events.clone();
+        let flag = Arc::clone(&cancel);
+        let every = params.status_every_episodes.max(1) as u32;
+        tokio::task::spawn_blocking(move || {
+            let progress_events = events.clone();
+            // Every `every` episodes, and at most ten times a second, so that fast learners
+            // cannot flood the node with status messages.
+            let mut last = None::<std::time::Instant>;
+            let mut progress = |r: &EpisodeReport| {
+                let due = last.is_none_or(|t| t.elapsed() >= std::time::Duration::from_millis(100));
+                if (r.episode.is_multiple_of(every) || r.episode == 1) && due {
+                    last = Some(std::time::Instant::now());
+                    let _ = progress_events.send(Event::Progress(id, r.clone()));
+                }
+            };
+            let out = jobs::run(input, &flag, &mut progress);
+            let _ = events.send(Event::Done(id, Box::new(out)));
+        });
+        self.active = Some(ActiveJob {
+            id,
+            cancel,
+            kind,
+            query,
+            goal_yaw,
+        });
+        None
+    }
+
+    pub(super) async fn on_goal(&mut self, pubs: &Publishers, msg: PoseStamped) {
+        let goal = FramedPose::of(&msg);
+        if !goal.finite() {
+            return self
+                .reject(pubs, "goal rejected: pose is not finite (NaN or inf)")
+                .await;
+        }
+        let (gx, gy, gyaw) = match self.to_global(&goal) {
+            Ok(g) => g,
+            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
+        };
+        let start = match self.robot_start() {
+            Ok(s) => s,
+            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
+        };
+        let tolerance = self.params().goal_tolerance;
+        let query = match self.query(start, (gx, gy), tolerance) {
+            Ok(q) => q,
+            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
+        };
+        self.log.info(&format!(
+            "new goal: cell {} from cell {}",
+            query.goal, query.start
+        ));
+        self.last_replan_episodes = 0;
+        self.start_job(query, gyaw, JobKind::Goal, None);
+        let mut st = self.status(PlannerStatus::LEARNING, "learning a plan for the new goal");
+        st.path_length = -1;
+        let _ = pubs.status.async_publish(st).await;
+    }
+
+    pub(super) async fn on_map(&mut self, pubs: &Publishers, msg: OccupancyGrid) {
+        let params = self.params();
+        let frame_id = msg.header.frame_id.trim_start_matches('/');
+        if !frame_id.is_empty() && frame_id != params.global_frame {
+            let m = format!(
+                "map rejected: frame '{frame_id}' is not global_frame '{}'",
+                params.global_frame
+            );
+            return self.reject(pubs, &m).await;
+        }
+        let occupancy = match convert::occupancy_from_msg(&msg) {
+            Ok(o) => o,
+            Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
+        };
+        self.take_map(pubs, MapFrame::from_info(&msg.info), occupancy)
+            .await;
+    }
+
+    pub(super) fn build_grid(&self, occupancy: &OccupancyMap) -> Result<Grid, String> {
+        let p = self.params();
+        let mut gp = p.settings.grid.clone();
+        gp.robot_radius_cells = p.radius_cells(occupancy.resolution);
+        occupancy.to_grid(&gp).map_err(|e| e.to_string())
+    }
+
+    pub(super) async fn take_map(
+        &mut self,
+        pubs: &Publishers,
+        frame: MapFrame,
+        occupancy: OccupancyMap,
+    ) {
+        let grid = match self.build_grid(&occupancy) {
+            Ok(g) => g,
+            Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
+        };
+        let same_geometry = self
+            .map
+            .as_ref()
+            .is_some_and(|m| m.frame.same_geometry(&frame));
+        if same_geometry
+            && self
+                .map
+                .as_ref()
+                .is_some_and(|m| m.occupancy.data == occupancy.data)
+        {
+            return; // an unchanged map changes nothing
+        }
+        let new_obstacles: Vec<CellId> = match (&self.map, same_geometry) {
+            (Some(old), true) => (0..grid.len() as u32)
+                .map(CellId)
+                .filter(|c| grid.is_blocked(*c) && !old.grid.is_blocked(*c))
+                .collect(),
+            _ => Vec::new(),
+        };
+        self.log.info(&format!(
+            "map {}x{} at {:.4} m/cell ({} free cells){}",
+            frame.width,
+            frame.height,
+            frame.resolution,
+            grid.free_count(),
+            if same_geometry {
+                format!(", {} new obstacle cells", new_obstacles.len())
+            } else {
+                String::new()
+            }
+        ));
+        let grid = Arc::new(grid);
+        let received = format!("map {}x{} received", frame.width, frame.height);
+        self.map = Some(MapState {
+            frame,
+            occupancy,
+            grid: Arc::clone(&grid),
+        });
+        if self.active.is_none() {
+            let _ = pubs
+                .status
+                .async_publish(self.status(PlannerStatus::IDLE, &received))
+                .await;
+        }
+        if !same_geometry {
+            // Size, resolution or origin changed: start afresh.
+            self.plan = None;
+            let target = self.active.as_ref().map(|a| (a.query, a.goal_yaw));
+            if let Some((query, yaw)) = target {
+                self.replan_cold(pubs, query, yaw, "map geometry changed")
+                    .await;
+            }
+            return;
+        }
+        let Some(plan) = &self.plan else { return };
+        let near_path = |c: &CellId| {
+            let p = grid.coord(*c);
+            plan.path.iter().any(|q| {
+                let q = grid.coord(*q);
+                (q.x - p.x).abs() <= 1 && (q.y - p.y).abs() <= 1
+            })
+        };
+        if !new_obstacles.iter().any(near_path) {
+            return;
+        }
+        // The design's key feature: keep the Q-table, apply formula 5 to the moves into the new
+        // obstacles, and re-learn from there.
+        let mut q = plan.q_table.clone();
+        let r_b = self.params().settings.learning.r_b;
+        penalize_moves_into(&grid, &mut q, &new_obstacles, r_b);
+        let (query, yaw) = (plan.query, plan.goal_yaw);
+        self.log.info(&format!(
+            "{} new obstacle cells on or near the path: replanning with the kept Q-table",
+            new_obstacles.len()
+        ));
+        match crate::core::planner::resolve(&grid, query) {
+            Ok(_) => {
+                self.start_job(
+                    query,
+                    yaw,
+                    JobKind::Replan {
+                        new_obstacles: new_obstacles.len(),
+                    },
+                    Some(q),
+                );
+                let st = self.status(PlannerStatus::LEARNING, "replanning after a map change");
+                let _ = pubs.status.async_publish(st).await;
+            }
+            Err(e) => {
+                self.plan = None;
+                let m = format!("replan impossible after the map change: {e}");
+                self.log.warn(&m);
+                let _ = pubs
+                    .status
+                    .async_publish(self.status(PlannerStatus::FAILED, &m))
+                    .await;
+            }
+        }
+    }
+
+    pub(super) async fn replan_cold(
+        &mut self,
+        pubs: &Publishers,
+        query: Query,
+        yaw: f64,
+        why: &str,
+    ) {
+        let Some(map) = &self.map else { return };
+        match crate::core::planner::resolve(&map.grid, query) {
+            Ok(_) => {
+                self.start_job(query, yaw, JobKind::Goal, None);
+                let st = self.status(
+                    PlannerStatus::LEARNING,
+                    &format!("replanning from scratch: {why}"),
+                );
+                let _ = pubs.status.async_publish(st).await;
+            }
+            Err(e) => {
+                let m = format!("cannot replan ({why}): {e}");
+                self.log.warn(&m);
+                let _ = pubs
+                    .status
+                    .async_publish(self.status(PlannerStatus::FAILED, &m))
+                    .await;
+            }
+        }
+    }
+
+    pub(super) async fn on_event(&mut self, pubs: &Publishers, event: Event) {
+        match event {
+            Event::Progress(id, r) => {
+                if self.active.as_ref().is_some_and(|a| a.id == id) {
+                    let mut st = self.status(PlannerStatus::LEARNING, "learning");
+                    st.episode = r.episode;
+                    st.episode_steps = r.steps;
+                    st.path_length = r.greedy_length.map_or(-1, |l| l as i32);
+                    let _ = pubs.status.async_publish(st).await;
+                }
+            }
+            Event::Done(id, out) => {
+                let Some(active) = self.active.take_if(|a| a.id == id) else {
+                    return; // preempted by a newer goal
+                };
+                self.finish(pubs, active, *out).await;
+            }
+        }
+    }
+
+    pub(super) async fn finish(&mut self, pubs: &Publishers, job: ActiveJob, out: JobOutput) {
+        let plan = match out.result {
+            Ok(p) => p,
+            Err(e) => {
+                let m = format!("planning failed: {e}");
+                self.log.warn(&m);
+                let _ = pubs
+                    .status
+                    .async_publish(self.status(PlannerStatus::FAILED, &m))
+                    .await;
+                return;
+            }
+        };
+        let Some(map) = &self.map else { return };
+        let Some(path) = plan.learning.path.clone() else {
+            return;
+        };
+        let params = self.params();
+        let header = self.header(&params.global_frame);
+        let msg = convert::path_msg(
+            &map.frame,
+            &map.grid,
+            path.cells(),
+            header.clone(),
+            Some(job.goal_yaw),
+        );
+        let _ = pubs.plan.async_publish(msg).await;
+        let caps = MarkerCaps {
+            cells: params.max_marker_cells as usize,
+            arrows: params.max_marker_arrows as usize,
+        };
+        let markers = convert::q_markers(&map.frame, &map.grid, &plan.q_table, caps, header);
+        let _ = pubs.markers.async_publish(markers).await;
+        if let JobKind::Replan { .. } = job.kind {
+            self.last_replan_episodes = plan.learning.episodes;
+        }
+        self.plan = Some(PlanState {
+            query: job.query,
+            goal_yaw: job.goal_yaw,
+            q_table: plan.q_table,
+            path: path.cells().to_vec(),
+        });
+        let l = &plan.learning;
+        let what = match job.kind {
+            JobKind::Goal => "plan".to_string(),
+            JobKind::Replan { new_obstacles } => {
+                format!("replan after {new_obstacles} new obstacle cells")
+            }
+        };
+        let message = format!(
+            "{what}: {} moves (A*: {}), {} after {} episodes, {:.1} ms",
+            path.moves(),
+            out.optimal_length.map_or("?".into(), |o| o.to_string()),
+            if l.converged() {
+                "converged"
+            } else {
+                "not converged"
+            },
+            l.episodes,
+            out.learn_ms
+        );
+        self.log.info(&message);
+        let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
+        st.episode = l.episodes;
+        st.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
+        st.path_length = path.moves() as i32;
+        st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
+        st.converged = l.converged();
+        let _ = pubs.status.async_publish(st).await;
+    }
+
+    /// The query of a `get_plan` request: its start if it names a frame, else the robot's.
+    pub(super) fn service_query(&self, req: &GetPlanRequest) -> Result<(JobInput, f64), String> {
+        let goal = FramedPose::of(&req.goal);
+        let start = FramedPose::of(&req.start);
+        if !goal.finite() || !start.finite() || !req.tolerance.is_finite() || req.tolerance < 0.0 {
+            return Err("request has a non-finite pose or a negative tolerance".into());
+        }
+        let (gx, gy, gyaw) = self.to_global(&goal)?;
+        let s = if start.frame.is_empty() {
+            self.robot_start()?
+        } else {
+            let (x, y, _) = self.to_global(&start)?;
+            (x, y)
+        };
+        let query = self.query(s, (gx, gy), req.tolerance as f64)?;
+        let map = self.map.as_ref().ok_or("no map received yet")?;
+        Ok((
+            JobInput {
+                grid: Arc::clone(&map.grid),
+                query,
+                settings: self.params().settings.clone(),
+                warm: None,
+            },
+            gyaw,
+        ))
+    }
+
+    pub(super) fn on_parameter(&mut self, name: &str) {
+        let p = self.params();
+        if p.get(name) == self.announced.get(name) {
+            return; // the spinner re-applies declared values at start
+        }
+        self.log
+            .info(&format!("parameter '{name}' set to {:?}", p.get(name)));
+        self.announced = p.clone();
+        if [
+            "occupied_threshold",
+            "allow_unknown",
+            "connectivity",
+            "robot_radius",
+        ]
+        .contains(&name)
+        {
+            if let Some(map) = &self.map {
+                match self.build_grid(&map.occupancy) {
+                    Ok(g) => {
+                        let frame = map.frame.clone();
+                        let occupancy = map.occupancy.clone();
+                        self.map = Some(MapState {
+                            frame,
+                            occupancy,
+                            grid: Arc::new(g),
+                        });
+                        self.plan = None;
+                    }
+                    Err(e) => self.log.warn(&format!("grid not rebuilt: {e}")),
+                }
+            }
+        }
+    }
+}
