@@ -17,8 +17,9 @@ pub struct Transition {
     pub bumped: bool,
 }
 
-/// The grid, the goal and the rewards of one task.
-#[derive(Clone, Copy, Debug)]
+/// The grid, the goal and the rewards of one task, with every move precomputed: the hot loop reads
+/// one dense table entry per move instead of redoing coordinate arithmetic and neighbour checks.
+#[derive(Clone, Debug)]
 pub struct Env<'g> {
     /// The map.
     pub grid: &'g Grid,
@@ -32,12 +33,30 @@ pub struct Env<'g> {
     pub reward_goal: f64,
     /// Reward for any other move.
     pub reward_step: f64,
+    /// `cell * actions + action` -> the target cell, or [`OFF_MAP`] / [`REFUSED`].
+    moves: Vec<u32>,
 }
+
+/// Move-table entry of a move off the map.
+const OFF_MAP: u32 = u32::MAX;
+/// Move-table entry of a move into an obstacle (or cutting past one).
+const REFUSED: u32 = u32::MAX - 1;
 
 impl<'g> Env<'g> {
     /// The task of reaching `goal` on `grid` with the rewards of `params`.
     pub fn new(grid: &'g Grid, goal: CellId, params: &LearningParams) -> Self {
+        let actions = grid.connectivity().action_count();
+        let mut moves = Vec::with_capacity(grid.len() * actions);
+        for c in 0..grid.len() as u32 {
+            for a in 0..actions {
+                moves.push(match grid.target(CellId(c), a) {
+                    None => OFF_MAP,
+                    Some(_) => grid.can_move(CellId(c), a).map_or(REFUSED, |n| n.0),
+                });
+            }
+        }
         Env {
+            moves,
             grid,
             goal,
             reward_obstacle: params.reward_obstacle,
@@ -61,22 +80,20 @@ impl<'g> Env<'g> {
             terminal: false,
             bumped: true,
         };
-        match self.grid.target(cell, action) {
-            None => bump(self.reward_edge),
-            Some(_) => match self.grid.can_move(cell, action) {
-                None => bump(self.reward_obstacle),
-                Some(next) if next == self.goal => Transition {
-                    next,
-                    reward: self.reward_goal,
-                    terminal: true,
-                    bumped: false,
-                },
-                Some(next) => Transition {
-                    next,
-                    reward: self.reward_step,
-                    terminal: false,
-                    bumped: false,
-                },
+        match self.moves[cell.index() * self.actions() + action] {
+            OFF_MAP => bump(self.reward_edge),
+            REFUSED => bump(self.reward_obstacle),
+            n if n == self.goal.0 => Transition {
+                next: self.goal,
+                reward: self.reward_goal,
+                terminal: true,
+                bumped: false,
+            },
+            n => Transition {
+                next: CellId(n),
+                reward: self.reward_step,
+                terminal: false,
+                bumped: false,
             },
         }
     }
