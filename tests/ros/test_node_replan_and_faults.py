@@ -7,7 +7,7 @@ from conftest import (LATCHED, NODE_BIN, assert_valid_path, centre, grid_msg, in
                       moving_ai_msg, path_cells, pose_stamped, scen_query)
 
 QUERY = 46
-from cyclone_peer import FAILED, REJECTED, SUCCEEDED, CyclonePeer
+from cyclone_peer import FAILED, LEARNING, REJECTED, SUCCEEDED, CyclonePeer
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import Log
@@ -170,3 +170,23 @@ def test_bad_arguments_and_parameters_stop_the_node_with_a_message():
     assert r.returncode == 1 and "nonexistent.yaml" in r.stderr
     r = run_node([], env={"ROS_DOMAIN_ID": "abc"})
     assert r.returncode == 2 and "ROS_DOMAIN_ID" in r.stderr
+
+
+def test_a_map_of_another_size_starts_learning_afresh(peer, start_node, domain):
+    m = grid_msg(12, 12)
+    s = Session(peer, start_node, domain, m)
+    try:
+        s.goal(pose_stamped(1.05, 0.15))
+        s.next_status(SUCCEEDED)
+        assert s.peer.spin_until(lambda: s.plans, 10)
+        bigger = grid_msg(14, 14, [(5, y) for y in range(6)])
+        n_plans, mark = len(s.plans), len(s.status.poll())
+        s.map_pub.publish(bigger)
+        s.next_status(LEARNING, after=mark)
+        done = s.next_status(SUCCEEDED, after=mark)
+        assert done.replan_episodes == 0 and "plan:" in done.message, done.message
+        assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
+        assert_valid_path(bigger, s.plans[-1], (1, 1), (10, 1))
+        s.node.wait_for(r"map 14x14")
+    finally:
+        s.close()

@@ -228,6 +228,41 @@ mod tests {
     }
 
     #[test]
+    fn scale_and_raw_modes_follow_map_server() {
+        // One row: black, mid grey, white.
+        let mut pgm = b"P5\n3 1\n255\n".to_vec();
+        pgm.extend_from_slice(&[0, 128, 255]);
+        let img = decode(&pgm).unwrap();
+        let mut y = parse_yaml(YAML).unwrap();
+        y.mode = Mode::Scale;
+        // occ of 128 is 1 - 128/255 = 0.498: rint((0.498 - 0.196) / (0.65 - 0.196) * 100) = 67.
+        assert_eq!(to_occupancy(&y, &img).data, vec![100, 67, 0]);
+        y.mode = Mode::Raw;
+        // Raw: the value itself when in 0..=100, else unknown.
+        assert_eq!(to_occupancy(&y, &img).data, vec![0, -1, -1]);
+        y.negate = true;
+        y.mode = Mode::Trinary;
+        assert_eq!(to_occupancy(&y, &img).data, vec![0, -1, 100]);
+    }
+
+    #[test]
+    fn alpha_joins_the_mean_in_trinary_and_marks_unknown_in_scale() {
+        // Grey+alpha PNG-like image: white opaque, white fully transparent.
+        let img = Image {
+            width: 2,
+            height: 1,
+            colour_channels: 1,
+            has_alpha: true,
+            samples: vec![1.0, 1.0, 1.0, 0.0],
+        };
+        let mut y = parse_yaml(YAML).unwrap();
+        // Transparent white: shade (3*1 + 0)/4 = 0.75, occ 0.25: neither free nor occupied.
+        assert_eq!(to_occupancy(&y, &img).data, vec![0, -1]);
+        y.mode = Mode::Scale;
+        assert_eq!(to_occupancy(&y, &img).data, vec![0, -1]);
+    }
+
+    #[test]
     fn image_rows_are_flipped_and_thresholded() {
         // Top row: black (occupied), white (free); bottom row: mid grey (unknown), white.
         let mut pgm = b"P5\n2 2\n255\n".to_vec();

@@ -407,6 +407,16 @@ impl NodeState {
                 String::new()
             }
         ));
+        // The goal being learned or held, in world coordinates of the old map.
+        let retarget = match (&self.map, same_geometry) {
+            (Some(old), false) => self
+                .active
+                .as_ref()
+                .map(|a| (a.query, a.goal_yaw))
+                .or(self.plan.as_ref().map(|p| (p.query, p.goal_yaw)))
+                .map(|(q, yaw)| (old.frame.centre(q.start), old.frame.centre(q.goal), yaw)),
+            _ => None,
+        };
         let grid = Arc::new(grid);
         let received = format!("map {}x{} received", frame.width, frame.height);
         self.map = Some(MapState {
@@ -421,12 +431,25 @@ impl NodeState {
                 .await;
         }
         if !same_geometry {
-            // Size, resolution or origin changed: start afresh.
+            // Size, resolution or origin changed: start afresh, with the held goal carried over
+            // in world coordinates.
             self.plan = None;
-            let target = self.active.as_ref().map(|a| (a.query, a.goal_yaw));
-            if let Some((query, yaw)) = target {
-                self.replan_cold(pubs, query, yaw, "map geometry changed")
-                    .await;
+            if let Some((start, goal, yaw)) = retarget {
+                // From where the robot is now, when that is known.
+                let start = self.robot_start().unwrap_or(start);
+                match self.query(start, goal, self.params().goal_tolerance) {
+                    Ok(query) => {
+                        self.replan_cold(pubs, query, yaw, "map geometry changed")
+                            .await
+                    }
+                    Err(e) => {
+                        self.active = None;
+                        let m = format!("cannot replan after the map changed: {e}");
+                        self.log.warn(&m);
+                        let st = self.status(PlannerStatus::FAILED, &m);
+                        let _ = pubs.status.async_publish(st).await;
+                    }
+                }
             }
             return;
         }
