@@ -145,9 +145,8 @@ def test_sigint_and_sigterm_stop_the_node_cleanly_and_peers_see_it_leave(peer, s
     assert peer.spin_until(lambda: peer.node.count_publishers("/plan") == 1, 10)
     assert node.stop(signal.SIGINT) == 0
     node.wait_for("shutting down")
-    # Its endpoints leave the graph; with Fast DDS that takes the participant lease (about 50 s
-    # measured), as RustDDS's endpoint disposals are not acted on.
-    assert peer.spin_until(lambda: peer.node.count_publishers("/plan") == 0, 70)
+    # Its endpoints leave the graph at once, not when its participant lease runs out (~50 s).
+    assert peer.spin_until(lambda: peer.node.count_publishers("/plan") == 0, 5)
     again = start_node()
     assert again.stop(signal.SIGTERM) == 0
 

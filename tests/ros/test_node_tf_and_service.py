@@ -1,15 +1,11 @@
 """The start from TF (map -> odom -> base_link, from a Cyclone DDS peer) and the get_plan service."""
-import json
 import math
-import os
-import pathlib
-import subprocess
-import sys
 
-from conftest import ROOT, LATCHED, assert_valid_path, cell_of, grid_msg, initial_pose, pose_stamped
+from conftest import LATCHED, assert_valid_path, cell_of, grid_msg, initial_pose, pose_stamped
 from cyclone_peer import CyclonePeer, transform
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.srv import GetPlan
 
 BLOCK = [(x, y) for x in range(5, 8) for y in range(5, 8)]
 
@@ -41,23 +37,16 @@ def test_the_start_comes_from_tf_composed_through_the_tree_and_wins_over_initial
         cyclone.close()
 
 
-def get_plan(domain, requests, service="/get_plan"):
-    """Replies of get_plan to `requests`, from an rclpy client in its own process."""
-    env = dict(os.environ, FASTDDS_DEFAULT_PROFILES_FILE=str(ROOT / "config" / "fastdds_localhost.xml"))
-    out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name("get_plan_client.py")),
-                          str(domain), service, json.dumps(requests)],
-                         capture_output=True, text=True, timeout=120, env=env)
-    assert out.returncode == 0, out.stdout + out.stderr
-    replies = json.loads(out.stdout.strip().splitlines()[-1])
-    paths = []
-    for r in replies:
-        assert "error" not in r, r
-        p = Path()
-        p.header.frame_id = r["frame"]
-        for x, y, frame in r["poses"]:
-            p.poses.append(pose_stamped(x, y, frame))
-        paths.append(p)
-    return paths
+def get_plan(peer, requests, service="/get_plan"):
+    """Replies of get_plan to `requests`, from the rclpy peer (Fast DDS, default settings)."""
+    replies = []
+    for r in requests:
+        msg = GetPlan.Request()
+        msg.start = pose_stamped(*r["start"][:2], frame=r["start"][2])
+        msg.goal = pose_stamped(*r["goal"][:2], frame=r["goal"][2])
+        msg.tolerance = float(r["tolerance"])
+        replies.append(peer.call(GetPlan, service, msg).plan)
+    return replies
 
 
 def req(start, goal, tolerance=0.0, start_frame="map"):
@@ -73,7 +62,7 @@ def test_get_plan_uses_the_requested_start_and_the_goal_tolerance(peer, start_no
     node = start_node()
     m = grid_msg(12, 12, BLOCK)
     with_map(peer, node, m)
-    exact, refused, snapped = get_plan(domain, [
+    exact, refused, snapped = get_plan(peer, [
         req((0.15, 0.15), (1.05, 1.05)),
         req((0.15, 0.15), (0.65, 0.65)),          # in the middle of the block, no tolerance
         req((0.15, 0.15), (0.65, 0.65), 0.25),    # the same goal with 0.25 m tolerance
@@ -89,7 +78,7 @@ def test_get_plan_answers_bad_requests_with_an_empty_plan_and_keeps_serving(peer
     node = start_node()
     m = grid_msg(12, 12, BLOCK)
     with_map(peer, node, m)
-    off_map, no_start, good = get_plan(domain, [
+    off_map, no_start, good = get_plan(peer, [
         req((0.15, 0.15), (5.0, 5.0)),
         req((0.15, 0.15), (1.05, 1.05), start_frame=""),  # take the robot's pose: there is none
         req((0.15, 0.15), (1.05, 1.05)),
@@ -99,3 +88,24 @@ def test_get_plan_answers_bad_requests_with_an_empty_plan_and_keeps_serving(peer
     node.wait_for(r"get_plan rejected: no start")
     assert_valid_path(m, good, (1, 1), (10, 10))
     assert node.alive()
+
+
+def test_get_plan_replies_larger_than_a_datagram_reach_a_default_fast_dds_client(peer, start_node):
+    # A long path: its reply (about 90 bytes a pose) is sent as DATA_FRAG, whose inline QoS must
+    # carry the request's identity intact for rmw_fastrtps to accept it.
+    from conftest import moving_ai_msg
+    node = start_node()
+    m = moving_ai_msg("random-32-32-10.map")
+    pub = peer.publisher(OccupancyGrid, "/map", LATCHED)
+    assert peer.spin_until(lambda: pub.get_subscription_count() > 0, 10)
+    pub.publish(m)
+    node.wait_for(r"map 32x32")
+    start, goal = (0, 0), (31, 31)
+    [plan] = get_plan(peer, [req(centre_of(m, start), centre_of(m, goal))])
+    cells = assert_valid_path(m, plan, start, goal)
+    assert len(cells) >= 62 and len(plan.poses) * 90 > 5000
+
+
+def centre_of(m, cell):
+    from conftest import centre
+    return centre(m, *cell)
