@@ -108,6 +108,12 @@ fn qos(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
 
 /// Runs the node until SIGINT or SIGTERM.
 pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
+    // Signal handlers first, so that a SIGINT or SIGTERM during start-up is not fatal, and made
+    // once, so that a signal arriving while the loop body runs waits for the next poll.
+    let mut sigint = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
+        .map_err(|e| NodeError::Setup(e.to_string()))?;
+    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .map_err(|e| NodeError::Setup(e.to_string()))?;
     let node_name = args
         .node_name
         .clone()
@@ -324,12 +330,6 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
         let mut clocks = std::pin::pin!(clock_sub.async_stream());
         let mut requests = std::pin::pin!(server.receive_request_stream());
-        // Both signal streams are made once: a signal that arrives while the loop body runs is
-        // kept for the next poll (a fresh ctrl_c() future per iteration could miss it).
-        let mut sigint = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
-            .map_err(|e| NodeError::Setup(e.to_string()))?;
-        let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-            .map_err(|e| NodeError::Setup(e.to_string()))?;
         loop {
             tokio::select! {
                 _ = sigint.recv() => break,
