@@ -152,22 +152,26 @@ impl<'g> Learner<'g> {
     /// Runs episodes until convergence, `max_episodes`, or the monitor stops it.
     pub fn run(&mut self, rng: &mut impl Rng, monitor: &mut dyn Monitor) -> Learning {
         let p = self.params.clone();
-        let env = Env::new(self.grid, self.goal, &p);
         let cells = self.grid.len();
         let cap = if p.max_steps_per_episode == 0 {
             20 * cells as u64
         } else {
             p.max_steps_per_episode
         };
-        let rule = TqlRule {
-            alpha: p.alpha,
-            gamma: p.gamma,
-            bootstrap: p.tql_bootstrap,
-        };
         let sources = (p.method == Method::TqlRwkt && !self.warm)
             .then(|| SourceTasks::learn(&p, self.grid.connectivity(), rng).ok())
             .flatten();
-        let mut recorder = LoopErasedPath::new(cells);
+        let mut runner = EpisodeRunner {
+            env: Env::new(self.grid, self.goal, &p),
+            rule: TqlRule {
+                alpha: p.alpha,
+                gamma: p.gamma,
+                bootstrap: p.tql_bootstrap,
+            },
+            cap,
+            sources,
+            recorder: LoopErasedPath::new(cells),
+        };
         let mut greedy_scratch = GreedyScratch::new(cells);
         let mut out = Learning {
             episodes: 0,
@@ -195,66 +199,15 @@ impl<'g> Learner<'g> {
                 break;
             }
             let mut stop = || monitor.should_stop();
-            let trace: EpisodeTrace = match p.method {
-                Method::QBoltzmann | Method::QEgreedy => {
-                    let selection = if p.method == Method::QBoltzmann {
-                        Selection::Boltzmann {
-                            temperature: p.temperature(episode),
-                        }
-                    } else {
-                        Selection::Egreedy {
-                            greedy_probability: p.greedy_probability(episode),
-                        }
-                    };
-                    qlearning::run_episode(
-                        &env,
-                        &mut self.q,
-                        p.alpha,
-                        p.gamma,
-                        selection,
-                        self.start,
-                        cap,
-                        &mut recorder,
-                        rng,
-                        &mut stop,
-                    )
-                }
-                Method::Tql | Method::TqlRwkt => match (&sources, episode) {
-                    (Some(src), 1) => {
-                        let target = self.grid.coord(self.goal);
-                        let mut windows = RollingWindows::new(src, target, cells, p.r_b);
-                        let grid = self.grid;
-                        let trace = tql::run_episode(
-                            &env,
-                            &mut self.q,
-                            rule,
-                            self.start,
-                            cap,
-                            &mut recorder,
-                            rng,
-                            &mut stop,
-                            &mut |q, c| windows.before_step(grid, q, c),
-                        );
-                        out.windows_set = windows.windows_set;
-                        trace
-                    }
-                    _ => tql::run_episode(
-                        &env,
-                        &mut self.q,
-                        rule,
-                        self.start,
-                        cap,
-                        &mut recorder,
-                        rng,
-                        &mut stop,
-                        &mut |_, _| {},
-                    ),
-                },
-            };
+            let (trace, windows) =
+                runner.episode(&mut self.q, &p, episode, self.start, rng, &mut stop);
+            if let Some(w) = windows {
+                out.windows_set = w;
+            }
             out.episodes = episode;
             out.episode_lengths.push(trace.steps);
             if trace.reached {
-                keep_shorter(&mut best, recorder.path());
+                keep_shorter(&mut best, runner.recorder.path());
             }
             if trace.cancelled {
                 out.stop = StopReason::Cancelled;
@@ -296,6 +249,74 @@ impl<'g> Learner<'g> {
         };
         out.best_path = best;
         out
+    }
+}
+
+/// What one learning run needs for each of its episodes.
+struct EpisodeRunner<'g> {
+    env: Env<'g>,
+    rule: TqlRule,
+    cap: u64,
+    /// The source tasks, when the first episode is to be a rolling-window transfer one.
+    sources: Option<SourceTasks>,
+    recorder: LoopErasedPath,
+}
+
+impl EpisodeRunner<'_> {
+    /// Runs episode `episode` (1-based) of `p.method`; also returns the windows set, for the
+    /// transfer episode.
+    fn episode(
+        &mut self,
+        q: &mut QTable,
+        p: &LearningParams,
+        episode: u32,
+        start: CellId,
+        rng: &mut impl Rng,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> (EpisodeTrace, Option<u32>) {
+        let (env, cap, rec) = (&self.env, self.cap, &mut self.recorder);
+        match p.method {
+            Method::QBoltzmann | Method::QEgreedy => {
+                let selection = if p.method == Method::QBoltzmann {
+                    Selection::Boltzmann {
+                        temperature: p.temperature(episode),
+                    }
+                } else {
+                    Selection::Egreedy {
+                        greedy_probability: p.greedy_probability(episode),
+                    }
+                };
+                let trace = qlearning::run_episode(
+                    env, q, p.alpha, p.gamma, selection, start, cap, rec, rng, stop,
+                );
+                (trace, None)
+            }
+            Method::Tql | Method::TqlRwkt => match (&self.sources, episode) {
+                (Some(src), 1) => {
+                    let grid = env.grid;
+                    let mut windows =
+                        RollingWindows::new(src, grid.coord(env.goal), grid.len(), p.r_b);
+                    let mut hook = |q: &mut QTable, c| windows.before_step(grid, q, c);
+                    let trace =
+                        tql::run_episode(env, q, self.rule, start, cap, rec, rng, stop, &mut hook);
+                    (trace, Some(windows.windows_set))
+                }
+                _ => {
+                    let trace = tql::run_episode(
+                        env,
+                        q,
+                        self.rule,
+                        start,
+                        cap,
+                        rec,
+                        rng,
+                        stop,
+                        &mut |_, _| {},
+                    );
+                    (trace, None)
+                }
+            },
+        }
     }
 }
 
