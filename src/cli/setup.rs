@@ -7,7 +7,7 @@ use crate::core::episodes::Monitor;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
 use crate::io;
-use crate::settings::{ParamValue, Settings};
+use crate::settings::{yaml_value, ParamValue, Settings};
 use std::time::{Duration, Instant};
 
 /// Settings from defaults, then `--config`, then `--set`, then the dedicated flags.
@@ -40,17 +40,13 @@ pub fn settings(args: &LearnArgs) -> Result<Settings, CliError> {
     Ok(s)
 }
 
-/// A command-line value: bool, integer, number, else string.
+/// A `--set` value, read as a YAML scalar like a `-p name:=value` of the node; anything else is
+/// taken as a string.
 fn parse_value(v: &str) -> ParamValue {
-    if let Ok(b) = v.parse::<bool>() {
-        ParamValue::Bool(b)
-    } else if let Ok(i) = v.parse::<i64>() {
-        ParamValue::Integer(i)
-    } else if let Ok(d) = v.parse::<f64>() {
-        ParamValue::Double(d)
-    } else {
-        ParamValue::String(v.to_string())
-    }
+    serde_yaml::from_str(v)
+        .ok()
+        .and_then(|y| yaml_value(&y))
+        .unwrap_or_else(|| ParamValue::String(v.to_string()))
 }
 
 /// Loads the map and builds its grid.

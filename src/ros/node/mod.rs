@@ -91,6 +91,13 @@ fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
     })
 }
 
+fn subscribe<T: 'static>(
+    node: &mut Node,
+    topic: &ros2_client::dds::rustdds::Topic,
+) -> Result<ros2_client::Subscription<T>, NodeError> {
+    node.create_subscription::<T>(topic, None).map_err(setup)
+}
+
 fn qos(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
     let base = QosProfile::subscription_default();
     let base = if reliable {
@@ -186,79 +193,53 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         let abs = resolver.resolve(n)?;
         Name::parse(&abs).map_err(setup)
     };
-    let topic = |node: &Node, n: &str, pkg: &str, ty: &str, q: &QosProfile| {
+    let topic = |node: &Node, (n, pkg, ty): (&str, &str, &str), q: &QosProfile| {
         node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), q)
             .map_err(setup)
     };
     let latched = qos(true, true, 1);
     let reliable = qos(true, false, 10);
-    let map_topic = topic(&node, "map", "nav_msgs", "OccupancyGrid", &latched)?;
-    let map_sub = node
-        .create_subscription::<OccupancyGrid>(&map_topic, None)
-        .map_err(setup)?;
-    let goal_topic = topic(
+    let map_topic = topic(&node, ("map", "nav_msgs", "OccupancyGrid"), &latched)?;
+    let map_sub = subscribe::<OccupancyGrid>(&mut node, &map_topic)?;
+    let t = topic(
         &node,
-        "goal_pose",
-        "geometry_msgs",
-        "PoseStamped",
+        ("goal_pose", "geometry_msgs", "PoseStamped"),
         &reliable,
     )?;
-    let goal_sub = node
-        .create_subscription::<PoseStamped>(&goal_topic, None)
-        .map_err(setup)?;
-    let init_topic = topic(
+    let goal_sub = subscribe::<PoseStamped>(&mut node, &t)?;
+    let t = topic(
         &node,
-        "initialpose",
-        "geometry_msgs",
-        "PoseWithCovarianceStamped",
+        ("initialpose", "geometry_msgs", "PoseWithCovarianceStamped"),
         &reliable,
     )?;
-    let init_sub = node
-        .create_subscription::<PoseWithCovarianceStamped>(&init_topic, None)
-        .map_err(setup)?;
-    let tf_topic = topic(
+    let init_sub = subscribe::<PoseWithCovarianceStamped>(&mut node, &t)?;
+    let t = topic(
         &node,
-        "/tf",
-        "tf2_msgs",
-        "TFMessage",
+        ("/tf", "tf2_msgs", "TFMessage"),
         &qos(true, false, 100),
     )?;
-    let tf_sub = node
-        .create_subscription::<TFMessage>(&tf_topic, None)
-        .map_err(setup)?;
-    let tf_static_topic = topic(
+    let tf_sub = subscribe::<TFMessage>(&mut node, &t)?;
+    let t = topic(
         &node,
-        "/tf_static",
-        "tf2_msgs",
-        "TFMessage",
+        ("/tf_static", "tf2_msgs", "TFMessage"),
         &qos(true, true, 100),
     )?;
-    let tf_static_sub = node
-        .create_subscription::<TFMessage>(&tf_static_topic, None)
-        .map_err(setup)?;
-    let clock_topic = topic(
+    let tf_static_sub = subscribe::<TFMessage>(&mut node, &t)?;
+    let t = topic(
         &node,
-        "/clock",
-        "rosgraph_msgs",
-        "Clock",
+        ("/clock", "rosgraph_msgs", "Clock"),
         &qos(false, false, 1),
     )?;
-    let clock_sub = node
-        .create_subscription::<Clock>(&clock_topic, None)
-        .map_err(setup)?;
-    let plan_topic = topic(&node, "plan", "nav_msgs", "Path", &latched)?;
+    let clock_sub = subscribe::<Clock>(&mut node, &t)?;
+    let plan_topic = topic(&node, ("plan", "nav_msgs", "Path"), &latched)?;
     let markers_topic = topic(
         &node,
-        "q_value_markers",
-        "visualization_msgs",
-        "MarkerArray",
+        ("q_value_markers", "visualization_msgs", "MarkerArray"),
         &latched,
     )?;
     let status_topic = topic(
         &node,
-        "planner_status",
-        "tql_planner",
-        "PlannerStatus",
+        ("planner_status", "tql_planner", "PlannerStatus"),
         &qos(true, false, 20),
     )?;
     let pubs = Publishers {

@@ -179,11 +179,18 @@ impl NodeState {
 
     /// A refused input: status REJECTED and a warning, state unchanged.
     pub(super) async fn reject(&self, pubs: &Publishers, message: &str) {
-        self.log.warn(message);
-        let _ = pubs
-            .status
-            .async_publish(self.status(PlannerStatus::REJECTED, message))
+        self.warn_status(pubs, PlannerStatus::REJECTED, message)
             .await;
+    }
+
+    /// Learning that cannot go on: status FAILED and a warning.
+    pub(super) async fn fail(&self, pubs: &Publishers, message: &str) {
+        self.warn_status(pubs, PlannerStatus::FAILED, message).await;
+    }
+
+    async fn warn_status(&self, pubs: &Publishers, state: u8, message: &str) {
+        self.log.warn(message);
+        let _ = pubs.status.async_publish(self.status(state, message)).await;
     }
 
     /// `pose` in the global frame (through TF when it is in another frame).
@@ -445,9 +452,7 @@ impl NodeState {
                     Err(e) => {
                         self.active = None;
                         let m = format!("cannot replan after the map changed: {e}");
-                        self.log.warn(&m);
-                        let st = self.status(PlannerStatus::FAILED, &m);
-                        let _ = pubs.status.async_publish(st).await;
+                        self.fail(pubs, &m).await;
                     }
                 }
             }
@@ -490,11 +495,7 @@ impl NodeState {
             Err(e) => {
                 self.plan = None;
                 let m = format!("replan impossible after the map change: {e}");
-                self.log.warn(&m);
-                let _ = pubs
-                    .status
-                    .async_publish(self.status(PlannerStatus::FAILED, &m))
-                    .await;
+                self.fail(pubs, &m).await;
             }
         }
     }
@@ -518,11 +519,7 @@ impl NodeState {
             }
             Err(e) => {
                 let m = format!("cannot replan ({why}): {e}");
-                self.log.warn(&m);
-                let _ = pubs
-                    .status
-                    .async_publish(self.status(PlannerStatus::FAILED, &m))
-                    .await;
+                self.fail(pubs, &m).await;
             }
         }
     }
@@ -552,11 +549,7 @@ impl NodeState {
             Ok(p) => p,
             Err(e) => {
                 let m = format!("planning failed: {e}");
-                self.log.warn(&m);
-                let _ = pubs
-                    .status
-                    .async_publish(self.status(PlannerStatus::FAILED, &m))
-                    .await;
+                self.fail(pubs, &m).await;
                 return;
             }
         };
