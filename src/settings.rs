@@ -3,7 +3,7 @@
 
 use crate::core::actions::Connectivity;
 use crate::core::grid::GridParams;
-use crate::core::params::{Bootstrap, EgreedyStage, LearningParams, Method};
+use crate::core::params::{Bootstrap, Convergence, EgreedyStage, LearningParams, Method, ValuePrior};
 use serde_yaml::Value;
 
 /// A parameter value, typed as ROS 2 parameters are.
@@ -75,7 +75,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            learning: LearningParams::default(),
+            learning: LearningParams::scaled(),
             grid: GridParams::default(),
             time_budget_s: 0.0,
             seed: 1,
@@ -104,6 +104,11 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("boltzmann_decay", ParamType::Double),
     ("boltzmann_min_temperature", ParamType::Double),
     ("egreedy_stages", ParamType::String),
+    ("value_prior", ParamType::String),
+    ("lookahead", ParamType::Integer),
+    ("reverse_backups", ParamType::Bool),
+    ("convergence", ParamType::String),
+    ("random_ties", ParamType::Bool),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -138,6 +143,11 @@ impl Settings {
             "boltzmann_decay" => Double(l.boltzmann_decay),
             "boltzmann_min_temperature" => Double(l.boltzmann_min_temperature),
             "egreedy_stages" => String(format_stages(&l.egreedy_stages)),
+            "value_prior" => String(l.value_prior.name().into()),
+            "lookahead" => Integer(l.lookahead.into()),
+            "reverse_backups" => Bool(l.reverse_backups),
+            "convergence" => String(l.convergence.name().into()),
+            "random_ties" => Bool(l.random_ties),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -237,6 +247,17 @@ impl Settings {
             "boltzmann_decay" => l.boltzmann_decay = double()?,
             "boltzmann_min_temperature" => l.boltzmann_min_temperature = double()?,
             "egreedy_stages" => l.egreedy_stages = parse_stages(string()?).map_err(invalid)?,
+            "value_prior" => {
+                l.value_prior =
+                    ValuePrior::from_name(string()?).map_err(|e| invalid(e.to_string()))?
+            }
+            "lookahead" => l.lookahead = int(0, 1 << 24)? as u32,
+            "reverse_backups" => l.reverse_backups = boolean()?,
+            "random_ties" => l.random_ties = boolean()?,
+            "convergence" => {
+                l.convergence =
+                    Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?
+            }
             "occupied_threshold" => g.occupied_threshold = int(1, 100)? as i16,
             "allow_unknown" => g.allow_unknown = boolean()?,
             "stop_on_convergence" => l.stop_on_convergence = boolean()?,
@@ -365,7 +386,7 @@ mod tests {
         let mut s = Settings::default();
         let e = s.set("alpha", &ParamValue::Double(1.5)).unwrap_err();
         assert!(matches!(e, SettingsError::Invalid { .. }), "{e}");
-        assert_eq!(s.learning.alpha, 0.5);
+        assert_eq!(s, Settings::default());
         assert!(matches!(
             s.set("alpha", &ParamValue::String("x".into())),
             Err(SettingsError::WrongType { .. })

@@ -47,6 +47,8 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
         "episodes": learning.episodes,
         "episode_lengths": learning.episode_lengths,
         "windows_set": learning.windows_set,
+        "lookahead_windows": learning.lookahead_windows,
+        "lookahead_tested": learning.lookahead_tested,
         "learn_ms": learn_ms,
         "astar_ms": astar_ms,
     });

@@ -56,6 +56,7 @@ pub fn map_and_grid(
 ) -> Result<(OccupancyMap, Grid), CliError> {
     let map = io::load_map(&args.map)?;
     let grid = map.to_grid(&settings.grid)?;
+    grid.prepare();
     Ok((map, grid))
 }
 

@@ -2,6 +2,7 @@
 
 use super::cell::CellId;
 use super::grid::Grid;
+use super::moves::{MoveTable, OFF_MAP, REFUSED};
 use super::params::LearningParams;
 
 /// What one move does.
@@ -17,8 +18,9 @@ pub struct Transition {
     pub bumped: bool,
 }
 
-/// The grid, the goal and the rewards of one task, with every move precomputed: the hot loop reads
-/// one dense table entry per move instead of redoing coordinate arithmetic and neighbour checks.
+/// The grid, the goal and the rewards of one task, with every move precomputed (the grid's
+/// [`MoveTable`]): the hot loop reads one dense table entry per move instead of redoing coordinate
+/// arithmetic and neighbour checks.
 #[derive(Clone, Debug)]
 pub struct Env<'g> {
     /// The map.
@@ -33,30 +35,15 @@ pub struct Env<'g> {
     pub reward_goal: f64,
     /// Reward for any other move.
     pub reward_step: f64,
-    /// `cell * actions + action` -> the target cell, or [`OFF_MAP`] / [`REFUSED`].
-    moves: Vec<u32>,
+    /// The grid's move table, shared with every other query on it.
+    moves: &'g MoveTable,
 }
-
-/// Move-table entry of a move off the map.
-const OFF_MAP: u32 = u32::MAX;
-/// Move-table entry of a move into an obstacle (or cutting past one).
-const REFUSED: u32 = u32::MAX - 1;
 
 impl<'g> Env<'g> {
     /// The task of reaching `goal` on `grid` with the rewards of `params`.
     pub fn new(grid: &'g Grid, goal: CellId, params: &LearningParams) -> Self {
-        let actions = grid.connectivity().action_count();
-        let mut moves = Vec::with_capacity(grid.len() * actions);
-        for c in 0..grid.len() as u32 {
-            for a in 0..actions {
-                moves.push(match grid.target(CellId(c), a) {
-                    None => OFF_MAP,
-                    Some(_) => grid.can_move(CellId(c), a).map_or(REFUSED, |n| n.0),
-                });
-            }
-        }
         Env {
-            moves,
+            moves: grid.moves(),
             grid,
             goal,
             reward_obstacle: params.reward_obstacle,
@@ -64,6 +51,11 @@ impl<'g> Env<'g> {
             reward_goal: params.reward_goal,
             reward_step: params.reward_step,
         }
+    }
+
+    /// The move table behind [`Env::step`].
+    pub fn moves(&self) -> &'g MoveTable {
+        self.moves
     }
 
     /// Number of actions per state.
@@ -80,7 +72,7 @@ impl<'g> Env<'g> {
             terminal: false,
             bumped: true,
         };
-        match self.moves[cell.index() * self.actions() + action] {
+        match self.moves.get(cell, action) {
             OFF_MAP => bump(self.reward_edge),
             REFUSED => bump(self.reward_obstacle),
             n if n == self.goal.0 => Transition {

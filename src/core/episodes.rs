@@ -1,19 +1,31 @@
 //! The learning loop: episodes from start to goal until the greedy path settles.
 //!
 //! After every episode the greedy path (argmax from the start, lowest action on exact ties) is read
-//! off the Q-table. Learning has converged when that path is valid and the same after
-//! `convergence_episodes` consecutive episodes; `converged_at_episode` is the first of them. The
-//! result is the converged greedy path, or when learning stops unconverged the shortest valid path
-//! seen (greedy paths and loop-erased episode trajectories), flagged as not converged.
+//! off the Q-table. Under `convergence: stable_path` (the paper's reading) learning has converged
+//! when that path is valid and the same after `convergence_episodes` consecutive episodes;
+//! `converged_at_episode` is the first of them. Under `convergence: bellman_residual` it has
+//! converged as soon as an episode's loop-erased path is greedy (each move's value the best of its
+//! cell, ties allowed) with zero Bellman residual along it, `Q(s, a) = r + gamma * max Q(s', .)`
+//! exactly as stored after the episode; `converged_at_episode` is that episode and the path is the
+//! result. (The walked path rather than the lowest-index read-out: where equally short paths tie,
+//! the read-out may wander through cells no episode visits, so it could never be checked.)
+//! Then the path's return telescopes to `max Q(start, .)`, and when the table is optimistic (never
+//! below the true values, as under the `obstacle_free` prior and gamma-1 backups) no path does
+//! better: the path is optimal. Without an optimistic table the criterion still stops learning but
+//! proves nothing. The result is the converged greedy path, or when learning stops unconverged the
+//! shortest valid path seen (greedy paths and loop-erased episode trajectories), flagged as not
+//! converged.
 
 use crate::core::cell::CellId;
 use crate::core::env::Env;
 use crate::core::grid::Grid;
+use crate::core::learners::lookahead::Lookahead;
 use crate::core::learners::qlearning::{self, Selection};
 use crate::core::learners::tql::{self, TqlRule};
 use crate::core::learners::{EpisodeTrace, LoopErasedPath};
-use crate::core::params::{LearningParams, Method};
+use crate::core::params::{Convergence, LearningParams, Method, ValuePrior};
 use crate::core::path::Path;
+use crate::core::prior;
 use crate::core::qtable::QTable;
 use crate::core::transfer::{RollingWindows, SourceTasks};
 use rand::Rng;
@@ -83,6 +95,10 @@ pub struct Learning {
     pub best_path: Option<Path>,
     /// Rolling windows set by the transfer (0 unless `tql_rwkt` ran its first episode).
     pub windows_set: u32,
+    /// Look-ahead windows rolled out by the deep tentative tests (0 without `lookahead`).
+    pub lookahead_windows: u64,
+    /// Cells tested in those windows.
+    pub lookahead_tested: u64,
 }
 
 impl Learning {
@@ -101,6 +117,8 @@ pub struct Learner<'g> {
     params: LearningParams,
     q: QTable,
     warm: bool,
+    /// Whether the table is as [`Learner::new`] made it (the prior is still to be written).
+    untouched: bool,
 }
 
 impl<'g> Learner<'g> {
@@ -114,6 +132,7 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: false,
+            untouched: true,
         }
     }
 
@@ -136,6 +155,7 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: true,
+            untouched: false,
         })
     }
 
@@ -158,16 +178,22 @@ impl<'g> Learner<'g> {
         } else {
             p.max_steps_per_episode
         };
-        let sources = (p.method == Method::TqlRwkt && !self.warm)
+        let env = Env::new(self.grid, self.goal, &p);
+        let prior = p.value_prior == ValuePrior::ObstacleFree;
+        if prior && std::mem::take(&mut self.untouched) {
+            let lazy = prior::ObstacleFreePrior::new(&env, p.gamma, p.r_b);
+            self.q = QTable::with_prior(cells, env.actions(), lazy);
+        }
+        // With the prior the obstacle-free knowledge is already laid over the whole task, so the
+        // first episode's 4x4 windows (which write only untested cells) would add nothing.
+        let sources = (p.method == Method::TqlRwkt && !self.warm && !prior)
             .then(|| SourceTasks::learn(&p, self.grid.connectivity(), rng).ok())
             .flatten();
+        let tql = matches!(p.method, Method::Tql | Method::TqlRwkt);
         let mut runner = EpisodeRunner {
-            env: Env::new(self.grid, self.goal, &p),
-            rule: TqlRule {
-                alpha: p.alpha,
-                gamma: p.gamma,
-                bootstrap: p.tql_bootstrap,
-            },
+            lookahead: (tql && p.lookahead > 0).then(|| Lookahead::new(p.lookahead, p.gamma, cells)),
+            env,
+            rule: TqlRule::from_params(&p),
             cap,
             sources,
             recorder: LoopErasedPath::new(cells),
@@ -181,6 +207,8 @@ impl<'g> Learner<'g> {
             path: None,
             best_path: None,
             windows_set: 0,
+            lookahead_windows: 0,
+            lookahead_tested: 0,
         };
         if self.start == self.goal {
             out.stop = StopReason::Converged;
@@ -213,7 +241,22 @@ impl<'g> Learner<'g> {
                 out.stop = StopReason::Cancelled;
                 break;
             }
-            let greedy = greedy_scratch.path(self.grid, &self.q, self.start, self.goal);
+            let (greedy, consistent) = match p.convergence {
+                Convergence::StablePath => (
+                    greedy_scratch.path(self.grid, &self.q, self.start, self.goal),
+                    false,
+                ),
+                Convergence::BellmanResidual => {
+                    let walked = trace.reached.then(|| runner.recorder.path());
+                    match walked.filter(|w| is_settled(&runner.env, &self.q, w, p.gamma)) {
+                        Some(w) => (Some(Path::new(w.to_vec())), true),
+                        None => (
+                            greedy_scratch.path(self.grid, &self.q, self.start, self.goal),
+                            false,
+                        ),
+                    }
+                }
+            };
             match (&greedy, &last_greedy) {
                 (Some(g), Some(l)) if g == l => stable_for += 1,
                 (Some(g), _) => {
@@ -230,8 +273,15 @@ impl<'g> Learner<'g> {
                 stable_for,
             });
             last_greedy = greedy;
-            if stable_for >= p.convergence_episodes && out.converged_at_episode.is_none() {
-                out.converged_at_episode = Some(episode + 1 - stable_for);
+            let settled = match p.convergence {
+                Convergence::StablePath => stable_for >= p.convergence_episodes,
+                Convergence::BellmanResidual => consistent,
+            };
+            if settled && out.converged_at_episode.is_none() {
+                out.converged_at_episode = Some(match p.convergence {
+                    Convergence::StablePath => episode + 1 - stable_for,
+                    Convergence::BellmanResidual => episode,
+                });
                 converged_path = last_greedy.clone();
                 if p.stop_on_convergence {
                     break;
@@ -248,6 +298,10 @@ impl<'g> Learner<'g> {
             (None, _) => best.clone(),
         };
         out.best_path = best;
+        if let Some(la) = &runner.lookahead {
+            out.lookahead_windows = la.windows;
+            out.lookahead_tested = la.tested;
+        }
         out
     }
 }
@@ -259,6 +313,8 @@ struct EpisodeRunner<'g> {
     cap: u64,
     /// The source tasks, when the first episode is to be a rolling-window transfer one.
     sources: Option<SourceTasks>,
+    /// The deep tentative tests' windows, when `lookahead` is set.
+    lookahead: Option<Lookahead>,
     recorder: LoopErasedPath,
 }
 
@@ -291,31 +347,56 @@ impl EpisodeRunner<'_> {
                 );
                 (trace, None)
             }
-            Method::Tql | Method::TqlRwkt => match (&self.sources, episode) {
-                (Some(src), 1) => {
-                    let grid = env.grid;
-                    let mut windows =
-                        RollingWindows::new(src, grid.coord(env.goal), grid.len(), p.r_b);
-                    let mut hook = |q: &mut QTable, c| windows.before_step(grid, q, c);
-                    let trace =
-                        tql::run_episode(env, q, self.rule, start, cap, rec, rng, stop, &mut hook);
-                    (trace, Some(windows.windows_set))
-                }
-                _ => {
-                    let trace = tql::run_episode(
+            Method::Tql | Method::TqlRwkt => {
+                let rule = self.rule;
+                let grid = env.grid;
+                let mut windows = match (&self.sources, episode) {
+                    (Some(src), 1) => Some(RollingWindows::new(
+                        src,
+                        grid.coord(env.goal),
+                        grid.len(),
+                        p.r_b,
+                    )),
+                    _ => None,
+                };
+                let trace = match (&mut windows, &mut self.lookahead) {
+                    (None, None) => tql::run_episode(
                         env,
                         q,
-                        self.rule,
+                        rule,
                         start,
                         cap,
                         rec,
                         rng,
                         stop,
-                        &mut |_, _| {},
-                    );
-                    (trace, None)
+                        &mut |_: &mut QTable, _: CellId| None,
+                    ),
+                    (Some(w), None) => {
+                        let mut hook = |q: &mut QTable, c| {
+                            w.before_step(grid, q, c);
+                            None
+                        };
+                        tql::run_episode(env, q, rule, start, cap, rec, rng, stop, &mut hook)
+                    }
+                    (w, Some(la)) => {
+                        la.new_episode();
+                        let mut hook = |q: &mut QTable, c| {
+                            if let Some(w) = w.as_mut() {
+                                w.before_step(grid, q, c);
+                            }
+                            la.before_step(env, q, c)
+                        };
+                        tql::run_episode(env, q, rule, start, cap, rec, rng, stop, &mut hook)
+                    }
+                };
+                if p.reverse_backups && trace.reached {
+                    // Experience replay (Lin 1992): the goal's value runs back along the path.
+                    for &c in rec.path().iter().rev().skip(1) {
+                        rule.test_all(env, q, c);
+                    }
                 }
-            },
+                (trace, windows.map(|w| w.windows_set))
+            }
         }
     }
 }
@@ -360,4 +441,22 @@ impl GreedyScratch {
         }
         Some(Path::new(cells))
     }
+}
+
+/// Whether every move of `path` is greedy (its value the best of its cell, ties allowed) and has
+/// zero Bellman residual in the stored (`f32`) values: `Q(s, a) = r + gamma * max Q(s', .)`.
+fn is_settled(env: &Env<'_>, q: &QTable, path: &[CellId], gamma: f64) -> bool {
+    path.windows(2).all(|pair| {
+        let Some(a) = (0..env.actions()).find(|&a| env.step(pair[0], a).next == pair[1]) else {
+            return false;
+        };
+        let t = env.step(pair[0], a);
+        let expected = if t.terminal {
+            t.reward
+        } else {
+            t.reward + gamma * q.max(t.next)
+        };
+        let value = q.get(pair[0], a);
+        value == q.max(pair[0]) && (expected as f32) as f64 == value
+    })
 }

@@ -2,7 +2,9 @@
 
 use super::actions::Connectivity;
 use super::cell::{CellId, Coord};
+use super::moves::{components, MoveTable, NO_COMPONENT};
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 
 /// How occupancy values become blocked or free cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,6 +70,27 @@ pub struct Grid {
     height: u32,
     blocked: Vec<bool>,
     connectivity: Connectivity,
+    derived: Derived,
+}
+
+/// What is computed from the cells once and kept: the move table and component labels.
+/// Compared as always equal (it follows from the cells) and dropped whenever a cell changes.
+#[derive(Clone, Default)]
+struct Derived {
+    moves: OnceLock<MoveTable>,
+    components: OnceLock<Vec<u32>>,
+}
+
+impl PartialEq for Derived {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Derived {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Derived")
+    }
 }
 
 /// Largest number of cells a grid may have.
@@ -100,6 +123,7 @@ impl Grid {
             height,
             blocked,
             connectivity: params.connectivity,
+            derived: Derived::default(),
         };
         grid.inflate(params.robot_radius_cells);
         Ok(grid)
@@ -124,6 +148,7 @@ impl Grid {
             height,
             blocked,
             connectivity,
+            derived: Derived::default(),
         })
     }
 
@@ -180,6 +205,30 @@ impl Grid {
     /// Marks `cell` blocked or free.
     pub fn set_blocked(&mut self, cell: CellId, blocked: bool) {
         self.blocked[cell.index()] = blocked;
+        self.derived = Derived::default();
+    }
+
+    /// Builds what queries share (the move table and component labels) now rather than on the
+    /// first query: a map is prepared once, as a costmap is, and then serves many plans.
+    pub fn prepare(&self) {
+        if let Some(c) = (0..self.len() as u32).map(CellId).next() {
+            self.connected(c, c);
+        }
+    }
+
+    /// Every move's outcome, built on first use and kept until a cell changes.
+    pub fn moves(&self) -> &MoveTable {
+        self.derived.moves.get_or_init(|| MoveTable::build(self))
+    }
+
+    /// Whether `a` and `b` are free and joined by legal moves (component labels, built on first
+    /// use and kept until a cell changes).
+    pub fn connected(&self, a: CellId, b: CellId) -> bool {
+        let labels = self
+            .derived
+            .components
+            .get_or_init(|| components(self, self.moves()));
+        labels[a.index()] != NO_COMPONENT && labels[a.index()] == labels[b.index()]
     }
 
     /// Number of free cells.

@@ -75,6 +75,70 @@ impl Bootstrap {
     }
 }
 
+/// What the Q-table holds before the first episode (extension; the paper starts from zeros).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ValuePrior {
+    /// All zeros, as in the paper's experiments.
+    #[default]
+    Zero,
+    /// The obstacle-free task's values in closed form over the whole map (the 4x4 source tasks'
+    /// window grown to the task), with formula 5 adding `r_b` to every blocked move. See
+    /// [`crate::core::prior`].
+    ObstacleFree,
+}
+
+impl ValuePrior {
+    /// The prior's parameter name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ValuePrior::Zero => "zero",
+            ValuePrior::ObstacleFree => "obstacle_free",
+        }
+    }
+
+    /// The prior called `name`.
+    pub fn from_name(name: &str) -> Result<ValuePrior, ParamError> {
+        match name {
+            "zero" => Ok(ValuePrior::Zero),
+            "obstacle_free" => Ok(ValuePrior::ObstacleFree),
+            other => Err(ParamError::UnknownName("value_prior", other.to_string())),
+        }
+    }
+}
+
+/// When learning counts as converged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Convergence {
+    /// The greedy path is the same for `convergence_episodes` consecutive episodes.
+    #[default]
+    StablePath,
+    /// The greedy path is valid and has zero Bellman residual along it (every move's value is
+    /// its reward plus the discounted best value of the next cell). Under an optimistic table
+    /// (the `obstacle_free` prior) such a path is provably optimal; see [`crate::core::episodes`].
+    BellmanResidual,
+}
+
+impl Convergence {
+    /// The criterion's parameter name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Convergence::StablePath => "stable_path",
+            Convergence::BellmanResidual => "bellman_residual",
+        }
+    }
+
+    /// The criterion called `name`.
+    pub fn from_name(name: &str) -> Result<Convergence, ParamError> {
+        match name {
+            "stable_path" => Ok(Convergence::StablePath),
+            "bellman_residual" => Ok(Convergence::BellmanResidual),
+            other => Err(ParamError::UnknownName("convergence", other.to_string())),
+        }
+    }
+}
+
 /// One stage of the segmented epsilon-greedy schedule.
 ///
 /// The paper's convention is inverted: epsilon is the probability of the *greedy* action,
@@ -95,7 +159,7 @@ pub struct LearningParams {
     pub method: Method,
     /// Learning rate, in (0, 1].
     pub alpha: f64,
-    /// Discount factor, in [0, 1).
+    /// Discount factor, in [0, 1] (1: undiscounted, the episode ends at the goal).
     pub gamma: f64,
     /// Reward for a move into an obstacle (the robot stays).
     pub reward_obstacle: f64,
@@ -129,6 +193,20 @@ pub struct LearningParams {
     pub boltzmann_min_temperature: f64,
     /// Segmented epsilon-greedy schedule, ordered by `from_episode`, the first from episode 1.
     pub egreedy_stages: Vec<EgreedyStage>,
+    /// Extension: the Q-table's starting values (TQL methods).
+    pub value_prior: ValuePrior,
+    /// Extension: deep tentative tests. 0 is the paper's one-step test; `n > 0` tests moves
+    /// best-first over up to `n` cells around the robot and backs formula 2 up over them to its
+    /// fixed point before the robot moves (see [`crate::core::learners::lookahead`]).
+    pub lookahead: u32,
+    /// Extension: after an episode reaches the goal, test every move of each cell of its
+    /// loop-erased path again with formula 2, from the goal back to the start.
+    pub reverse_backups: bool,
+    /// Extension: when learning counts as converged.
+    pub convergence: Convergence,
+    /// Whether TQL breaks exact ties at random (the paper's reading) or by the lowest action, so
+    /// that the robot walks the path the greedy read-out (and the convergence test) looks at.
+    pub random_ties: bool,
 }
 
 impl Default for LearningParams {
@@ -166,6 +244,35 @@ impl Default for LearningParams {
                     greedy_probability: 0.95,
                 },
             ],
+            value_prior: ValuePrior::Zero,
+            lookahead: 0,
+            reverse_backups: false,
+            convergence: Convergence::StablePath,
+            random_ties: true,
+        }
+    }
+}
+
+impl LearningParams {
+    /// The paper's settings exactly (section 5): alpha 0.5, gamma 0.8, zero table, one-step
+    /// tests, convergence on a stable path. `config/paper.yaml` holds the same values.
+    pub fn paper() -> Self {
+        LearningParams::default()
+    }
+
+    /// The scaled profile, chosen by measurement (README, "Scaling"): undiscounted values
+    /// (gamma 1, alpha 1), the obstacle-free prior with formula 5, deep tentative tests over
+    /// `lookahead` cells, convergence on the Bellman residual.
+    pub fn scaled() -> Self {
+        LearningParams {
+            alpha: 1.0,
+            gamma: 1.0,
+            value_prior: ValuePrior::ObstacleFree,
+            lookahead: 256,
+            reverse_backups: false,
+            convergence: Convergence::BellmanResidual,
+            random_ties: false,
+            ..LearningParams::default()
         }
     }
 }
@@ -179,8 +286,8 @@ pub enum ParamError {
     /// `alpha` outside (0, 1].
     #[error("alpha must be in (0, 1], got {0}")]
     Alpha(f64),
-    /// `gamma` outside [0, 1).
-    #[error("gamma must be in [0, 1), got {0}")]
+    /// `gamma` outside [0, 1].
+    #[error("gamma must be in [0, 1], got {0}")]
     Gamma(f64),
     /// `window` below 2.
     #[error("window must be at least 2 cells, got {0}")]
@@ -200,6 +307,9 @@ pub enum ParamError {
     /// No reading of formula 2 has this name.
     #[error("unknown tql_bootstrap '{0}' (expected printed or successor)")]
     UnknownBootstrap(String),
+    /// A named choice (`value_prior`, `convergence`) got a name it does not know.
+    #[error("unknown {0} '{1}'")]
+    UnknownName(&'static str, String),
 }
 
 impl LearningParams {
@@ -223,7 +333,7 @@ impl LearningParams {
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
             return Err(ParamError::Alpha(self.alpha));
         }
-        if !(self.gamma >= 0.0 && self.gamma < 1.0) {
+        if !(0.0..=1.0).contains(&self.gamma) {
             return Err(ParamError::Gamma(self.gamma));
         }
         if self.window < 2 {
@@ -316,7 +426,7 @@ mod tests {
             p.validate().unwrap_err()
         };
         assert_eq!(bad(|p| p.alpha = 0.0), ParamError::Alpha(0.0));
-        assert_eq!(bad(|p| p.gamma = 1.0), ParamError::Gamma(1.0));
+        assert_eq!(bad(|p| p.gamma = 1.5), ParamError::Gamma(1.5));
         assert_eq!(bad(|p| p.alpha = f64::NAN), ParamError::NotFinite("alpha"));
         assert_eq!(bad(|p| p.window = 0), ParamError::Window(0));
         assert_eq!(

@@ -4,28 +4,11 @@
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
 use crate::core::path::Path;
-use std::collections::VecDeque;
 
-/// Whether `goal` can be reached from `start` (breadth-first over legal moves, dense visited set).
+/// Whether `goal` can be reached from `start` by legal moves (the grid's component labels,
+/// computed by one breadth-first pass over the map on first use and kept with the grid).
 pub fn reachable(grid: &Grid, start: CellId, goal: CellId) -> bool {
-    if grid.is_blocked(start) || grid.is_blocked(goal) {
-        return false;
-    }
-    let mut seen = vec![false; grid.len()];
-    let mut queue = VecDeque::from([start]);
-    seen[start.index()] = true;
-    while let Some(c) = queue.pop_front() {
-        if c == goal {
-            return true;
-        }
-        for n in grid.neighbours(c) {
-            if !seen[n.index()] {
-                seen[n.index()] = true;
-                queue.push_back(n);
-            }
-        }
-    }
-    false
+    grid.connected(start, goal)
 }
 
 /// A shortest path in moves (every move costs 1, as every move earns the same step reward), or

@@ -62,11 +62,7 @@ impl SourceTasks {
         let learn = |goal: CellId, rng: &mut _| {
             let start = CellId(0);
             let env = Env::new(&grid, goal, params);
-            let rule = TqlRule {
-                alpha: params.alpha,
-                gamma: params.gamma,
-                bootstrap: params.tql_bootstrap,
-            };
+            let rule = TqlRule::from_params(params);
             let mut q = QTable::new(grid.len(), connectivity.action_count());
             let mut rec = LoopErasedPath::new(grid.len());
             let cap = 20 * grid.len() as u64;
@@ -80,7 +76,7 @@ impl SourceTasks {
                     &mut rec,
                     rng,
                     &mut || false,
-                    &mut |_, _| {},
+                    &mut |_, _| None,
                 );
             }
             q

@@ -3,9 +3,11 @@
 //! - [`qlearning`]: the paper's baselines, Q-learning (formula 1) with Boltzmann or segmented
 //!   epsilon-greedy selection.
 //! - [`tql`]: tentative Q-learning (formulas 2-4).
+//! - [`lookahead`]: deep tentative tests over a rolling window (extension `lookahead`).
 //!
 //! The rolling-window transfer that turns TQL into TQL-RWKT lives in [`crate::core::transfer`].
 
+pub mod lookahead;
 pub mod qlearning;
 pub mod tql;
 

@@ -28,7 +28,7 @@ impl Selection {
     /// Picks an action in `cell`.
     pub fn choose(&self, q: &QTable, cell: CellId, rng: &mut impl Rng) -> usize {
         match *self {
-            Selection::Boltzmann { temperature } => boltzmann(q.row(cell), temperature, rng),
+            Selection::Boltzmann { temperature } => boltzmann(&q.row(cell), temperature, rng),
             Selection::Egreedy { greedy_probability } => {
                 if rng.random::<f64>() < greedy_probability {
                     q.argmax_random(cell, rng)

@@ -45,27 +45,46 @@ pub struct TqlRule {
     pub gamma: f64,
     /// Reading of formulas 2 and 4.
     pub bootstrap: Bootstrap,
+    /// Whether exact ties among the tested values are broken at random (the paper's reading) or
+    /// by the lowest action index, the order the greedy path is read in.
+    pub random_ties: bool,
 }
 
 impl TqlRule {
+    /// The rule `params` describe.
+    pub fn from_params(params: &crate::core::params::LearningParams) -> Self {
+        TqlRule {
+            alpha: params.alpha,
+            gamma: params.gamma,
+            bootstrap: params.tql_bootstrap,
+            random_ties: params.random_ties,
+        }
+    }
+
     /// One TQL step from `s`: test every action (formula 2), reinforce the best (formulas 3-4),
     /// and return the chosen move's transition.
     #[inline]
     pub fn step(&self, env: &Env<'_>, q: &mut QTable, s: CellId, rng: &mut impl Rng) -> Transition {
-        let n = env.actions();
-        let mut tests = [None; 8];
-        for (a, slot) in tests.iter_mut().enumerate().take(n) {
-            let t = env.step(s, a);
-            let old = q.get(s, a);
-            let bootstrap = match self.bootstrap {
-                Bootstrap::Printed => old,
-                Bootstrap::Successor if t.terminal => 0.0,
-                Bootstrap::Successor => q.max(t.next),
-            };
-            q.set(s, a, self.blend(old, t.reward, bootstrap));
-            *slot = Some(t);
-        }
-        let k = q.argmax_random(s, rng);
+        self.step_preferring(env, q, s, rng, None)
+    }
+
+    /// [`TqlRule::step`], taking `prefer` when it is among the best tested actions (the deep
+    /// tests' route through a tie, see [`crate::core::learners::lookahead`]).
+    #[inline]
+    pub fn step_preferring(
+        &self,
+        env: &Env<'_>,
+        q: &mut QTable,
+        s: CellId,
+        rng: &mut impl Rng,
+        prefer: Option<usize>,
+    ) -> Transition {
+        let tests = self.test_all(env, q, s);
+        let k = match prefer {
+            Some(a) if q.get(s, a) == q.max(s) => a,
+            _ if self.random_ties => q.argmax_random(s, rng),
+            _ => q.argmax_first(s),
+        };
         let Some(chosen) = tests[k] else {
             return env.step(s, k);
         };
@@ -79,6 +98,24 @@ impl TqlRule {
         chosen
     }
 
+    /// Formula 2: tests every action of `s` and returns the tests' transitions.
+    #[inline]
+    pub fn test_all(&self, env: &Env<'_>, q: &mut QTable, s: CellId) -> [Option<Transition>; 8] {
+        let mut tests = [None; 8];
+        for (a, slot) in tests.iter_mut().enumerate().take(env.actions()) {
+            let t = env.step(s, a);
+            let old = q.get(s, a);
+            let bootstrap = match self.bootstrap {
+                Bootstrap::Printed => old,
+                Bootstrap::Successor if t.terminal => 0.0,
+                Bootstrap::Successor => q.max(t.next),
+            };
+            q.set(s, a, self.blend(old, t.reward, bootstrap));
+            *slot = Some(t);
+        }
+        tests
+    }
+
     #[inline]
     fn blend(&self, old: f64, reward: f64, bootstrap: f64) -> f64 {
         (1.0 - self.alpha) * old + self.alpha * (reward + self.gamma * bootstrap)
@@ -86,7 +123,9 @@ impl TqlRule {
 }
 
 /// One TQL episode from `start`. `before_step` runs before each step with the robot's cell
-/// (the rolling-window transfer hooks in there).
+/// (the rolling-window transfer and the deep tentative tests hook in there; generic, so an empty
+/// hook costs nothing in the hot loop). The hook may name a preferred action, taken when it ties
+/// with the best tested one.
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     env: &Env<'_>,
@@ -97,7 +136,7 @@ pub fn run_episode(
     recorder: &mut LoopErasedPath,
     rng: &mut impl Rng,
     stop: &mut dyn FnMut() -> bool,
-    before_step: &mut dyn FnMut(&mut QTable, CellId),
+    before_step: &mut impl FnMut(&mut QTable, CellId) -> Option<usize>,
 ) -> EpisodeTrace {
     let mut s = start;
     recorder.restart(start);
@@ -110,8 +149,8 @@ pub fn run_episode(
                 cancelled: true,
             };
         }
-        before_step(q, s);
-        let t = rule.step(env, q, s, rng);
+        let prefer = before_step(q, s);
+        let t = rule.step_preferring(env, q, s, rng, prefer);
         steps += 1;
         s = t.next;
         recorder.push(s);
@@ -153,6 +192,7 @@ mod tests {
             alpha: 0.5,
             gamma: 0.8,
             bootstrap: Bootstrap::Printed,
+            random_ties: true,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let t = rule.step(&env, &mut q, CellId(1), &mut rng);
@@ -176,6 +216,7 @@ mod tests {
             alpha: 0.5,
             gamma: 0.8,
             bootstrap: Bootstrap::Successor,
+            random_ties: true,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let t = rule.step(&env, &mut q, CellId(0), &mut rng);
@@ -195,6 +236,7 @@ mod tests {
             alpha: 0.5,
             gamma: 0.8,
             bootstrap: Bootstrap::Successor,
+            random_ties: true,
         };
         let mut rec = LoopErasedPath::new(3);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
@@ -207,7 +249,7 @@ mod tests {
             &mut rec,
             &mut rng,
             &mut || false,
-            &mut |_, _| {},
+            &mut |_, _| None,
         );
         assert!(trace.reached);
         assert_eq!(rec.path(), &[CellId(0), CellId(1), CellId(2)]);

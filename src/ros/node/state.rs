@@ -370,7 +370,9 @@ impl NodeState {
         let p = self.params();
         let mut gp = p.settings.grid.clone();
         gp.robot_radius_cells = p.radius_cells(occupancy.resolution);
-        occupancy.to_grid(&gp).map_err(|e| e.to_string())
+        let grid = occupancy.to_grid(&gp).map_err(|e| e.to_string())?;
+        grid.prepare();
+        Ok(grid)
     }
 
     pub(super) async fn take_map(

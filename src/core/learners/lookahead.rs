@@ -1,0 +1,410 @@
+//! Deep tentative tests: TQL's "test every move before taking one", carried over a rolling window
+//! of up to `lookahead` cells around the robot instead of its four neighbours.
+//!
+//! TQL tests each move of the robot's cell with formula 2 and then takes the best. Here, whenever
+//! the robot stands outside the current window, a new window is rolled out from its cell: cells
+//! are tested best-first by `reward so far + discounted value of the cell` (the robot's belief of
+//! where the goal is best reached through, so the window grows towards the goal), until `lookahead`
+//! cells are tested or the goal is the best candidate. Then formula 2 is applied over the window
+//! until nothing changes: with a deterministic model its fixed point does not depend on `alpha`
+//! (`Q = (1 - alpha) Q + alpha (r + gamma V')` holds exactly when `Q = r + gamma V'`), and it is
+//! reached in one pass by processing cells in Dijkstra order from the window's border. Every move
+//! of every window cell is written (`Q(s, a) = r + gamma V(s')`), blocked moves included. The
+//! robot then carries on with ordinary TQL steps (formulas 2-4), which inside the window follow the
+//! backed-up values to its border, where the next window is rolled out.
+//!
+//! This is LSS-LRTA* (Koenig and Sun, 2009) in Q-value form: with `gamma` 1, `alpha` 1 and an
+//! optimistic table (the `obstacle_free` prior) values only move towards the true ones, and repeated
+//! episodes converge to an optimal path.
+//!
+//! # Interpretations
+//!
+//! - **Discounting.** The best-first order and the backup use discounted returns, so any `gamma`
+//!   works; the Dijkstra pass is exact when a backup never raises a value above its source's
+//!   (always with `gamma` 1 and negative step rewards, the profile this is measured with).
+//! - **Episodes start afresh.** The first step of each episode rolls out a new window.
+//! - **Memory.** Five dense per-cell arrays (17 bytes a cell) reused by every window: nothing is
+//!   allocated per step or per window once the heap has grown.
+
+use crate::core::cell::CellId;
+use crate::core::env::Env;
+use crate::core::qtable::QTable;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Where a cell stands in the current window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Mark {
+    /// Reached by a tested move; on the window's border unless tested itself.
+    Seen,
+    /// Tested: inside the window.
+    Tested,
+    /// Inside the window, its backed-up value final.
+    Final,
+}
+
+/// A heap entry, largest key first; ties prefer deeper cells, then lower indices.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    key: f32,
+    reward: f32,
+    depth: u32,
+    cell: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.key
+            .total_cmp(&other.key)
+            .then(self.depth.cmp(&other.depth))
+            .then(other.cell.cmp(&self.cell))
+    }
+}
+
+/// The move back along action `a`, in [`crate::core::actions::Connectivity`]'s action order.
+const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
+
+/// Reusable state of the rolling windows of one learning run.
+#[derive(Clone, Debug)]
+pub struct Lookahead {
+    limit: usize,
+    gamma: f64,
+    window: u32,
+    stamp: Vec<u32>,
+    mark: Vec<Mark>,
+    reward: Vec<f32>,
+    depth: Vec<u32>,
+    value: Vec<f32>,
+    /// The action that reached each seen cell on its best route from the window's root.
+    parent: Vec<u8>,
+    heap: BinaryHeap<Entry>,
+    inside: Vec<CellId>,
+    /// The route from the root to the best border cell (or the goal): cells and their moves.
+    route: Vec<(CellId, u8)>,
+    route_next: usize,
+    /// Windows rolled out so far.
+    pub windows: u64,
+    /// Cells tested in all windows so far.
+    pub tested: u64,
+}
+
+impl Lookahead {
+    /// Windows of up to `limit` cells (at least 1) on a grid of `cells` cells.
+    pub fn new(limit: u32, gamma: f64, cells: usize) -> Self {
+        Lookahead {
+            limit: limit.max(1) as usize,
+            gamma,
+            window: 0,
+            stamp: vec![0; cells],
+            mark: vec![Mark::Seen; cells],
+            reward: vec![0.0; cells],
+            depth: vec![0; cells],
+            value: vec![0.0; cells],
+            parent: vec![0; cells],
+            heap: BinaryHeap::new(),
+            inside: Vec::new(),
+            route: Vec::new(),
+            route_next: 0,
+            windows: 0,
+            tested: 0,
+        }
+    }
+
+    /// Bytes held per cell by the dense arrays.
+    pub const BYTES_PER_CELL: usize = 4 + 1 + 4 + 4 + 4 + 1;
+
+    /// Forgets the current window, so the next [`Lookahead::before_step`] rolls out a new one.
+    pub fn new_episode(&mut self) {
+        self.next_window();
+    }
+
+    fn next_window(&mut self) {
+        self.window = self.window.wrapping_add(1);
+        if self.window == 0 {
+            self.stamp.fill(0);
+            self.window = 1;
+        }
+        self.heap.clear();
+        self.inside.clear();
+        self.route.clear();
+        self.route_next = 0;
+    }
+
+    #[inline]
+    fn here(&self, c: CellId) -> Option<Mark> {
+        (self.stamp[c.index()] == self.window).then(|| self.mark[c.index()])
+    }
+
+    /// Whether `cell` lies inside the current window.
+    #[inline]
+    pub fn contains(&self, cell: CellId) -> bool {
+        matches!(self.here(cell), Some(Mark::Tested | Mark::Final))
+    }
+
+    /// Rolls out a new window from `cell` unless the robot is still inside the current one, and
+    /// names the window route's move from `cell`, if the robot is on it.
+    ///
+    /// The route is the best-first search's own path to its best border cell (LSS-LRTA* moves
+    /// along it). Its moves are among the best after the backup, but so are others wherever
+    /// several paths are equally short; preferring the route keeps the robot inside the window
+    /// instead of stepping through a tie onto the border and rolling out a window at every step.
+    #[inline]
+    pub fn before_step(&mut self, env: &Env<'_>, q: &mut QTable, cell: CellId) -> Option<usize> {
+        if !self.contains(cell) {
+            self.roll_out(env, q, cell);
+        }
+        let &(at, action) = self.route.get(self.route_next)?;
+        (at == cell).then(|| {
+            self.route_next += 1;
+            action as usize
+        })
+    }
+
+    /// The value a predecessor bootstraps from: 0 at the terminal goal, else the best action value.
+    #[inline]
+    fn bootstrap(env: &Env<'_>, q: &QTable, c: CellId) -> f64 {
+        if c == env.goal {
+            0.0
+        } else {
+            q.max(c)
+        }
+    }
+
+    /// Tests cells best-first from `root`, then backs formula 2 up over them to its fixed point.
+    pub fn roll_out(&mut self, env: &Env<'_>, q: &mut QTable, root: CellId) {
+        self.next_window();
+        self.windows += 1;
+        self.expand(env, q, root);
+        self.trace_route(env, root);
+        self.back_up(env, q);
+    }
+
+    /// The route from `root` to the cell the search would test next (the goal when it was found).
+    fn trace_route(&mut self, env: &Env<'_>, root: CellId) {
+        let Some(target) = self.heap.peek().map(|e| CellId(e.cell)) else {
+            return;
+        };
+        let mut c = target;
+        while c != root {
+            let a = self.parent[c.index()] as usize;
+            let back = env.step(c, OPPOSITE[a]);
+            if back.bumped {
+                self.route.clear();
+                return;
+            }
+            self.route.push((back.next, a as u8));
+            c = back.next;
+        }
+        self.route.reverse();
+    }
+
+    fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
+        let gamma = self.gamma;
+        let w = self.window;
+        let r = root.index();
+        self.stamp[r] = w;
+        self.mark[r] = Mark::Seen;
+        self.reward[r] = 0.0;
+        self.depth[r] = 0;
+        self.heap.push(Entry {
+            key: Self::bootstrap(env, q, root) as f32,
+            reward: 0.0,
+            depth: 0,
+            cell: root.0,
+        });
+        while let Some(&top) = self.heap.peek() {
+            let c = CellId(top.cell);
+            let i = c.index();
+            if self.mark[i] != Mark::Seen || top.reward != self.reward[i] {
+                self.heap.pop();
+                continue;
+            }
+            if c == env.goal || self.inside.len() >= self.limit {
+                break;
+            }
+            self.heap.pop();
+            self.mark[i] = Mark::Tested;
+            self.inside.push(c);
+            let depth = top.depth + 1;
+            let discount = if gamma == 1.0 {
+                1.0
+            } else {
+                gamma.powi(top.depth as i32)
+            };
+            for a in 0..env.actions() {
+                let t = env.step(c, a);
+                if t.bumped {
+                    continue;
+                }
+                let n = t.next.index();
+                let reward = (top.reward as f64 + discount * t.reward) as f32;
+                let fresh = self.stamp[n] != w;
+                if !fresh && (self.mark[n] != Mark::Seen || reward <= self.reward[n]) {
+                    continue;
+                }
+                self.stamp[n] = w;
+                self.mark[n] = Mark::Seen;
+                self.reward[n] = reward;
+                self.depth[n] = depth;
+                self.parent[n] = a as u8;
+                let ahead = if gamma == 1.0 { 1.0 } else { discount * gamma };
+                self.heap.push(Entry {
+                    key: (reward as f64 + ahead * Self::bootstrap(env, q, t.next)) as f32,
+                    reward,
+                    depth,
+                    cell: t.next.0,
+                });
+            }
+        }
+        self.tested += self.inside.len() as u64;
+    }
+
+    /// The backed-up value of a window cell, or the table's for a cell outside.
+    #[inline]
+    fn successor_value(&self, env: &Env<'_>, q: &QTable, n: CellId) -> f64 {
+        match self.here(n) {
+            Some(Mark::Final | Mark::Tested) => self.value[n.index()] as f64,
+            _ => Self::bootstrap(env, q, n),
+        }
+    }
+
+    fn back_up(&mut self, env: &Env<'_>, q: &mut QTable) {
+        let gamma = self.gamma;
+        self.heap.clear();
+        // Border: each window cell's best move out of the window.
+        for k in 0..self.inside.len() {
+            let p = self.inside[k];
+            let mut best = f64::NEG_INFINITY;
+            for a in 0..env.actions() {
+                let t = env.step(p, a);
+                if t.bumped || self.contains(t.next) {
+                    continue;
+                }
+                let boot = if t.terminal {
+                    0.0
+                } else {
+                    q.max(t.next)
+                };
+                best = best.max(t.reward + gamma * boot);
+            }
+            let v = best as f32;
+            self.value[p.index()] = v;
+            if best > f64::NEG_INFINITY {
+                self.heap.push(Entry {
+                    key: v,
+                    reward: 0.0,
+                    depth: 0,
+                    cell: p.0,
+                });
+            }
+        }
+        // Dijkstra order: the best value is final; it bounds its predecessors' values.
+        while let Some(e) = self.heap.pop() {
+            let p = CellId(e.cell);
+            let i = p.index();
+            if self.mark[i] == Mark::Final || e.key != self.value[i] {
+                continue;
+            }
+            self.mark[i] = Mark::Final;
+            for a in 0..env.actions() {
+                let t = env.step(p, a);
+                if t.bumped || self.here(t.next) != Some(Mark::Tested) {
+                    continue;
+                }
+                let back = env.step(t.next, OPPOSITE[a]);
+                if back.next != p {
+                    continue;
+                }
+                let v = (back.reward + gamma * e.key as f64) as f32;
+                let j = t.next.index();
+                if v > self.value[j] {
+                    self.value[j] = v;
+                    self.heap.push(Entry {
+                        key: v,
+                        reward: 0.0,
+                        depth: 0,
+                        cell: t.next.0,
+                    });
+                }
+            }
+        }
+        // Formula 2 at its fixed point, for every move of every window cell.
+        for k in 0..self.inside.len() {
+            let p = self.inside[k];
+            let vp = self.value[p.index()];
+            if vp == f32::NEG_INFINITY {
+                continue;
+            }
+            for a in 0..env.actions() {
+                let t = env.step(p, a);
+                let value = if t.bumped {
+                    t.reward + gamma * vp as f64
+                } else if t.terminal {
+                    t.reward
+                } else {
+                    t.reward + gamma * self.successor_value(env, q, t.next)
+                };
+                q.set(p, a, value);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Connectivity;
+    use crate::core::grid::Grid;
+    use crate::core::params::LearningParams;
+    use crate::core::prior::write_obstacle_free;
+
+    #[test]
+    fn a_window_that_reaches_the_goal_backs_up_exact_values() {
+        // 5x3 with a wall in the middle column except at the top row: the prior points through
+        // the wall, the backup must route over it.
+        #[rustfmt::skip]
+        let blocked = vec![
+            false, false, true, false, false,
+            false, false, true, false, false,
+            false, false, false, false, false,
+        ];
+        let g = Grid::from_blocked(5, 3, blocked, Connectivity::Four).unwrap();
+        let goal = g.cell(crate::core::cell::Coord::new(4, 0)).unwrap();
+        let env = Env::new(&g, goal, &LearningParams::default());
+        let mut q = QTable::new(15, 4);
+        write_obstacle_free(&env, &mut q, 1.0, -300.0);
+        let mut la = Lookahead::new(1000, 1.0, 15);
+        la.roll_out(&env, &mut q, CellId(0));
+        // From (0,0): 2 down, 4 right, 2 up = 8 moves; entering the goal earns 100, 7 steps -1.
+        assert_eq!(q.max(CellId(0)), 93.0);
+        // The move right from (1,0) runs into the wall: -300 plus the cell's own value.
+        assert_eq!(q.get(CellId(1), 0), -300.0 + q.max(CellId(1)));
+        assert!(la.contains(CellId(0)) && !la.contains(goal));
+    }
+
+    #[test]
+    fn a_small_window_stops_at_its_limit() {
+        let g = Grid::from_blocked(10, 1, vec![false; 10], Connectivity::Four).unwrap();
+        let env = Env::new(&g, CellId(9), &LearningParams::default());
+        let mut q = QTable::new(10, 4);
+        write_obstacle_free(&env, &mut q, 1.0, -300.0);
+        let mut la = Lookahead::new(3, 1.0, 10);
+        la.roll_out(&env, &mut q, CellId(0));
+        assert_eq!(la.tested, 3);
+        assert!(la.contains(CellId(2)) && !la.contains(CellId(3)));
+        // Consistent with the untouched prior beyond the window: 91 = 100 - 9 + ... exact here.
+        assert_eq!(q.max(CellId(0)), 92.0);
+    }
+}
