@@ -132,7 +132,9 @@ pub struct ExperimentArgs {
     /// Goal cell X,Y (not with --random-goals).
     #[arg(long, conflicts_with = "random_goals")]
     pub goal: Option<String>,
-    /// Comma-separated methods (default: all four; with --random-goals: tql_rwkt,tql).
+    /// Comma-separated curves: the paper's methods (run with the paper's settings, then `--config`
+    /// and `--set`) and `default` (the planner's own defaults). Default: all four and `default`;
+    /// with --random-goals: tql_rwkt,tql.
     #[arg(long)]
     pub methods: Option<String>,
     /// Episodes per run.

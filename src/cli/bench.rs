@@ -212,6 +212,12 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         })
         .count();
     let peak_bytes = runs.iter().map(|m| m.q_table_bytes).max().unwrap_or(0);
+    let steps: u64 = runs
+        .iter()
+        .map(|m| m.learning.episode_lengths.iter().sum::<u64>())
+        .sum();
+    let total_ms: f64 = runs.iter().map(|m| m.learn_ms).sum();
+    let tested: u64 = runs.iter().map(|m| m.learning.lookahead_tested).sum();
     let found = runs.len().max(1) as f64;
     json!({
         "queries": runs.len() + failed,
@@ -227,11 +233,16 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         "median_time_over_astar": percentile(&over, 0.5),
         "p95_time_over_astar": percentile(&over, 0.95),
         "q_table_bytes_per_cell": peak_bytes as f64 / cells.max(1) as f64,
+        "steps": steps,
+        "steps_per_second": steps as f64 / (total_ms / 1e3).max(1e-9),
+        "lookahead_tested": tested,
         "per_query": runs.iter().map(|m| json!({
             "path_length": m.learning.path.as_ref().map(|p| p.moves()),
             "optimal_length": m.optimal_length,
             "converged_at_episode": m.learning.converged_at_episode,
             "episodes": m.learning.episodes,
+            "steps": m.learning.episode_lengths.iter().sum::<u64>(),
+            "lookahead_tested": m.learning.lookahead_tested,
             "learn_ms": m.learn_ms,
             "astar_ms": m.astar_ms,
         })).collect::<Vec<_>>(),

@@ -4,6 +4,10 @@
 //!   convergence) `--runs` times with seeds `seed, seed+1, ...`.
 //! - `--random-goals N` (Fig. 9): N random goals reachable from the start, episodes to convergence
 //!   of each method (default `tql_rwkt` against `tql`), learning stopping at convergence.
+//!
+//! The paper's methods run on the paper's settings ([`LearningParams::paper`]) with `--config`
+//! and `--set` on top; the curve `default` runs the planner's own defaults (the scaled profile,
+//! [`LearningParams::scaled`]) beside them, with only the experiment's episodes and seeds.
 
 use super::args::ExperimentArgs;
 use super::bench::{parse_methods, percentile, random_reachable_queries};
@@ -14,7 +18,7 @@ use super::setup;
 use crate::core::cell::Coord;
 use crate::core::episodes::{Learner, Learning, Unmonitored};
 use crate::core::grid::Grid;
-use crate::core::params::Method;
+use crate::core::params::{LearningParams, Method};
 use crate::core::planner::{resolve, Query};
 use crate::core::reference;
 use crate::settings::{ParamValue, Settings};
@@ -25,16 +29,70 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
+/// One curve of an experiment: a paper method on the experiment's settings, or the defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Curve {
+    /// One of the paper's four methods.
+    Paper(Method),
+    /// The planner's defaults.
+    Default,
+}
+
+impl Curve {
+    /// The curve's name in tables, CSV and plots.
+    pub fn name(self) -> &'static str {
+        match self {
+            Curve::Paper(m) => m.name(),
+            Curve::Default => "default",
+        }
+    }
+
+    /// The settings this curve learns with.
+    fn settings(self, base: &Settings) -> Result<Settings, CliError> {
+        match self {
+            Curve::Paper(m) => {
+                let mut s = base.clone();
+                s.set("method", &ParamValue::String(m.name().into()))?;
+                Ok(s)
+            }
+            Curve::Default => {
+                let mut s = Settings::default();
+                s.seed = base.seed;
+                for name in ["max_episodes", "stop_on_convergence"] {
+                    if let Some(v) = base.get(name) {
+                        s.set(name, &v)?;
+                    }
+                }
+                Ok(s)
+            }
+        }
+    }
+}
+
+/// The curves named in a comma-separated list (`default` or a method name).
+fn parse_curves(list: &str) -> Result<Vec<Curve>, CliError> {
+    list.split(',')
+        .map(|n| match n.trim() {
+            "default" => Ok(Curve::Default),
+            name => parse_methods(Some(name)).map(|m| Curve::Paper(m[0])),
+        })
+        .collect()
+}
+
 /// Runs the experiment and writes its files into `--out`.
 pub fn run(args: &ExperimentArgs) -> Result<(Value, String), CliError> {
-    let mut base = setup::settings(&args.learn)?;
+    let paper = Settings {
+        learning: LearningParams::paper(),
+        ..Settings::default()
+    };
+    let mut base = setup::settings_over(paper, &args.learn)?;
     base.set("max_episodes", &ParamValue::Integer(args.episodes.into()))?;
     let (_map, grid) = setup::map_and_grid(&args.learn, &base)?;
     let start = setup::parse_coord("start", &args.start)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CliError::new("output_failed", format!("{}: {e}", args.out.display()), 9))?;
     if let Some(n) = args.random_goals {
-        let methods = parse_methods(Some(args.methods.as_deref().unwrap_or("tql_rwkt,tql")))?;
+        let methods = parse_curves(args.methods.as_deref().unwrap_or("tql_rwkt,tql"))?;
         random_goals(args, &grid, &base, start, n, &methods)
     } else {
         let goal = args
@@ -42,20 +100,23 @@ pub fn run(args: &ExperimentArgs) -> Result<(Value, String), CliError> {
             .as_deref()
             .ok_or_else(|| CliError::usage("--goal is needed unless --random-goals is given"))?;
         let goal = setup::parse_coord("goal", goal)?;
-        let methods = parse_methods(args.methods.as_deref())?;
+        let methods = parse_curves(
+            args.methods
+                .as_deref()
+                .unwrap_or("q_boltzmann,q_egreedy,tql,tql_rwkt,default"),
+        )?;
         curves(args, &grid, &base, Query { start, goal }, &methods)
     }
 }
 
-/// One learning run of `method`, timed.
+/// One learning run of `curve`, timed.
 fn learn(
     grid: &Grid,
     query: Query,
     settings: &Settings,
-    method: Method,
+    curve: Curve,
 ) -> Result<(Learning, f64), CliError> {
-    let mut s = settings.clone();
-    s.set("method", &ParamValue::String(method.name().into()))?;
+    let s = curve.settings(settings)?;
     let (start, goal) = resolve(grid, query)?;
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     let mut learner = Learner::new(grid, start, goal, s.learning.clone());
@@ -81,14 +142,14 @@ fn curves(
     grid: &Grid,
     base: &Settings,
     query: Query,
-    methods: &[Method],
+    methods: &[Curve],
 ) -> Result<(Value, String), CliError> {
     let mut settings = base.clone();
     settings.set("stop_on_convergence", &ParamValue::Bool(false))?;
     let optimal = optimal(grid, query)?;
     let mut progress = Progress::new(methods.len() * args.runs as usize, args.json);
     let mut csv = String::from("method,run,episode,steps\n");
-    let mut results: Vec<(Method, Vec<Learning>, Vec<f64>)> = Vec::new();
+    let mut results: Vec<(Curve, Vec<Learning>, Vec<f64>)> = Vec::new();
     for &method in methods {
         let mut runs = Vec::new();
         let mut times = Vec::new();
@@ -203,7 +264,7 @@ fn random_goals(
     base: &Settings,
     start: Coord,
     n: usize,
-    methods: &[Method],
+    methods: &[Curve],
 ) -> Result<(Value, String), CliError> {
     let start_cell = grid
         .cell(start)

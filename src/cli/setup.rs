@@ -12,7 +12,12 @@ use std::time::{Duration, Instant};
 
 /// Settings from defaults, then `--config`, then `--set`, then the dedicated flags.
 pub fn settings(args: &LearnArgs) -> Result<Settings, CliError> {
-    let mut s = Settings::default();
+    settings_over(Settings::default(), args)
+}
+
+/// Settings from `base`, then `--config`, then `--set`, then the dedicated flags.
+pub fn settings_over(base: Settings, args: &LearnArgs) -> Result<Settings, CliError> {
+    let mut s = base;
     if let Some(path) = &args.config {
         let text = std::fs::read_to_string(path).map_err(|e| {
             CliError::new("invalid_parameters", format!("{}: {e}", path.display()), 4)

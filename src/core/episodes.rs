@@ -190,15 +190,23 @@ impl<'g> Learner<'g> {
             .then(|| SourceTasks::learn(&p, self.grid.connectivity(), rng).ok())
             .flatten();
         let tql = matches!(p.method, Method::Tql | Method::TqlRwkt);
+        let scratch = Scratch::take(self.grid);
+        let mut greedy_scratch = scratch.greedy;
         let mut runner = EpisodeRunner {
-            lookahead: (tql && p.lookahead > 0).then(|| Lookahead::new(p.lookahead, p.gamma, cells)),
+            lookahead: match scratch.lookahead {
+                _ if !(tql && p.lookahead > 0) => None,
+                Some(mut la) => {
+                    la.restart(p.lookahead, p.gamma);
+                    Some(la)
+                }
+                None => Some(Lookahead::new(p.lookahead, p.gamma, cells)),
+            },
             env,
             rule: TqlRule::from_params(&p),
             cap,
             sources,
-            recorder: LoopErasedPath::new(cells),
+            recorder: scratch.recorder,
         };
-        let mut greedy_scratch = GreedyScratch::new(cells);
         let mut out = Learning {
             episodes: 0,
             episode_lengths: Vec::new(),
@@ -302,7 +310,40 @@ impl<'g> Learner<'g> {
             out.lookahead_windows = la.windows;
             out.lookahead_tested = la.tested;
         }
+        Scratch {
+            recorder: runner.recorder,
+            greedy: greedy_scratch,
+            lookahead: runner.lookahead,
+        }
+        .give_back(self.grid);
         out
+    }
+}
+
+/// The per-cell scratch memory of a learning run, handed on between runs on one grid
+/// ([`Grid::take_scratch`]): the arrays are stamped, so a run needs no clearing pass either.
+struct Scratch {
+    recorder: LoopErasedPath,
+    greedy: GreedyScratch,
+    lookahead: Option<Lookahead>,
+}
+
+impl Scratch {
+    /// What the last run on `grid` left, or fresh memory.
+    fn take(grid: &Grid) -> Self {
+        let cells = grid.len();
+        match grid.take_scratch::<Scratch>() {
+            Some(s) if s.greedy.stamp.len() == cells => s,
+            _ => Scratch {
+                recorder: LoopErasedPath::new(cells),
+                greedy: GreedyScratch::new(cells),
+                lookahead: None,
+            },
+        }
+    }
+
+    fn give_back(self, grid: &Grid) {
+        grid.put_scratch(self);
     }
 }
 

@@ -4,7 +4,8 @@ use super::actions::Connectivity;
 use super::cell::{CellId, Coord};
 use super::moves::{components, MoveTable, NO_COMPONENT};
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
+use std::any::Any;
+use std::sync::{Mutex, OnceLock};
 
 /// How occupancy values become blocked or free cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,6 +80,18 @@ pub struct Grid {
 struct Derived {
     moves: OnceLock<MoveTable>,
     components: OnceLock<Vec<u32>>,
+    scratch: ScratchSlot,
+}
+
+/// Per-cell scratch memory that learning runs on this grid hand on to each other, so a query
+/// allocates (and the OS zeroes) nothing map-sized. Type-erased: the grid does not know learners.
+#[derive(Default)]
+struct ScratchSlot(Mutex<Option<Box<dyn Any + Send>>>);
+
+impl Clone for ScratchSlot {
+    fn clone(&self) -> Self {
+        ScratchSlot::default()
+    }
 }
 
 impl PartialEq for Derived {
@@ -214,6 +227,25 @@ impl Grid {
         if let Some(c) = (0..self.len() as u32).map(CellId).next() {
             self.connected(c, c);
         }
+    }
+
+    /// Takes the scratch memory a previous learning run left, if it is a `T`.
+    pub fn take_scratch<T: Any + Send>(&self) -> Option<T> {
+        let mut slot = self.derived.scratch.0.lock().unwrap_or_else(|e| e.into_inner());
+        let boxed = slot.take()?;
+        match boxed.downcast::<T>() {
+            Ok(t) => Some(*t),
+            Err(other) => {
+                *slot = Some(other);
+                None
+            }
+        }
+    }
+
+    /// Leaves scratch memory for the next learning run on this grid.
+    pub fn put_scratch<T: Any + Send>(&self, scratch: T) {
+        let mut slot = self.derived.scratch.0.lock().unwrap_or_else(|e| e.into_inner());
+        *slot = Some(Box::new(scratch));
     }
 
     /// Every move's outcome, built on first use and kept until a cell changes.

@@ -5,13 +5,22 @@ use super::prior::ObstacleFreePrior;
 use rand::Rng;
 use std::sync::Arc;
 
+/// Rows per page of storage.
+pub const PAGE_CELLS: usize = 256;
+
 /// Q-values stored row-major as `f32` (`cell * actions + action`). They start at 0, as in the
-/// paper, or at an [`ObstacleFreePrior`] that is read for every row not yet written (one bit per
-/// cell says which), so only the rows learning touches are ever computed.
+/// paper, in one dense array (the paper's learners touch most of the map), or at an
+/// [`ObstacleFreePrior`] that is read for every row not yet written (one bit per cell says which),
+/// stored in pages of [`PAGE_CELLS`] rows allocated on their first write: a query then costs
+/// memory and time for the cells learning touches, not for the map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     actions: usize,
-    values: Vec<f32>,
+    cells: usize,
+    /// Zero tables: every row, dense.
+    dense: Vec<f32>,
+    /// Tables with a prior: the pages written so far.
+    pages: Vec<Option<Box<[f32]>>>,
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
@@ -36,7 +45,9 @@ impl QTable {
     pub fn new(cells: usize, actions: usize) -> Self {
         QTable {
             actions,
-            values: vec![0.0; cells * actions],
+            cells,
+            dense: vec![0.0; cells * actions],
+            pages: Vec::new(),
             prior: None,
             written: Vec::new(),
         }
@@ -46,7 +57,9 @@ impl QTable {
     pub fn with_prior(cells: usize, actions: usize, prior: ObstacleFreePrior) -> Self {
         QTable {
             actions,
-            values: vec![0.0; cells * actions],
+            cells,
+            dense: Vec::new(),
+            pages: vec![None; cells.div_ceil(PAGE_CELLS)],
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
         }
@@ -59,12 +72,43 @@ impl QTable {
 
     /// Number of cells.
     pub fn cells(&self) -> usize {
-        self.values.len() / self.actions.max(1)
+        self.cells
     }
 
-    /// Bytes held by the values (and the written-row bits).
+    /// Bytes held: the allocated pages, the page index and the written-row bits.
     pub fn bytes(&self) -> usize {
-        self.values.len() * std::mem::size_of::<f32>() + self.written.len() * 8
+        let page = PAGE_CELLS * self.actions * std::mem::size_of::<f32>();
+        self.dense.len() * std::mem::size_of::<f32>()
+            + self.pages.iter().flatten().count() * page
+            + self.pages.len() * std::mem::size_of::<Option<Box<[f32]>>>()
+            + self.written.len() * 8
+    }
+
+    /// The stored row of `cell`, if its page exists.
+    #[inline]
+    fn stored(&self, cell: CellId) -> Option<&[f32]> {
+        let i = cell.index();
+        if self.prior.is_none() {
+            let start = i * self.actions;
+            return self.dense.get(start..start + self.actions);
+        }
+        let page = self.pages[i / PAGE_CELLS].as_deref()?;
+        let start = (i % PAGE_CELLS) * self.actions;
+        Some(&page[start..start + self.actions])
+    }
+
+    /// The stored row of `cell`, its page allocated (zeros) if need be.
+    #[inline]
+    fn stored_mut(&mut self, cell: CellId) -> &mut [f32] {
+        let i = cell.index();
+        let actions = self.actions;
+        if self.prior.is_none() {
+            return &mut self.dense[i * actions..(i + 1) * actions];
+        }
+        let page = self.pages[i / PAGE_CELLS]
+            .get_or_insert_with(|| vec![0.0; PAGE_CELLS * actions].into_boxed_slice());
+        let start = (i % PAGE_CELLS) * actions;
+        &mut page[start..start + actions]
     }
 
     /// The prior to read for `cell`, if its row is not written yet.
@@ -78,24 +122,30 @@ impl QTable {
     /// `Q(cell, action)`.
     #[inline]
     pub fn get(&self, cell: CellId, action: usize) -> f64 {
+        if self.prior.is_none() {
+            return self.dense[cell.index() * self.actions + action] as f64;
+        }
         match self.pending(cell) {
             Some(p) => p.value(cell, action) as f64,
-            None => self.values[cell.index() * self.actions + action] as f64,
+            None => self.stored(cell).map_or(0.0, |row| row[action] as f64),
         }
     }
 
     /// Sets `Q(cell, action)`.
     #[inline]
     pub fn set(&mut self, cell: CellId, action: usize, value: f64) {
-        let start = cell.index() * self.actions;
+        if self.prior.is_none() {
+            self.dense[cell.index() * self.actions + action] = value as f32;
+            return;
+        }
         if self.pending(cell).is_some() {
             if let Some(p) = self.prior.clone() {
-                p.row(cell, &mut self.values[start..start + self.actions]);
+                p.row(cell, self.stored_mut(cell));
             }
             let i = cell.index();
             self.written[i / 64] |= 1 << (i % 64);
         }
-        self.values[start + action] = value as f32;
+        self.stored_mut(cell)[action] = value as f32;
     }
 
     /// The action values of `cell`.
@@ -108,8 +158,9 @@ impl QTable {
         match self.pending(cell) {
             Some(p) => p.row(cell, &mut row.values[..self.actions]),
             None => {
-                let start = cell.index() * self.actions;
-                row.values[..self.actions].copy_from_slice(&self.values[start..start + self.actions]);
+                if let Some(stored) = self.stored(cell) {
+                    row.values[..self.actions].copy_from_slice(stored);
+                }
             }
         }
         row
@@ -118,54 +169,74 @@ impl QTable {
     /// `max_a Q(cell, a)`.
     #[inline]
     pub fn max(&self, cell: CellId) -> f64 {
-        self.with_row(cell, |row| row.iter().copied().fold(f32::NEG_INFINITY, f32::max)) as f64
+        self.with_row(cell, row_max) as f64
     }
 
     /// Runs `f` on the row of `cell`, stored or computed from the prior.
-    #[inline]
+    #[inline(always)]
     fn with_row<T>(&self, cell: CellId, f: impl FnOnce(&[f32]) -> T) -> T {
-        if self.prior.is_some() {
-            f(&self.row(cell))
-        } else {
+        if self.prior.is_none() {
             let start = cell.index() * self.actions;
-            f(&self.values[start..start + self.actions])
+            return f(&self.dense[start..start + self.actions]);
         }
+        f(&self.row(cell))
     }
 
     /// The best action of `cell`, the lowest index among exact ties (deterministic).
     #[inline]
     pub fn argmax_first(&self, cell: CellId) -> usize {
-        self.with_row(cell, |row| {
-            let mut best = 0;
-            for (a, v) in row.iter().enumerate().skip(1) {
-                if *v > row[best] {
-                    best = a;
-                }
-            }
-            best
-        })
+        self.with_row(cell, argmax_first)
     }
 
     /// The best action of `cell`, ties broken uniformly at random.
     #[inline]
     pub fn argmax_random(&self, cell: CellId, rng: &mut impl Rng) -> usize {
-        self.with_row(cell, |row| {
-            let best = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            let ties = row.iter().filter(|v| **v == best).count();
-            let mut pick = if ties > 1 {
-                rng.random_range(0..ties)
-            } else {
-                0
-            };
-            for (a, v) in row.iter().enumerate() {
-                if *v == best {
-                    if pick == 0 {
-                        return a;
-                    }
-                    pick -= 1;
-                }
-            }
-            0
-        })
+        self.with_row(cell, |row| argmax_random(row, rng))
     }
+
+    /// All values, row-major, for a table without a prior (the learners' fast path).
+    #[inline]
+    pub fn dense_mut(&mut self) -> Option<&mut [f32]> {
+        self.prior.is_none().then_some(self.dense.as_mut_slice())
+    }
+}
+
+/// The largest value of `row` (`-inf` for an empty row).
+#[inline]
+pub fn row_max(row: &[f32]) -> f32 {
+    row.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+}
+
+/// The index of the largest value of `row`, the lowest among exact ties.
+#[inline]
+pub fn argmax_first(row: &[f32]) -> usize {
+    let mut best = 0;
+    for (a, v) in row.iter().enumerate().skip(1) {
+        if *v > row[best] {
+            best = a;
+        }
+    }
+    best
+}
+
+/// The index of the largest value of `row`, exact ties broken uniformly at random (the RNG is
+/// drawn only when there is a tie).
+#[inline]
+pub fn argmax_random(row: &[f32], rng: &mut impl Rng) -> usize {
+    let best = row_max(row);
+    let ties = row.iter().filter(|v| **v == best).count();
+    let mut pick = if ties > 1 {
+        rng.random_range(0..ties)
+    } else {
+        0
+    };
+    for (a, v) in row.iter().enumerate() {
+        if *v == best {
+            if pick == 0 {
+                return a;
+            }
+            pick -= 1;
+        }
+    }
+    0
 }

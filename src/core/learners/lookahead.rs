@@ -94,6 +94,8 @@ pub struct Lookahead {
     /// The route from the root to the best border cell (or the goal): cells and their moves.
     route: Vec<(CellId, u8)>,
     route_next: usize,
+    /// `gamma^d` for the depths seen so far.
+    powers: Vec<f64>,
     /// Windows rolled out so far.
     pub windows: u64,
     /// Cells tested in all windows so far.
@@ -117,9 +119,26 @@ impl Lookahead {
             inside: Vec::new(),
             route: Vec::new(),
             route_next: 0,
+            powers: vec![1.0],
             windows: 0,
             tested: 0,
         }
+    }
+
+    /// Takes up a new learning run with `limit` and `gamma`, keeping the arrays (their stamps stay
+    /// valid: windows keep counting) and clearing the counts.
+    pub fn restart(&mut self, limit: u32, gamma: f64) {
+        self.limit = limit.max(1) as usize;
+        self.gamma = gamma;
+        self.powers.truncate(1);
+        self.windows = 0;
+        self.tested = 0;
+        self.next_window();
+    }
+
+    /// Cells the arrays are sized for.
+    pub fn cells(&self) -> usize {
+        self.stamp.len()
     }
 
     /// Bytes held per cell by the dense arrays.
@@ -210,8 +229,18 @@ impl Lookahead {
         self.route.reverse();
     }
 
+    /// `gamma^depth` and `gamma^(depth + 1)`, from a table grown on demand (no `powi` per move).
+    #[inline]
+    fn discounts(&mut self, depth: usize) -> (f64, f64) {
+        while self.powers.len() <= depth + 1 {
+            // `powers` starts as [1.0] and only grows, so it is never empty.
+            let last = self.powers[self.powers.len() - 1];
+            self.powers.push(last * self.gamma);
+        }
+        (self.powers[depth], self.powers[depth + 1])
+    }
+
     fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
-        let gamma = self.gamma;
         let w = self.window;
         let r = root.index();
         self.stamp[r] = w;
@@ -238,11 +267,7 @@ impl Lookahead {
             self.mark[i] = Mark::Tested;
             self.inside.push(c);
             let depth = top.depth + 1;
-            let discount = if gamma == 1.0 {
-                1.0
-            } else {
-                gamma.powi(top.depth as i32)
-            };
+            let (discount, ahead) = self.discounts(top.depth as usize);
             for a in 0..env.actions() {
                 let t = env.step(c, a);
                 if t.bumped {
@@ -259,7 +284,6 @@ impl Lookahead {
                 self.reward[n] = reward;
                 self.depth[n] = depth;
                 self.parent[n] = a as u8;
-                let ahead = if gamma == 1.0 { 1.0 } else { discount * gamma };
                 self.heap.push(Entry {
                     key: (reward as f64 + ahead * Self::bootstrap(env, q, t.next)) as f32,
                     reward,

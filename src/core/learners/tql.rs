@@ -33,7 +33,7 @@ use super::{EpisodeTrace, LoopErasedPath, STOP_POLL_STEPS};
 use crate::core::cell::CellId;
 use crate::core::env::{Env, Transition};
 use crate::core::params::Bootstrap;
-use crate::core::qtable::QTable;
+use crate::core::qtable::{self, QTable};
 use rand::Rng;
 
 /// The TQL update constants.
@@ -79,6 +79,12 @@ impl TqlRule {
         rng: &mut impl Rng,
         prefer: Option<usize>,
     ) -> Transition {
+        let actions = env.actions();
+        match (q.dense_mut(), actions) {
+            (Some(values), 4) => return self.step_dense::<4>(env, values, s, rng, prefer),
+            (Some(values), 8) => return self.step_dense::<8>(env, values, s, rng, prefer),
+            _ => {}
+        }
         let tests = self.test_all(env, q, s);
         let k = match prefer {
             Some(a) if q.get(s, a) == q.max(s) => a,
@@ -95,6 +101,58 @@ impl TqlRule {
         };
         let old = q.get(s, k);
         q.set(s, k, self.blend(old, chosen.reward, v));
+        chosen
+    }
+
+    /// [`TqlRule::step_preferring`] on a dense table: the same arithmetic in the same order (bit
+    /// for bit), on one slice, with no per-read dispatch.
+    #[inline]
+    fn step_dense<const N: usize>(
+        &self,
+        env: &Env<'_>,
+        v: &mut [f32],
+        s: CellId,
+        rng: &mut impl Rng,
+        prefer: Option<usize>,
+    ) -> Transition {
+        let n = N;
+        let base = s.index() * n;
+        // Values are never NaN (finite, validated parameters) nor -0.0 (no reward is -0.0), so
+        // a comparison max equals `f32::max` bit for bit, without its NaN handling.
+        let row_max = |v: &[f32], c: CellId| {
+            let start = c.index() * N;
+            v[start..start + N]
+                .iter()
+                .fold(f32::NEG_INFINITY, |m, &x| if x > m { x } else { m }) as f64
+        };
+        let mut tests = [None; N];
+        for (a, slot) in tests.iter_mut().enumerate() {
+            let t = env.step(s, a);
+            let old = v[base + a] as f64;
+            let bootstrap = match self.bootstrap {
+                Bootstrap::Printed => old,
+                Bootstrap::Successor if t.terminal => 0.0,
+                Bootstrap::Successor => row_max(v, t.next),
+            };
+            v[base + a] = self.blend(old, t.reward, bootstrap) as f32;
+            *slot = Some(t);
+        }
+        let row = &v[base..base + n];
+        let k = match prefer {
+            Some(a) if row[a] == qtable::row_max(row) => a,
+            _ if self.random_ties => qtable::argmax_random(row, rng),
+            _ => qtable::argmax_first(row),
+        };
+        let Some(chosen) = tests[k] else {
+            return env.step(s, k);
+        };
+        let bootstrap = match self.bootstrap {
+            Bootstrap::Printed => v[base + k] as f64,
+            Bootstrap::Successor if chosen.terminal => 0.0,
+            Bootstrap::Successor => row_max(v, chosen.next),
+        };
+        let old = v[base + k] as f64;
+        v[base + k] = self.blend(old, chosen.reward, bootstrap) as f32;
         chosen
     }
 
