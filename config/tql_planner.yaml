@@ -1,12 +1,14 @@
 # Parameters of tql_planner_node (a standard ROS 2 parameters file):
 #   tql_planner_node --ros-args --params-file config/tql_planner.yaml
 # The same file works with `tql_planner plan --config` (node-only parameters are skipped there).
+# These are the planner's defaults (the scaled profile, README "Scaling to robot maps");
+# config/paper.yaml holds the paper's settings.
 tql_planner:
   ros__parameters:
     # Learner: q_boltzmann, q_egreedy, tql or tql_rwkt (TQL-RWKT-RRL).
     method: tql_rwkt
     alpha: 0.5
-    gamma: 0.8
+    gamma: 1.0
     reward_obstacle: -300.0
     reward_edge: -300.0
     reward_goal: 100.0
@@ -23,6 +25,14 @@ tql_planner:
     boltzmann_decay: 0.98
     boltzmann_min_temperature: 0.1
     egreedy_stages: "1:0.6,100:0.8,200:0.95"
+    # Extensions (off in config/paper.yaml): the obstacle-free prior over the whole map with
+    # formula 5, deep tentative tests over 1024 cells, convergence on a zero Bellman residual
+    # along the walked path (and gamma 1 above).
+    value_prior: obstacle_free
+    lookahead: 1024
+    reverse_backups: false
+    convergence: bellman_residual
+    random_ties: true
     time_budget_s: 10.0
     seed: 1
     # Grid.

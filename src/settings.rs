@@ -3,7 +3,9 @@
 
 use crate::core::actions::Connectivity;
 use crate::core::grid::GridParams;
-use crate::core::params::{Bootstrap, Convergence, EgreedyStage, LearningParams, Method, ValuePrior};
+use crate::core::params::{
+    Bootstrap, Convergence, EgreedyStage, LearningParams, Method, ValuePrior,
+};
 use serde_yaml::Value;
 
 /// A parameter value, typed as ROS 2 parameters are.

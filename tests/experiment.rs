@@ -38,12 +38,13 @@ fn learning_curves_have_one_row_per_method_run_and_episode() {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("method,run,episode,steps"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 4 * 2 * 30);
+    // The paper's four methods and the planner's defaults beside them.
+    assert_eq!(rows.len(), 5 * 2 * 30);
     let optimal = v["optimal_length"].as_u64().unwrap();
     assert_eq!(optimal, 38);
     // An episode that reaches the goal takes at least the optimal number of moves.
     assert!(rows.iter().all(|r| r[3].parse::<u64>().unwrap() >= optimal));
-    for m in ["q_boltzmann", "q_egreedy", "tql", "tql_rwkt"] {
+    for m in ["q_boltzmann", "q_egreedy", "tql", "tql_rwkt", "default"] {
         let per = &v["methods"][m];
         let finals = per["final_path_length"]["per_run"].as_array().unwrap();
         assert_eq!(finals.len(), 2);
@@ -121,7 +122,13 @@ fn bench_reports_every_method_against_astar() {
         assert!(r["mean_length_ratio"].as_f64().unwrap() >= 1.0);
         assert!(r["max_length_ratio"].as_f64() >= r["mean_length_ratio"].as_f64());
         assert!(r["p95_learn_ms"].as_f64() >= r["median_learn_ms"].as_f64());
-        assert_eq!(r["q_table_bytes_per_cell"], 16.0);
+        // Pages of the table are allocated as learning writes them: never more than the dense
+        // 16 bytes a cell (4 actions of f32) plus the page index and written-row bits.
+        let bytes = r["q_table_bytes_per_cell"].as_f64().unwrap();
+        assert!(
+            bytes > 0.0 && bytes <= 16.0 + 0.0625 + 0.125,
+            "{m}: {bytes}"
+        );
     }
 }
 

@@ -1,17 +1,18 @@
 //! Replanning after obstacles appear on the path: the kept Q-table with formula 5 applied learns
-//! the new map in fewer episodes than a cold start (the design's key feature). Measured on 20
-//! queries of `random-32-32-10`: 425 episodes in all against 2009, fewer on 17 of the 20.
+//! the new map with less learning than a cold start (the design's key feature): fewer episodes
+//! under the paper's profile, fewer tested cells under the default one. The run prints its figures.
 
 mod common;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use tql_planner::core::cell::{CellId, Coord};
-use tql_planner::core::episodes::Unmonitored;
+use tql_planner::core::episodes::{Learning, Unmonitored};
 use tql_planner::core::grid::Grid;
 use tql_planner::core::params::LearningParams;
 use tql_planner::core::planner::{plan, replan, resolve, Query};
 use tql_planner::core::transfer::penalize_moves_into;
+use tql_planner::settings::Settings;
 
 /// Blocks the path cell a third of the way along, so the way must change; returns the new grid
 /// and obstacles (none when that would cut the start from the goal).
@@ -26,13 +27,24 @@ fn block_path(grid: &Grid, path: &[CellId], q: Query) -> (Grid, Vec<CellId>) {
     (g, blocked)
 }
 
-#[test]
-fn a_blocked_path_is_relearned_in_fewer_episodes_than_from_scratch() {
+/// Warm and cold totals of `work` over the replan cases, and on how many cases warm did less.
+struct Comparison {
+    cases: u64,
+    warm: u64,
+    cold: u64,
+    warm_wins: u64,
+}
+
+fn compare(params: &LearningParams, work: fn(&Learning) -> u64) -> Comparison {
     let grid = common::grid("random-32-32-10.map");
     let queries =
         tql_planner::io::load_scen(&common::map_path("random-32-32-10.map.scen")).unwrap();
-    let params = LearningParams::default();
-    let (mut warm_total, mut cold_total, mut cases, mut warm_wins) = (0u32, 0u32, 0u32, 0u32);
+    let mut c = Comparison {
+        cases: 0,
+        warm: 0,
+        cold: 0,
+        warm_wins: 0,
+    };
     for s in queries.iter().step_by(23).take(20) {
         let q = Query {
             start: Coord::new(s.start_x, s.start_y),
@@ -41,7 +53,7 @@ fn a_blocked_path_is_relearned_in_fewer_episodes_than_from_scratch() {
         let first = plan(
             &grid,
             q,
-            &params,
+            params,
             &mut ChaCha8Rng::seed_from_u64(1),
             &mut Unmonitored,
         )
@@ -59,7 +71,7 @@ fn a_blocked_path_is_relearned_in_fewer_episodes_than_from_scratch() {
         let warm = replan(
             &new_grid,
             q,
-            &params,
+            params,
             kept,
             &mut ChaCha8Rng::seed_from_u64(2),
             &mut Unmonitored,
@@ -68,35 +80,55 @@ fn a_blocked_path_is_relearned_in_fewer_episodes_than_from_scratch() {
         let cold = plan(
             &new_grid,
             q,
-            &params,
+            params,
             &mut ChaCha8Rng::seed_from_u64(2),
             &mut Unmonitored,
         )
         .unwrap();
         let (gs, gg) = resolve(&new_grid, q).unwrap();
-        warm.learning
-            .path
-            .as_ref()
-            .unwrap()
-            .validate(&new_grid, gs, gg)
-            .unwrap();
-        assert!(!warm
-            .learning
-            .path
-            .as_ref()
-            .unwrap()
-            .cells()
-            .contains(&obstacles[0]));
-        warm_total += warm.learning.episodes;
-        cold_total += cold.learning.episodes;
-        warm_wins += u32::from(warm.learning.episodes < cold.learning.episodes);
-        cases += 1;
+        let warm_path = warm.learning.path.as_ref().unwrap();
+        warm_path.validate(&new_grid, gs, gg).unwrap();
+        assert!(!warm_path.cells().contains(&obstacles[0]));
+        let (w, k) = (work(&warm.learning), work(&cold.learning));
+        c.warm += w;
+        c.cold += k;
+        c.warm_wins += u64::from(w < k);
+        c.cases += 1;
     }
-    eprintln!("{cases} replans: {warm_total} episodes warm against {cold_total} cold, fewer on {warm_wins}");
-    assert!(cases >= 15, "{cases}");
-    assert!(
-        warm_total * 2 < cold_total,
-        "warm {warm_total} cold {cold_total}"
+    c
+}
+
+#[test]
+fn a_blocked_path_is_relearned_in_fewer_episodes_than_from_scratch() {
+    // The paper's profile: episodes are the measure of learning.
+    let c = compare(&LearningParams::paper(), |l| l.episodes.into());
+    eprintln!(
+        "paper profile, {} replans: {} episodes warm against {} cold, fewer on {}",
+        c.cases, c.warm, c.cold, c.warm_wins
     );
-    assert!(warm_wins * 10 >= cases * 8, "{warm_wins}/{cases}");
+    assert!(c.cases >= 15, "{}", c.cases);
+    assert!(c.warm * 2 < c.cold, "warm {} cold {}", c.warm, c.cold);
+    assert!(
+        c.warm_wins * 10 >= c.cases * 8,
+        "{}/{}",
+        c.warm_wins,
+        c.cases
+    );
+}
+
+#[test]
+fn under_the_default_profile_a_replan_tests_fewer_cells_than_from_scratch() {
+    // The default profile converges in one or two episodes either way; what the kept table
+    // saves is the deep tentative tests: cells tested in all windows.
+    let params = Settings::default().learning;
+    let c = compare(&params, |l| l.lookahead_tested);
+    eprintln!(
+        "default profile, {} replans: {} cells tested warm against {} cold, fewer on {}",
+        c.cases, c.warm, c.cold, c.warm_wins
+    );
+    // Measured: 452 cells against 543, fewer on 9 of 20 (the saving is modest on this small map:
+    // a cold window already runs nearly straight to the goal).
+    assert!(c.cases >= 15, "{}", c.cases);
+    assert!(c.warm * 10 < c.cold * 9, "warm {} cold {}", c.warm, c.cold);
+    assert!(c.warm_wins >= 6, "{}/{}", c.warm_wins, c.cases);
 }

@@ -7,6 +7,7 @@ use super::progress::Progress;
 use super::setup;
 use crate::core::cell::Coord;
 use crate::core::grid::Grid;
+use crate::core::learners::lookahead::Lookahead;
 use crate::core::params::Method;
 use crate::core::planner::Query;
 use crate::core::reference;
@@ -85,6 +86,11 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
             .collect::<Vec<_>>()),
     );
     report.insert("map".into(), json!(args.learn.map.display().to_string()));
+    // Shared by every query on the map: the move table (4 bytes a move) and component labels.
+    report.insert(
+        "grid_bytes_per_cell".into(),
+        json!(4 * grid.connectivity().action_count() + 4),
+    );
     report.insert("seed".into(), json!(base.seed));
     report.insert(
         "tql_bootstrap".into(),
@@ -169,6 +175,18 @@ pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
     Some(v[rank - 1])
 }
 
+/// Bytes a cell of the scratch memory a learning run keeps with its grid (loop-erased path and
+/// greedy read-out marks, plus the look-ahead arrays when deep tests ran).
+fn scratch_bytes_per_cell(runs: &[Measured]) -> usize {
+    let lookahead = runs.iter().any(|m| m.learning.lookahead_windows > 0);
+    4 + 4
+        + if lookahead {
+            Lookahead::BYTES_PER_CELL
+        } else {
+            0
+        }
+}
+
 /// Per-method figures over a set of measured queries.
 ///
 /// `failed` counts queries that produced no path at all: they count against every share, and
@@ -236,6 +254,7 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         "steps": steps,
         "steps_per_second": steps as f64 / (total_ms / 1e3).max(1e-9),
         "lookahead_tested": tested,
+        "scratch_bytes_per_cell": scratch_bytes_per_cell(runs),
         "per_query": runs.iter().map(|m| json!({
             "path_length": m.learning.path.as_ref().map(|p| p.moves()),
             "optimal_length": m.optimal_length,

@@ -231,7 +231,12 @@ impl Grid {
 
     /// Takes the scratch memory a previous learning run left, if it is a `T`.
     pub fn take_scratch<T: Any + Send>(&self) -> Option<T> {
-        let mut slot = self.derived.scratch.0.lock().unwrap_or_else(|e| e.into_inner());
+        let mut slot = self
+            .derived
+            .scratch
+            .0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         let boxed = slot.take()?;
         match boxed.downcast::<T>() {
             Ok(t) => Some(*t),
@@ -244,7 +249,12 @@ impl Grid {
 
     /// Leaves scratch memory for the next learning run on this grid.
     pub fn put_scratch<T: Any + Send>(&self, scratch: T) {
-        let mut slot = self.derived.scratch.0.lock().unwrap_or_else(|e| e.into_inner());
+        let mut slot = self
+            .derived
+            .scratch
+            .0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         *slot = Some(Box::new(scratch));
     }
 

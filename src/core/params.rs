@@ -260,18 +260,18 @@ impl LearningParams {
         LearningParams::default()
     }
 
-    /// The scaled profile, chosen by measurement (README, "Scaling"): undiscounted values
-    /// (gamma 1, alpha 1), the obstacle-free prior with formula 5, deep tentative tests over
-    /// `lookahead` cells, convergence on the Bellman residual.
+    /// The scaled profile, chosen by measurement (README, "Scaling to robot maps"): undiscounted
+    /// values (gamma 1), the obstacle-free prior with formula 5, deep tentative tests over
+    /// `lookahead` cells, convergence on the Bellman residual along the walked path. The rest is
+    /// the paper's: alpha 0.5 and random tie-breaking measured the same as alpha 1 and lowest-index
+    /// ties, since deep tests write formula 2's fixed point, which no alpha changes.
     pub fn scaled() -> Self {
         LearningParams {
-            alpha: 1.0,
             gamma: 1.0,
             value_prior: ValuePrior::ObstacleFree,
-            lookahead: 256,
+            lookahead: 1024,
             reverse_backups: false,
             convergence: Convergence::BellmanResidual,
-            random_ties: false,
             ..LearningParams::default()
         }
     }

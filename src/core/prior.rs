@@ -167,7 +167,8 @@ mod tests {
         assert_eq!(q.get(CellId(0), 2), -201.0);
         assert_eq!(q.get(CellId(1), 0), 100.0);
 
-        let walled = Grid::from_blocked(3, 1, vec![false, true, false], Connectivity::Four).unwrap();
+        let walled =
+            Grid::from_blocked(3, 1, vec![false, true, false], Connectivity::Four).unwrap();
         let env = Env::new(&walled, CellId(2), &params);
         let mut q = QTable::new(3, 4);
         write_obstacle_free(&env, &mut q, 1.0, -300.0);

@@ -212,7 +212,7 @@ mod tests {
         assert!(p
             .set("transform_tolerance", &ParamValue::Double(-1.0))
             .is_err());
-        assert!(p.set("gamma", &ParamValue::Double(1.0)).is_err());
+        assert!(p.set("gamma", &ParamValue::Double(1.5)).is_err());
         assert!(p
             .set("robot_radius_cells", &ParamValue::Integer(1))
             .is_err());

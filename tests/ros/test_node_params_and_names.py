@@ -27,7 +27,8 @@ def test_parameters_are_listed_read_set_and_invalid_values_rejected(peer, start_
     for n in ["method", "alpha", "gamma", "r_b", "window", "max_episodes", "connectivity", "robot_radius",
               "global_frame", "robot_base_frame", "transform_tolerance", "map_yaml", "use_sim_time"]:
         assert n in names, n
-    assert get(peer, "/tql_planner", "gamma")[0].double_value == 0.8
+    # The default profile is undiscounted (config/tql_planner.yaml; the paper's 0.8 is in config/paper.yaml).
+    assert get(peer, "/tql_planner", "gamma")[0].double_value == 1.0
     assert set_double(peer, "/tql_planner", "gamma", 0.9).successful
     assert get(peer, "/tql_planner", "gamma")[0].double_value == 0.9
     bad = set_double(peer, "/tql_planner", "gamma", 1.5)

@@ -7,6 +7,7 @@ from conftest import (LATCHED, NODE_BIN, assert_valid_path, centre, grid_msg, in
                       moving_ai_msg, path_cells, pose_stamped, scen_query)
 
 QUERY = 46
+PAPER = __import__("pathlib").Path(__file__).resolve().parents[2] / "config" / "paper.yaml"
 from cyclone_peer import FAILED, LEARNING, REJECTED, SUCCEEDED, CyclonePeer
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
@@ -52,9 +53,12 @@ class Session:
 def test_obstacles_on_the_path_are_replanned_with_transfer_in_fewer_episodes_than_a_cold_start(peer, start_node, domain):
     # random-32-32-10 and one of its .scen queries; the core's own test (tests/replan.rs) measures
     # the same comparison over 20 queries.
+    # The paper's profile: episode counts are what it compares (under the default profile both
+    # runs take one episode; tests/replan.rs compares the work the default profile does instead).
     m = moving_ai_msg("random-32-32-10.map")
     start, goal = scen_query("random-32-32-10.map.scen", QUERY)
-    s = Session(peer, start_node, domain, m, start=centre(m, *start))
+    s = Session(peer, start_node, domain, m, "--ros-args", "--params-file", str(PAPER),
+                start=centre(m, *start))
     try:
         s.goal(pose_stamped(*centre(m, *goal)))
         first = s.next_status(SUCCEEDED)

@@ -100,6 +100,7 @@ def test_a_new_goal_preempts_learning_in_progress(peer, start_node):
     # Learning that never converges and runs for its 5 s budget, so the first goal is still being
     # learned when the second arrives.
     node = start_node("--ros-args", "-p", "method:=q_boltzmann", "-p", "max_episodes:=10000000",
+                      "-p", "convergence:=stable_path", "-p", "value_prior:=zero",
                       "-p", "convergence_episodes:=1000000", "-p", "time_budget_s:=5.0")
     m = grid_msg(12, 12, WALL)
     publish_when_matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED), m)

@@ -316,11 +316,7 @@ impl Lookahead {
                 if t.bumped || self.contains(t.next) {
                     continue;
                 }
-                let boot = if t.terminal {
-                    0.0
-                } else {
-                    q.max(t.next)
-                };
+                let boot = if t.terminal { 0.0 } else { q.max(t.next) };
                 best = best.max(t.reward + gamma * boot);
             }
             let v = best as f32;
