@@ -1,7 +1,8 @@
-//! Convergence on real benchmark maps: TQL and TQL-RWKT settle on a valid path close to A*.
+//! Convergence on real benchmark maps: TQL and TQL-RWKT settle on a valid path close to A*, and
+//! under the default profile on a shortest one.
 //!
 //! The thresholds are what was measured, with a margin (queries evenly spaced through the `.scen`
-//! file, seed 1, paper defaults; the run prints its figures): on `random-32-32-10` tql converged
+//! file, seed 1, the paper's profile; the run prints its figures): on `random-32-32-10` tql converged
 //! 20/20 with 15/20 optimal (mean length ratio 1.02), tql_rwkt 20/20 with 10/20 optimal (1.12). Optimality is not the norm: with gamma 0.8 and greedy selection
 //! TQL settles on a near-shortest path, and the measured shares are reported, not hidden.
 
@@ -131,5 +132,111 @@ fn every_method_learns_an_open_room_exactly() {
         .unwrap();
         assert!(p.learning.converged(), "{method:?}");
         assert_eq!(p.learning.path.unwrap().moves(), 14, "{method:?}");
+    }
+}
+
+/// `n` random pairs of distinct free cells joined by legal moves (seeded).
+fn random_pairs(grid: &tql_planner::core::grid::Grid, n: usize) -> Vec<Query> {
+    use rand::Rng;
+    use tql_planner::core::cell::CellId;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let free: Vec<CellId> = (0..grid.len() as u32)
+        .map(CellId)
+        .filter(|c| !grid.is_blocked(*c))
+        .collect();
+    let mut out = Vec::new();
+    while out.len() < n {
+        let s = free[rng.random_range(0..free.len())];
+        let g = free[rng.random_range(0..free.len())];
+        if s != g && reference::reachable(grid, s, g) {
+            out.push(Query {
+                start: grid.coord(s),
+                goal: grid.coord(g),
+            });
+        }
+    }
+    out
+}
+
+/// Figures of the default profile (`Settings::default()`) on `queries` of a bundled map: from
+/// its `.scen` file when given, else random reachable pairs (as `bench` draws them).
+fn run_default(map: &str, scen: Option<&str>, queries: usize) -> Figures {
+    let grid = common::grid(map);
+    let params = tql_planner::settings::Settings::default().learning;
+    let qs: Vec<Query> = match scen {
+        Some(scen) => {
+            let all = tql_planner::io::load_scen(&common::map_path(scen)).unwrap();
+            let step = (all.len() / queries).max(1);
+            all.iter()
+                .step_by(step)
+                .take(queries)
+                .map(|q| Query {
+                    start: Coord::new(q.start_x, q.start_y),
+                    goal: Coord::new(q.goal_x, q.goal_y),
+                })
+                .collect()
+        }
+        None => random_pairs(&grid, queries),
+    };
+    let mut f = Figures {
+        converged: 0,
+        optimal: 0,
+        mean_ratio: 0.0,
+    };
+    for query in &qs {
+        let (s, g) = resolve(&grid, *query).unwrap();
+        let p = plan(
+            &grid,
+            *query,
+            &params,
+            &mut ChaCha8Rng::seed_from_u64(1),
+            &mut Unmonitored,
+        )
+        .unwrap();
+        let path = p.learning.path.as_ref().unwrap();
+        path.validate(&grid, s, g).unwrap();
+        let optimal = reference::astar(&grid, s, g).unwrap().moves();
+        assert!(path.moves() >= optimal);
+        // Converged under this profile means proven shortest (see `core::episodes`).
+        assert!(
+            !p.learning.converged() || path.moves() == optimal,
+            "{map} {query:?}"
+        );
+        f.converged += usize::from(p.learning.converged());
+        f.optimal += usize::from(path.moves() == optimal);
+        f.mean_ratio += path.moves() as f64 / optimal.max(1) as f64 / qs.len() as f64;
+    }
+    eprintln!(
+        "{map} default profile: converged {}/{}, optimal {}/{}, mean ratio {:.3}",
+        f.converged,
+        qs.len(),
+        f.optimal,
+        qs.len(),
+        f.mean_ratio
+    );
+    f
+}
+
+#[test]
+fn the_default_profile_converges_to_shortest_paths_on_every_bundled_map() {
+    // Measured: every query converged on a shortest path on each of these maps (20 queries each;
+    // 10 on the Nav2 depot). A converged path is provably optimal under this profile, so the
+    // optimal count must equal the converged count; the margin is on how many converge.
+    for (map, scen, n, least) in [
+        (
+            "random-32-32-10.map",
+            Some("random-32-32-10.map.scen"),
+            20,
+            19,
+        ),
+        ("rmtst01.map", Some("rmtst01.map.scen"), 20, 19),
+        ("arena2.map", Some("arena2.map.scen"), 20, 19),
+        ("turtlebot3_world.yaml", None, 20, 20),
+        ("aws_small_warehouse_005.yaml", None, 20, 19),
+        ("nav2_depot.yaml", None, 10, 9),
+    ] {
+        let f = run_default(map, scen, n);
+        assert!(f.converged >= least, "{map}: converged {}/{n}", f.converged);
+        assert!(f.mean_ratio <= 1.01, "{map}: mean ratio {}", f.mean_ratio);
     }
 }

@@ -7,11 +7,11 @@ use tql_planner::core::actions::Connectivity;
 use tql_planner::core::cell::Coord;
 use tql_planner::core::episodes::Unmonitored;
 use tql_planner::core::grid::Grid;
-use tql_planner::core::params::{LearningParams, Method};
+use tql_planner::core::params::{Convergence, LearningParams, Method, ValuePrior};
 use tql_planner::core::planner::{plan, PlanError, Query};
 use tql_planner::core::reference;
 
-/// Width, height, blocked mask, start, goal, method index, 8-connected, seed.
+/// Width, height, blocked mask, start, goal, method index, 8-connected, seed, extensions.
 type Case = (
     u32,
     u32,
@@ -21,7 +21,54 @@ type Case = (
     usize,
     bool,
     u64,
+    Extensions,
 );
+
+/// A combination of the extension settings: prior, look-ahead, convergence, ties, reverse
+/// backups, gamma and alpha, each on or off.
+#[derive(Clone, Copy, Debug)]
+struct Extensions {
+    prior: bool,
+    lookahead: u32,
+    residual: bool,
+    random_ties: bool,
+    reverse_backups: bool,
+    undiscounted: bool,
+    full_alpha: bool,
+}
+
+fn extensions() -> impl Strategy<Value = Extensions> {
+    (
+        any::<bool>(),
+        prop_oneof![Just(0u32), Just(1), Just(4), Just(64)],
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(
+            |(
+                prior,
+                lookahead,
+                residual,
+                random_ties,
+                reverse_backups,
+                undiscounted,
+                full_alpha,
+            )| {
+                Extensions {
+                    prior,
+                    lookahead,
+                    residual,
+                    random_ties,
+                    reverse_backups,
+                    undiscounted,
+                    full_alpha,
+                }
+            },
+        )
+}
 
 fn case() -> impl Strategy<Value = Case> {
     (2u32..9, 2u32..9).prop_flat_map(|(w, h)| {
@@ -35,25 +82,43 @@ fn case() -> impl Strategy<Value = Case> {
             0usize..4,
             any::<bool>(),
             any::<u64>(),
+            extensions(),
         )
     })
 }
 
-fn params(method: usize) -> LearningParams {
+fn params(method: usize, x: Extensions) -> LearningParams {
     LearningParams {
         method: Method::ALL[method],
         max_episodes: 60,
-        ..LearningParams::default()
+        value_prior: if x.prior {
+            ValuePrior::ObstacleFree
+        } else {
+            ValuePrior::Zero
+        },
+        lookahead: x.lookahead,
+        convergence: if x.residual {
+            Convergence::BellmanResidual
+        } else {
+            Convergence::StablePath
+        },
+        random_ties: x.random_ties,
+        reverse_backups: x.reverse_backups,
+        gamma: if x.undiscounted { 1.0 } else { 0.8 },
+        alpha: if x.full_alpha { 1.0 } else { 0.5 },
+        ..LearningParams::paper()
     }
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
-    /// Whatever the grid: a returned path is valid; "unreachable" is said exactly when A* finds
-    /// nothing; occupied endpoints are named; the same seed gives the same result.
+    /// Whatever the grid and the settings: a returned path is valid; "unreachable" is said
+    /// exactly when A* finds nothing; occupied endpoints are named; the same seed gives the same
+    /// result. Under an optimistic table (the obstacle-free prior, gamma 1) a path that converged
+    /// on the Bellman residual is a shortest one.
     #[test]
-    fn results_are_valid_and_reproducible((w, h, mut blocked, s, g, method, eight, seed) in case()) {
+    fn results_are_valid_and_reproducible((w, h, mut blocked, s, g, method, eight, seed, x) in case()) {
         let start = Coord::new(s.0, s.1);
         let goal = Coord::new(g.0, g.1);
         let conn = if eight { Connectivity::Eight } else { Connectivity::Four };
@@ -64,7 +129,7 @@ proptest! {
         }
         let grid = Grid::from_blocked(w, h, blocked, conn).unwrap();
         let q = Query { start, goal };
-        let p = params(method);
+        let p = params(method, x);
         let run = || plan(&grid, q, &p, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored);
         let first = run();
         let sc = grid.cell(start).unwrap();
@@ -75,6 +140,9 @@ proptest! {
                 prop_assert_eq!(path.validate(&grid, sc, gc), Ok(()));
                 let optimal = reference::astar(&grid, sc, gc).unwrap().moves();
                 prop_assert!(path.moves() >= optimal);
+                if plan.learning.converged() && x.prior && x.residual && x.undiscounted {
+                    prop_assert_eq!(path.moves(), optimal);
+                }
                 let again = run().unwrap();
                 prop_assert_eq!(again.learning.path, plan.learning.path.clone());
                 prop_assert_eq!(again.learning.episode_lengths, plan.learning.episode_lengths.clone());

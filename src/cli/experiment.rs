@@ -56,8 +56,10 @@ impl Curve {
                 Ok(s)
             }
             Curve::Default => {
-                let mut s = Settings::default();
-                s.seed = base.seed;
+                let mut s = Settings {
+                    seed: base.seed,
+                    ..Settings::default()
+                };
                 for name in ["max_episodes", "stop_on_convergence"] {
                     if let Some(v) = base.get(name) {
                         s.set(name, &v)?;

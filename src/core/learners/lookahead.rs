@@ -338,12 +338,12 @@ impl Lookahead {
                 continue;
             }
             self.mark[i] = Mark::Final;
-            for a in 0..env.actions() {
+            for (a, &opposite) in OPPOSITE.iter().enumerate().take(env.actions()) {
                 let t = env.step(p, a);
                 if t.bumped || self.here(t.next) != Some(Mark::Tested) {
                     continue;
                 }
-                let back = env.step(t.next, OPPOSITE[a]);
+                let back = env.step(t.next, opposite);
                 if back.next != p {
                     continue;
                 }
