@@ -26,10 +26,10 @@ tql_planner:
     boltzmann_min_temperature: 0.1
     egreedy_stages: "1:0.6,100:0.8,200:0.95"
     # Extensions (off in config/paper.yaml): the obstacle-free prior over the whole map with
-    # formula 5, deep tentative tests over 1024 cells, convergence on a zero Bellman residual
+    # formula 5, deep tentative tests over 4096 cells, convergence on a zero Bellman residual
     # along the walked path (and gamma 1 above).
     value_prior: obstacle_free
-    lookahead: 1024
+    lookahead: 4096
     reverse_backups: false
     convergence: bellman_residual
     random_ties: true

@@ -154,7 +154,15 @@ fn bad_maps_and_parameters_are_named() {
     assert_eq!(code, 4);
     // Without --json the message goes to stderr, readable, and nothing panics.
     let out = cli(&[
-        "plan", "--map", &map, "--start", "0,0", "--goal", "1,1", "--set", "gamma=1",
+        "plan",
+        "--map",
+        &map,
+        "--start",
+        "0,0",
+        "--goal",
+        "1,1",
+        "--set",
+        "gamma=1.5",
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(4));

@@ -115,6 +115,10 @@ pub struct BenchArgs {
     /// Comma-separated methods (default: all four).
     #[arg(long)]
     pub methods: Option<String>,
+    /// Queries measured at once, each on its own thread with its A* reference (default: the
+    /// machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -17,6 +17,8 @@ use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Map, Value};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// Runs the benchmark and reports a table and JSON.
 pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
@@ -24,7 +26,11 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
     let (_map, grid) = setup::map_and_grid(&args.learn, &base)?;
     let methods = parse_methods(args.methods.as_deref())?;
     let queries = sample_queries(args, &grid, base.seed)?;
-    let mut progress = Progress::new(methods.len() * queries.len(), args.json);
+    let progress = Mutex::new(Progress::new(methods.len() * queries.len(), args.json));
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, queries.len().max(1));
     let mut report = Map::new();
     let mut astar_ms = Vec::new();
     let mut table = String::from(
@@ -35,9 +41,13 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         settings.set("method", &ParamValue::String(method.name().into()))?;
         let mut runs: Vec<Measured> = Vec::new();
         let mut failures: Vec<Value> = Vec::new();
-        for q in &queries {
-            progress.step(method.name());
-            match measure(&grid, *q, &settings) {
+        let measured = measure_all(&grid, &queries, &settings, jobs, || {
+            if let Ok(mut p) = progress.lock() {
+                p.step(method.name());
+            }
+        });
+        for (q, result) in queries.iter().zip(measured) {
+            match result {
                 Ok(m) => {
                     if astar_ms.len() < queries.len() {
                         astar_ms.push(m.astar_ms);
@@ -73,7 +83,10 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         ));
         report.insert(method.name().to_string(), s);
     }
-    progress.finish();
+    if let Ok(mut p) = progress.lock() {
+        p.finish();
+    }
+    report.insert("jobs".into(), json!(jobs));
     report.insert(
         "astar_ms".into(),
         json!({"median": percentile(&astar_ms, 0.5), "p95": percentile(&astar_ms, 0.95), "per_query": astar_ms}),
@@ -97,6 +110,42 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         json!(base.learning.tql_bootstrap.name()),
     );
     Ok((Value::Object(report), table))
+}
+
+/// Measures every query, `jobs` at a time on scoped threads (each learning run and its A* on one
+/// thread, so their ratio is taken under the same conditions); results in query order.
+fn measure_all(
+    grid: &Grid,
+    queries: &[Query],
+    settings: &crate::settings::Settings,
+    jobs: usize,
+    on_start: impl Fn() + Sync,
+) -> Vec<Result<Measured, CliError>> {
+    let next = AtomicUsize::new(0);
+    let results: Vec<Mutex<Option<Result<Measured, CliError>>>> =
+        queries.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(q) = queries.get(i) else { break };
+                on_start();
+                let r = measure(grid, *q, settings);
+                if let Ok(mut slot) = results[i].lock() {
+                    *slot = Some(r);
+                }
+            });
+        }
+    });
+    results
+        .into_iter()
+        .map(|slot| {
+            slot.into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| Err(CliError::new("internal", "a benchmark thread failed", 1)))
+        })
+        .collect()
 }
 
 /// The methods named in a comma-separated list (all four when none is given).

@@ -117,14 +117,21 @@ pub struct Learner<'g> {
     params: LearningParams,
     q: QTable,
     warm: bool,
-    /// Whether the table is as [`Learner::new`] made it (the prior is still to be written).
-    untouched: bool,
 }
 
 impl<'g> Learner<'g> {
-    /// A learner with a zero Q-table. `params` must be validated.
+    /// A learner with a fresh Q-table: zeros, or the obstacle-free prior when `params` ask for
+    /// it. `params` must be validated.
     pub fn new(grid: &'g Grid, start: CellId, goal: CellId, params: LearningParams) -> Self {
-        let q = QTable::new(grid.len(), grid.connectivity().action_count());
+        let actions = grid.connectivity().action_count();
+        let q = match params.value_prior {
+            ValuePrior::Zero => QTable::new(grid.len(), actions),
+            ValuePrior::ObstacleFree => {
+                let env = Env::new(grid, goal, &params);
+                let prior = prior::ObstacleFreePrior::new(&env, params.gamma, params.r_b);
+                QTable::with_prior(grid.len(), actions, prior)
+            }
+        };
         Learner {
             grid,
             start,
@@ -132,7 +139,6 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: false,
-            untouched: true,
         }
     }
 
@@ -155,7 +161,6 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: true,
-            untouched: false,
         })
     }
 
@@ -180,10 +185,6 @@ impl<'g> Learner<'g> {
         };
         let env = Env::new(self.grid, self.goal, &p);
         let prior = p.value_prior == ValuePrior::ObstacleFree;
-        if prior && std::mem::take(&mut self.untouched) {
-            let lazy = prior::ObstacleFreePrior::new(&env, p.gamma, p.r_b);
-            self.q = QTable::with_prior(cells, env.actions(), lazy);
-        }
         // With the prior the obstacle-free knowledge is already laid over the whole task, so the
         // first episode's 4x4 windows (which write only untested cells) would add nothing.
         let sources = (p.method == Method::TqlRwkt && !self.warm && !prior)

@@ -269,7 +269,7 @@ impl LearningParams {
         LearningParams {
             gamma: 1.0,
             value_prior: ValuePrior::ObstacleFree,
-            lookahead: 1024,
+            lookahead: 4096,
             reverse_backups: false,
             convergence: Convergence::BellmanResidual,
             ..LearningParams::default()

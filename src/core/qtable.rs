@@ -19,6 +19,9 @@ pub struct QTable {
     cells: usize,
     /// Zero tables: every row, dense.
     dense: Vec<f32>,
+    /// Zero tables: each row's largest value, kept with every write (successor bootstraps then
+    /// read one value instead of a row).
+    best: Vec<f32>,
     /// Tables with a prior: the pages written so far.
     pages: Vec<Option<Box<[f32]>>>,
     prior: Option<Arc<ObstacleFreePrior>>,
@@ -47,6 +50,7 @@ impl QTable {
             actions,
             cells,
             dense: vec![0.0; cells * actions],
+            best: vec![0.0; cells],
             pages: Vec::new(),
             prior: None,
             written: Vec::new(),
@@ -59,6 +63,7 @@ impl QTable {
             actions,
             cells,
             dense: Vec::new(),
+            best: Vec::new(),
             pages: vec![None; cells.div_ceil(PAGE_CELLS)],
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
@@ -78,7 +83,7 @@ impl QTable {
     /// Bytes held: the allocated pages, the page index and the written-row bits.
     pub fn bytes(&self) -> usize {
         let page = PAGE_CELLS * self.actions * std::mem::size_of::<f32>();
-        self.dense.len() * std::mem::size_of::<f32>()
+        (self.dense.len() + self.best.len()) * std::mem::size_of::<f32>()
             + self.pages.iter().flatten().count() * page
             + self.pages.len() * std::mem::size_of::<Option<Box<[f32]>>>()
             + self.written.len() * 8
@@ -135,7 +140,9 @@ impl QTable {
     #[inline]
     pub fn set(&mut self, cell: CellId, action: usize, value: f64) {
         if self.prior.is_none() {
-            self.dense[cell.index() * self.actions + action] = value as f32;
+            let start = cell.index() * self.actions;
+            self.dense[start + action] = value as f32;
+            self.best[cell.index()] = row_max(&self.dense[start..start + self.actions]);
             return;
         }
         if self.pending(cell).is_some() {
@@ -169,6 +176,9 @@ impl QTable {
     /// `max_a Q(cell, a)`.
     #[inline]
     pub fn max(&self, cell: CellId) -> f64 {
+        if self.prior.is_none() {
+            return self.best[cell.index()] as f64;
+        }
         self.with_row(cell, row_max) as f64
     }
 
@@ -194,10 +204,13 @@ impl QTable {
         self.with_row(cell, |row| argmax_random(row, rng))
     }
 
-    /// All values, row-major, for a table without a prior (the learners' fast path).
+    /// All values, row-major, and each row's largest, for a table without a prior (the
+    /// learners' fast path). Whoever writes a value must update its row's largest.
     #[inline]
-    pub fn dense_mut(&mut self) -> Option<&mut [f32]> {
-        self.prior.is_none().then_some(self.dense.as_mut_slice())
+    pub fn dense_mut(&mut self) -> Option<(&mut [f32], &mut [f32])> {
+        self.prior
+            .is_none()
+            .then_some((self.dense.as_mut_slice(), self.best.as_mut_slice()))
     }
 }
 

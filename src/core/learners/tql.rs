@@ -81,8 +81,12 @@ impl TqlRule {
     ) -> Transition {
         let actions = env.actions();
         match (q.dense_mut(), actions) {
-            (Some(values), 4) => return self.step_dense::<4>(env, values, s, rng, prefer),
-            (Some(values), 8) => return self.step_dense::<8>(env, values, s, rng, prefer),
+            (Some((values, best)), 4) => {
+                return self.step_dense::<4>(env, values, best, s, rng, prefer)
+            }
+            (Some((values, best)), 8) => {
+                return self.step_dense::<8>(env, values, best, s, rng, prefer)
+            }
             _ => {}
         }
         let tests = self.test_all(env, q, s);
@@ -111,6 +115,7 @@ impl TqlRule {
         &self,
         env: &Env<'_>,
         v: &mut [f32],
+        best: &mut [f32],
         s: CellId,
         rng: &mut impl Rng,
         prefer: Option<usize>,
@@ -119,11 +124,10 @@ impl TqlRule {
         let base = s.index() * n;
         // Values are never NaN (finite, validated parameters) nor -0.0 (no reward is -0.0), so
         // a comparison max equals `f32::max` bit for bit, without its NaN handling.
-        let row_max = |v: &[f32], c: CellId| {
-            let start = c.index() * N;
-            v[start..start + N]
+        let row_max = |v: &[f32]| {
+            v[base..base + N]
                 .iter()
-                .fold(f32::NEG_INFINITY, |m, &x| if x > m { x } else { m }) as f64
+                .fold(f32::NEG_INFINITY, |m, &x| if x > m { x } else { m })
         };
         let mut tests = [None; N];
         for (a, slot) in tests.iter_mut().enumerate() {
@@ -132,14 +136,15 @@ impl TqlRule {
             let bootstrap = match self.bootstrap {
                 Bootstrap::Printed => old,
                 Bootstrap::Successor if t.terminal => 0.0,
-                Bootstrap::Successor => row_max(v, t.next),
+                Bootstrap::Successor => best[t.next.index()] as f64,
             };
             v[base + a] = self.blend(old, t.reward, bootstrap) as f32;
+            best[s.index()] = row_max(v);
             *slot = Some(t);
         }
         let row = &v[base..base + n];
         let k = match prefer {
-            Some(a) if row[a] == qtable::row_max(row) => a,
+            Some(a) if row[a] == best[s.index()] => a,
             _ if self.random_ties => qtable::argmax_random(row, rng),
             _ => qtable::argmax_first(row),
         };
@@ -149,10 +154,11 @@ impl TqlRule {
         let bootstrap = match self.bootstrap {
             Bootstrap::Printed => v[base + k] as f64,
             Bootstrap::Successor if chosen.terminal => 0.0,
-            Bootstrap::Successor => row_max(v, chosen.next),
+            Bootstrap::Successor => best[chosen.next.index()] as f64,
         };
         let old = v[base + k] as f64;
         v[base + k] = self.blend(old, chosen.reward, bootstrap) as f32;
+        best[s.index()] = row_max(v);
         chosen
     }
 
