@@ -22,42 +22,72 @@ struct Figures {
     mean_ratio: f64,
 }
 
-fn run(method: Method, map: &str, scen: &str, queries: usize, max_episodes: u32) -> Figures {
-    let grid = common::grid(map);
+/// `queries` evenly spaced through a `.scen` file.
+fn scen_queries(scen: &str, queries: usize) -> Vec<Query> {
     let all = tql_planner::io::load_scen(&common::map_path(scen)).unwrap();
-    let step = all.len() / queries;
-    let params = LearningParams {
-        method,
-        max_episodes,
-        ..LearningParams::default()
-    };
+    let step = (all.len() / queries).max(1);
+    all.iter()
+        .step_by(step)
+        .take(queries)
+        .map(|q| Query {
+            start: Coord::new(q.start_x, q.start_y),
+            goal: Coord::new(q.goal_x, q.goal_y),
+        })
+        .collect()
+}
+
+/// Learns every query with seed 1, checks each path against A*, and sums up. With
+/// `proven_optimal`, a converged path must also be a shortest one.
+fn figures(
+    grid: &tql_planner::core::grid::Grid,
+    params: &LearningParams,
+    qs: &[Query],
+    proven_optimal: bool,
+) -> Figures {
     let mut f = Figures {
         converged: 0,
         optimal: 0,
         mean_ratio: 0.0,
     };
-    for q in all.iter().step_by(step).take(queries) {
-        let query = Query {
-            start: Coord::new(q.start_x, q.start_y),
-            goal: Coord::new(q.goal_x, q.goal_y),
-        };
-        let (s, g) = resolve(&grid, query).unwrap();
+    for query in qs {
+        let (s, g) = resolve(grid, *query).unwrap();
         let p = plan(
-            &grid,
-            query,
-            &params,
+            grid,
+            *query,
+            params,
             &mut ChaCha8Rng::seed_from_u64(1),
             &mut Unmonitored,
         )
         .unwrap();
         let path = p.learning.path.as_ref().unwrap();
-        path.validate(&grid, s, g).unwrap();
-        let optimal = reference::astar(&grid, s, g).unwrap().moves();
+        path.validate(grid, s, g).unwrap();
+        let optimal = reference::astar(grid, s, g).unwrap().moves();
         assert!(path.moves() >= optimal);
+        if proven_optimal {
+            assert!(
+                !p.learning.converged() || path.moves() == optimal,
+                "{query:?}"
+            );
+        }
         f.converged += usize::from(p.learning.converged());
         f.optimal += usize::from(path.moves() == optimal);
-        f.mean_ratio += path.moves() as f64 / optimal.max(1) as f64 / queries as f64;
+        f.mean_ratio += path.moves() as f64 / optimal.max(1) as f64 / qs.len() as f64;
     }
+    f
+}
+
+fn run(method: Method, map: &str, scen: &str, queries: usize, max_episodes: u32) -> Figures {
+    let params = LearningParams {
+        method,
+        max_episodes,
+        ..LearningParams::default()
+    };
+    let f = figures(
+        &common::grid(map),
+        &params,
+        &scen_queries(scen, queries),
+        false,
+    );
     eprintln!(
         "{map} {method:?}: converged {}/{queries}, optimal {}/{queries}, mean ratio {:.3}",
         f.converged, f.optimal, f.mean_ratio
@@ -159,53 +189,16 @@ fn random_pairs(grid: &tql_planner::core::grid::Grid, n: usize) -> Vec<Query> {
 }
 
 /// Figures of the default profile (`Settings::default()`) on `queries` of a bundled map: from
-/// its `.scen` file when given, else random reachable pairs (as `bench` draws them).
+/// its `.scen` file when given, else random reachable pairs (as `bench` draws them). Converged
+/// under this profile means proven shortest (see `core::episodes`), and that is checked.
 fn run_default(map: &str, scen: Option<&str>, queries: usize) -> Figures {
     let grid = common::grid(map);
     let params = tql_planner::settings::Settings::default().learning;
-    let qs: Vec<Query> = match scen {
-        Some(scen) => {
-            let all = tql_planner::io::load_scen(&common::map_path(scen)).unwrap();
-            let step = (all.len() / queries).max(1);
-            all.iter()
-                .step_by(step)
-                .take(queries)
-                .map(|q| Query {
-                    start: Coord::new(q.start_x, q.start_y),
-                    goal: Coord::new(q.goal_x, q.goal_y),
-                })
-                .collect()
-        }
+    let qs = match scen {
+        Some(scen) => scen_queries(scen, queries),
         None => random_pairs(&grid, queries),
     };
-    let mut f = Figures {
-        converged: 0,
-        optimal: 0,
-        mean_ratio: 0.0,
-    };
-    for query in &qs {
-        let (s, g) = resolve(&grid, *query).unwrap();
-        let p = plan(
-            &grid,
-            *query,
-            &params,
-            &mut ChaCha8Rng::seed_from_u64(1),
-            &mut Unmonitored,
-        )
-        .unwrap();
-        let path = p.learning.path.as_ref().unwrap();
-        path.validate(&grid, s, g).unwrap();
-        let optimal = reference::astar(&grid, s, g).unwrap().moves();
-        assert!(path.moves() >= optimal);
-        // Converged under this profile means proven shortest (see `core::episodes`).
-        assert!(
-            !p.learning.converged() || path.moves() == optimal,
-            "{map} {query:?}"
-        );
-        f.converged += usize::from(p.learning.converged());
-        f.optimal += usize::from(path.moves() == optimal);
-        f.mean_ratio += path.moves() as f64 / optimal.max(1) as f64 / qs.len() as f64;
-    }
+    let f = figures(&grid, &params, &qs, true);
     eprintln!(
         "{map} default profile: converged {}/{}, optimal {}/{}, mean ratio {:.3}",
         f.converged,
