@@ -26,6 +26,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
+mod action;
 mod state;
 
 use state::{FramedPose, Logger, NodeState, Publishers};
@@ -259,10 +260,19 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
             &name("get_plan")?,
             &ServiceTypeName::new("nav_msgs", "GetPlan"),
             service_qos.clone(),
-            service_qos,
+            service_qos.clone(),
         )
         .map_err(setup)?,
     );
+    let (action_tx, mut action_rx) = mpsc::unbounded_channel();
+    // Action status: reliable, transient local, depth 1, as rclpy's action servers publish it.
+    let mut path_action = action::PathAction::create(
+        &mut node,
+        &name("compute_path_to_pose")?,
+        service_qos,
+        qos(true, true, 1),
+        action_tx,
+    )?;
     let spinner = node.spinner().map_err(setup)?;
     let spinner_task = tokio::spawn(spinner.spin());
 
@@ -384,6 +394,11 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     }
                 }
                 Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
+                Some(event) = action_rx.recv() => match event {
+                    action::ActionEvent::Goal(h) => state.on_action_goal(&mut path_action, h).await,
+                    action::ActionEvent::Cancel(h) => state.on_action_cancel(&mut path_action, h).await,
+                    action::ActionEvent::Done(id) => path_action.finished(id),
+                },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
             }
         }
@@ -395,6 +410,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     for c in &service_cancels {
         c.store(true, Ordering::Relaxed);
     }
+    path_action.stop();
     // Remove every endpoint and the participant explicitly, then give the DDS threads a moment
     // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
     drop((
@@ -409,6 +425,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         state,
     ));
     drop(server);
+    drop(path_action);
     // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
     // goes (its own shutdown stops the loop right after queueing the disposes).
     tokio::time::sleep(std::time::Duration::from_millis(400)).await;

@@ -24,6 +24,7 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
 /// Logs to stderr and `/rosout` at or above the chosen level.
+#[derive(Clone)]
 pub(super) struct Logger {
     pub(super) handle: Arc<NodeLoggingHandle>,
     pub(super) level: LogLevel,
@@ -86,6 +87,8 @@ pub(super) struct ActiveJob {
 pub(super) enum Event {
     Progress(u64, EpisodeReport),
     Done(u64, Box<JobOutput>),
+    /// A path planned for the action, to publish on `plan` as planner_server does.
+    Publish(Path),
 }
 
 pub(super) struct Publishers {
@@ -542,6 +545,9 @@ impl NodeState {
                     return; // preempted by a newer goal
                 };
                 self.finish(pubs, active, *out).await;
+            }
+            Event::Publish(path) => {
+                let _ = pubs.plan.async_publish(path).await;
             }
         }
     }

@@ -1,0 +1,389 @@
+//! The `compute_path_to_pose` action (`nav2_msgs/action/ComputePathToPose`), as Nav2's planner
+//! server offers it: accepted goals are planned by the same job code as `goal_pose` and
+//! `get_plan`; every failure is an aborted goal with Nav2's error code and a message.
+//!
+//! - A goal that arrives while another runs preempts it: the old one is aborted.
+//! - A cancel request for the running goal stops its learning; the goal ends canceled.
+//! - Results go out from one task, in order: ros2-client hands a result over only once the client
+//!   asked for it, and reading those requests from one place keeps one goal's request from being
+//!   taken by another goal's sender. A client that never asks is given up on after a while.
+
+use super::state::{Event, FramedPose, NodeState};
+use super::{setup, NodeError};
+use crate::core::planner::PlanError;
+use crate::ros::convert;
+use crate::ros::jobs::{self, JobInput, JobOutput};
+use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
+use crate::ros::msgs::nav2_msgs::{
+    ComputePathToPoseFeedback, ComputePathToPoseGoal, ComputePathToPoseResult as Res,
+};
+use crate::ros::msgs::nav_msgs::Path;
+use crate::ros::msgs::std_msgs::Header;
+use crate::core::params::Method;
+use ros2_client::action::{
+    ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle,
+    GoalEndStatus, NewGoalHandle,
+};
+use ros2_client::action_msgs::GoalId;
+use ros2_client::{ActionTypeName, Name, Node, QosProfile, ServiceMapping};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+
+/// The action server's type.
+pub(super) type PathServer =
+    AsyncActionServer<ComputePathToPoseGoal, Res, ComputePathToPoseFeedback>;
+
+/// What the action's receiving tasks hand to the node's loop.
+pub(super) enum ActionEvent {
+    /// A new goal, not yet accepted.
+    Goal(NewGoalHandle<ComputePathToPoseGoal>),
+    /// A cancel request.
+    Cancel(CancelHandle),
+    /// A goal's planning ended (its result is on its way).
+    Done(GoalId),
+}
+
+/// How a running goal is to end when its learning stops early.
+const RUNNING: u8 = 0;
+const PREEMPTED: u8 = 1;
+const CANCELED: u8 = 2;
+
+/// The goal being planned.
+pub(super) struct ActionGoal {
+    id: GoalId,
+    end: Arc<AtomicU8>,
+    cancel: Arc<AtomicBool>,
+}
+
+/// A finished goal waiting for its result to be handed over.
+type Finished = (ExecutingGoalHandle<ComputePathToPoseGoal>, GoalEndStatus, Res);
+
+/// The action server and its helpers.
+pub(super) struct PathAction {
+    server: Arc<PathServer>,
+    results: mpsc::UnboundedSender<Finished>,
+    events: mpsc::UnboundedSender<ActionEvent>,
+    running: Option<ActionGoal>,
+}
+
+/// How long a finished goal waits for its client to ask for the result.
+const RESULT_WAIT: Duration = Duration::from_secs(30);
+
+impl PathAction {
+    /// Creates the server under `name` and starts its receiving and result tasks, which send
+    /// goals and cancel requests to `events`.
+    pub(super) fn create(
+        node: &mut Node,
+        name: &Name,
+        service_qos: QosProfile,
+        status_qos: QosProfile,
+        events: mpsc::UnboundedSender<ActionEvent>,
+    ) -> Result<Self, NodeError> {
+        let qos = ActionServerQosPolicies {
+            goal_service: service_qos.clone(),
+            result_service: service_qos.clone(),
+            cancel_service: service_qos.clone(),
+            feedback_publisher: service_qos,
+            status_publisher: status_qos,
+        };
+        let server = Arc::new(AsyncActionServer::new(
+            node.create_action_server(
+                ServiceMapping::Enhanced,
+                name,
+                &ActionTypeName::new("nav2_msgs", "ComputePathToPose"),
+                qos,
+            )
+            .map_err(setup)?,
+        ));
+        let goals = Arc::clone(&server);
+        let goal_events = events.clone();
+        let done_events = events.clone();
+        tokio::spawn(async move {
+            loop {
+                match goals.receive_new_goal().await {
+                    Ok(h) => {
+                        if goal_events.send(ActionEvent::Goal(h)).is_err() {
+                            break;
+                        }
+                    }
+                    Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+                }
+            }
+        });
+        let cancels = Arc::clone(&server);
+        tokio::spawn(async move {
+            loop {
+                match cancels.receive_cancel_request().await {
+                    Ok(h) => {
+                        if events.send(ActionEvent::Cancel(h)).is_err() {
+                            break;
+                        }
+                    }
+                    Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+                }
+            }
+        });
+        let (results, mut finished) = mpsc::unbounded_channel::<Finished>();
+        let sender = Arc::clone(&server);
+        tokio::spawn(async move {
+            while let Some((handle, status, result)) = finished.recv().await {
+                let send = sender.send_result_response(handle, status, result);
+                let _ = tokio::time::timeout(RESULT_WAIT, send).await;
+            }
+        });
+        Ok(PathAction {
+            server,
+            results,
+            events: done_events,
+            running: None,
+        })
+    }
+
+    /// Forgets the running goal once its planning has ended.
+    pub(super) fn finished(&mut self, id: GoalId) {
+        if self.running.as_ref().is_some_and(|g| g.id == id) {
+            self.running = None;
+        }
+    }
+
+    /// Stops the running goal's learning (shutdown).
+    pub(super) fn stop(&self) {
+        if let Some(g) = &self.running {
+            g.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// A failure: the code and its message.
+type Failure = (u16, String);
+
+fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
+    Res {
+        path: Path {
+            header,
+            poses: Vec::new(),
+        },
+        planning_time: RosDuration::default(),
+        error_code: code,
+        error_msg: message.into(),
+    }
+}
+
+/// Nav2's code for a planning error.
+fn code_of(e: &PlanError) -> u16 {
+    match e {
+        PlanError::StartOutsideMap(_) => Res::START_OUTSIDE_MAP,
+        PlanError::GoalOutsideMap(_) => Res::GOAL_OUTSIDE_MAP,
+        PlanError::StartOccupied(_) => Res::START_OCCUPIED,
+        PlanError::GoalOccupied(_) => Res::GOAL_OCCUPIED,
+        PlanError::GoalUnreachable { .. } => Res::NO_VALID_PATH,
+        PlanError::NoPathWithinBudget { .. } => Res::TIMEOUT,
+        PlanError::InvalidParameters(_) => Res::UNKNOWN,
+    }
+}
+
+fn duration_of(ms: f64) -> RosDuration {
+    let t = crate::ros::msgs::builtin_interfaces::Time::from_secs_f64(ms / 1e3);
+    RosDuration {
+        sec: t.sec,
+        nanosec: t.nanosec,
+    }
+}
+
+impl NodeState {
+    /// Checks a goal and resolves it into a job, or names Nav2's error code.
+    fn action_query(&self, goal: &ComputePathToPoseGoal) -> Result<(JobInput, f64), Failure> {
+        let params = self.params();
+        let id = goal.planner_id.as_str();
+        if !(id.is_empty() || id == "GridBased" || Method::from_name(id).is_ok()) {
+            return Err((
+                Res::INVALID_PLANNER,
+                format!("planner_id '{id}' is not a planner of this server (GridBased, or one of q_boltzmann, q_egreedy, tql, tql_rwkt)"),
+            ));
+        }
+        let map = self
+            .map
+            .as_ref()
+            .ok_or((Res::UNKNOWN, "no map received yet".to_string()))?;
+        let g = FramedPose::of(&goal.goal);
+        if !g.finite() {
+            return Err((Res::UNKNOWN, "goal pose is not finite".into()));
+        }
+        let (gx, gy, gyaw) = self.to_global(&g).map_err(|e| (Res::TF_ERROR, e))?;
+        let (sx, sy) = if goal.use_start {
+            let s = FramedPose::of(&goal.start);
+            if !s.finite() {
+                return Err((Res::UNKNOWN, "start pose is not finite".into()));
+            }
+            let (x, y, _) = self.to_global(&s).map_err(|e| (Res::TF_ERROR, e))?;
+            (x, y)
+        } else {
+            self.robot_start().map_err(|e| (Res::TF_ERROR, e))?
+        };
+        let start = map.frame.cell_of(sx, sy).ok_or_else(|| {
+            (
+                Res::START_OUTSIDE_MAP,
+                format!("start ({sx:.3}, {sy:.3}) is outside the map"),
+            )
+        })?;
+        let goal_cell = map.frame.cell_of(gx, gy).ok_or_else(|| {
+            (
+                Res::GOAL_OUTSIDE_MAP,
+                format!("goal ({gx:.3}, {gy:.3}) is outside the map"),
+            )
+        })?;
+        let free = |c| map.grid.cell(c).is_some_and(|id| !map.grid.is_blocked(id));
+        if !free(start) {
+            return Err((
+                Res::START_OCCUPIED,
+                format!("start ({sx:.3}, {sy:.3}) is in an obstacle"),
+            ));
+        }
+        let tolerance = params.goal_tolerance / map.frame.resolution;
+        let snapped = jobs::snap_to_free(&map.grid, goal_cell, tolerance).ok_or_else(|| {
+            (
+                Res::GOAL_OCCUPIED,
+                format!("goal ({gx:.3}, {gy:.3}) is in an obstacle"),
+            )
+        })?;
+        let mut settings = params.settings.clone();
+        if let Ok(m) = Method::from_name(id) {
+            settings.learning.method = m;
+        }
+        Ok((
+            JobInput {
+                grid: Arc::clone(&map.grid),
+                query: crate::core::planner::Query {
+                    start,
+                    goal: snapped,
+                },
+                settings,
+                warm: None,
+            },
+            gyaw,
+        ))
+    }
+
+    /// A new goal: accept it, preempt the running one, then plan it or abort it with a code.
+    pub(super) async fn on_action_goal(
+        &mut self,
+        action: &mut PathAction,
+        handle: NewGoalHandle<ComputePathToPoseGoal>,
+    ) {
+        let Some(goal) = action.server.get_new_goal(handle.clone()) else {
+            return;
+        };
+        let executing = match action.server.accept_goal(handle).await {
+            Ok(accepted) => match action.server.start_executing_goal(accepted).await {
+                Ok(e) => e,
+                Err(e) => {
+                    self.log.warn(&format!("compute_path_to_pose: goal not started: {e:?}"));
+                    return;
+                }
+            },
+            Err(e) => {
+                self.log.warn(&format!("compute_path_to_pose: goal not accepted: {e:?}"));
+                return;
+            }
+        };
+        if let Some(old) = action.running.take() {
+            old.end.store(PREEMPTED, Ordering::Relaxed);
+            old.cancel.store(true, Ordering::Relaxed);
+        }
+        let params = self.params();
+        let header = self.header(&params.global_frame);
+        let (input, yaw) = match self.action_query(&goal) {
+            Ok(q) => q,
+            Err((code, message)) => {
+                self.log
+                    .warn(&format!("compute_path_to_pose aborted ({code}): {message}"));
+                let _ = action.results.send((
+                    executing,
+                    GoalEndStatus::Aborted,
+                    failed(code, message, header),
+                ));
+                return;
+            }
+        };
+        let Some(map) = &self.map else { return };
+        let frame = map.frame.clone();
+        let end = Arc::new(AtomicU8::new(RUNNING));
+        let cancel = Arc::new(AtomicBool::new(false));
+        action.running = Some(ActionGoal {
+            id: executing.goal_id(),
+            end: Arc::clone(&end),
+            cancel: Arc::clone(&cancel),
+        });
+        let results = action.results.clone();
+        let done = action.events.clone();
+        let goal_id = executing.goal_id();
+        let events = self.events.clone();
+        let log = self.log.clone();
+        tokio::spawn(async move {
+            let grid = Arc::clone(&input.grid);
+            let t0 = Instant::now();
+            let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {}))
+                .await;
+            let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
+            let (status, result) = match (end.load(Ordering::Relaxed), out) {
+                (PREEMPTED, _) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
+                ),
+                (CANCELED, _) => (
+                    GoalEndStatus::Canceled,
+                    failed(Res::NONE, "canceled", header),
+                ),
+                (_, Ok(JobOutput { result: Ok(plan), .. })) => match plan.learning.path {
+                    Some(p) => {
+                        let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
+                        let _ = events.send(Event::Publish(path.clone()));
+                        (
+                            GoalEndStatus::Succeeded,
+                            Res {
+                                path,
+                                planning_time,
+                                error_code: Res::NONE,
+                                error_msg: String::new(),
+                            },
+                        )
+                    }
+                    None => (
+                        GoalEndStatus::Aborted,
+                        failed(Res::NO_VALID_PATH, "no path", header),
+                    ),
+                },
+                (_, Ok(JobOutput { result: Err(e), .. })) => {
+                    log.warn(&format!("compute_path_to_pose aborted: {e}"));
+                    (GoalEndStatus::Aborted, failed(code_of(&e), e.to_string(), header))
+                }
+                (_, Err(e)) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
+                ),
+            };
+            let _ = results.send((executing, status, result));
+            let _ = done.send(ActionEvent::Done(goal_id));
+        });
+    }
+
+    /// A cancel request: the running goal, if named, stops and ends canceled.
+    pub(super) async fn on_action_cancel(&mut self, action: &mut PathAction, handle: CancelHandle) {
+        let running = action
+            .running
+            .as_ref()
+            .filter(|g| handle.contains_goal(&g.id))
+            .map(|g| g.id);
+        if let Some(g) = running.and_then(|_| action.running.take()) {
+            g.end.store(CANCELED, Ordering::Relaxed);
+            g.cancel.store(true, Ordering::Relaxed);
+            self.log.info("compute_path_to_pose: goal canceled");
+        }
+        let _ = action
+            .server
+            .respond_to_cancel_requests(&handle, running.into_iter())
+            .await;
+    }
+}
