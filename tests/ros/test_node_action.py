@@ -1,7 +1,6 @@
 """The compute_path_to_pose action (nav2_msgs/action/ComputePathToPose) driven by an rclpy
 ActionClient with the generated types, as Nav2's navigator drives a planner server; the start
 from /tf published by rclpy with tf2_msgs; planner_status read with the generated type."""
-import math
 import time
 
 from conftest import LATCHED, assert_valid_path, centre, grid_msg, pose_stamped, shortest
@@ -15,8 +14,18 @@ from tql_planner.msg import PlannerStatus
 
 Result = ComputePathToPose.Result
 WALL = [(6, y) for y in range(0, 9)]  # a wall with a gap at the top of a 12x12 map
-M = grid_msg(12, 12, WALL)
+POCKET = [(x, y) for x in (8, 9, 10) for y in (8, 9, 10) if (x, y) != (9, 9)]  # (9, 9) enclosed
+M = grid_msg(12, 12, WALL + POCKET)
 START, GOAL = (1, 1), (10, 1)
+
+
+def transform(peer, parent, child, x, y):
+    t = TransformStamped()
+    t.header.stamp = peer.node.get_clock().now().to_msg()
+    t.header.frame_id, t.child_frame_id = parent, child
+    t.transform.translation.x, t.transform.translation.y = x, y
+    t.transform.rotation.w = 1.0
+    return t
 
 
 class ActionPeer:
@@ -64,18 +73,127 @@ def test_a_path_of_astar_length_with_the_start_given_and_from_tf(peer, start_nod
     # The path is also published on `plan`, as planner_server does.
     assert peer.spin_until(lambda: plans, 10)
     assert assert_valid_path(M, plans[-1], START, GOAL) == cells
-    print(f"compute_path_to_pose round trip {rtt * 1e3:.1f} ms")
+    # The same query through goal_pose -> plan, for comparison.
+    from conftest import initial_pose
+    from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+    peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*centre(M, *START)), r"initial pose")
+    goals = peer.publisher(PoseStamped, "/goal_pose")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*centre(M, *GOAL)), r"new goal", pub=goals)
+    assert peer.spin_until(lambda: len(plans) >= 2, 10)
+    n = len(plans)
+    t0 = time.time()
+    goals.publish(pose_stamped(*centre(M, *GOAL)))
+    assert peer.spin_until(lambda: len(plans) > n, 10)
+    topic_rtt = time.time() - t0
+    assert assert_valid_path(M, plans[-1], START, GOAL) == cells
+    print(f"compute_path_to_pose round trip {rtt * 1e3:.1f} ms, goal_pose -> plan {topic_rtt * 1e3:.1f} ms")
 
-    # use_start false: the robot's pose from /tf, published by rclpy with tf2_msgs.
-    tf = peer.publisher(TFMessage, "/tf_static", QoSProfile(
-        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE))
-    t = TransformStamped()
-    t.header.frame_id, t.child_frame_id = "map", "base_link"
-    t.transform.translation.x, t.transform.translation.y = centre(M, 2, 10)
-    t.transform.rotation.w = 1.0
-    tf.publish(TFMessage(transforms=[t]))
-    peer.spin_for(0.5)
+    # use_start false: the robot's pose from TF, published by rclpy with tf2_msgs: map -> odom on
+    # /tf_static, odom -> base_link on /tf, stamped now (the node wants it fresh).
+    latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         reliability=ReliabilityPolicy.RELIABLE)
+    static, dynamic = peer.publisher(TFMessage, "/tf_static", latched), peer.publisher(TFMessage, "/tf")
+    assert peer.spin_until(lambda: static.get_subscription_count() > 0 and dynamic.get_subscription_count() > 0, 10)
+    x, y = centre(M, 2, 10)
+    # A robot's TF keeps coming; the goal below goes out while it is fresh. The static transform
+    # is sent again too: a sample written just after discovery can miss a reader that has not
+    # matched the writer yet.
+    for _ in range(10):
+        static.publish(TFMessage(transforms=[transform(peer, "map", "odom", 0.5, 0.5)]))
+        dynamic.publish(TFMessage(transforms=[transform(peer, "odom", "base_link", x - 0.5, y - 0.5)]))
+        peer.spin_for(0.1)
+    mark = node.mark()
     r = a.result(a.send(use_start=False))
     assert r.status == 4, (r.status, r.result.error_msg)
+    assert not any("initialpose" in l for l in list(node.lines)[mark:]), list(node.lines)[mark:]
     cells = assert_valid_path(M, r.result.path, (2, 10), GOAL)
     assert len(cells) - 1 == shortest(M, (2, 10), GOAL)
+
+
+# Learning that never converges by itself and runs for its budget: the goal is still being
+# planned when the cancel or the second goal arrives.
+SLOW = ["--ros-args", "-p", "method:=q_boltzmann", "-p", "convergence:=stable_path",
+        "-p", "value_prior:=zero", "-p", "max_episodes:=10000000",
+        "-p", "convergence_episodes:=1000000", "-p", "time_budget_s:=4.0"]
+
+
+def test_each_failure_is_an_aborted_goal_with_nav2s_error_code(peer, start_node):
+    node = start_node()
+    a = ActionPeer(peer, node)
+    cases = [
+        (dict(planner_id="NavFn"), Result.INVALID_PLANNER, "planner_id"),
+        (dict(use_start=False), Result.TF_ERROR, "transform"),
+        (dict(frame="nowhere"), Result.TF_ERROR, "nowhere"),
+        (dict(start_cell=(-5, -5)), Result.START_OUTSIDE_MAP, "outside"),
+        (dict(goal_cell=(30, 3)), Result.GOAL_OUTSIDE_MAP, "outside"),
+        (dict(start_cell=(6, 0)), Result.START_OCCUPIED, "obstacle"),
+        (dict(goal_cell=(6, 3)), Result.GOAL_OCCUPIED, "obstacle"),
+        (dict(goal_cell=(9, 9)), Result.NO_VALID_PATH, "cannot be reached"),
+    ]
+    for kwargs, code, words in cases:
+        r = a.result(a.send(**kwargs))
+        assert r.status == 6, (kwargs, r.status)  # ABORTED
+        assert r.result.error_code == code, (kwargs, r.result.error_code, r.result.error_msg)
+        assert words in r.result.error_msg, (kwargs, r.result.error_msg)
+        assert not r.result.path.poses
+    # Our own method names are planners of this server too.
+    r = a.result(a.send(planner_id="tql"))
+    assert r.status == 4 and r.result.error_code == Result.NONE
+
+
+def test_a_budget_that_runs_out_before_any_path_is_a_timeout(peer, start_node):
+    node = start_node("--ros-args", "-p", "time_budget_s:=0.000001")
+    a = ActionPeer(peer, node)
+    r = a.result(a.send())
+    assert r.status == 6 and r.result.error_code == Result.TIMEOUT, (r.status, r.result.error_msg)
+
+
+def test_a_goal_before_any_map_is_aborted_with_a_clear_message(peer, start_node):
+    node = start_node()
+    a = ActionPeer(peer, node, with_map=False)
+    r = a.result(a.send())
+    assert r.status == 6 and r.result.error_code == Result.UNKNOWN
+    assert "no map" in r.result.error_msg
+
+
+def test_cancel_stops_learning_and_the_goal_ends_canceled(peer, start_node):
+    node = start_node(*SLOW)
+    a = ActionPeer(peer, node)
+    handle = a.send()
+    peer.spin_for(0.5)
+    t0 = time.time()
+    cancel = handle.cancel_goal_async()
+    assert peer.spin_until(cancel.done, 10)
+    assert len(cancel.result().goals_canceling) == 1
+    r = a.result(handle)
+    assert r.status == 5, r.status  # CANCELED
+    assert time.time() - t0 < 3.0, "learning went on after the cancel"
+
+
+def test_a_second_goal_preempts_the_first_which_is_aborted(peer, start_node):
+    node = start_node(*SLOW)
+    a = ActionPeer(peer, node)
+    first = a.send()
+    peer.spin_for(0.5)
+    second = a.send(goal_cell=(1, 10))
+    r1 = a.result(first)
+    assert r1.status == 6 and "preempted" in r1.result.error_msg, (r1.status, r1.result.error_msg)
+    r2 = a.result(second)
+    assert r2.status == 4, (r2.status, r2.result.error_msg)
+    assert_valid_path(M, r2.result.path, START, (1, 10))
+
+
+def test_planner_status_is_read_with_the_generated_type(peer, start_node):
+    node = start_node()
+    statuses = peer.collect(PlannerStatus, "/planner_status",
+                            QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE))
+    a = ActionPeer(peer, node)
+    from conftest import initial_pose
+    from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+    peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*centre(M, *START)), r"initial pose")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*centre(M, *GOAL)), r"new goal")
+    done = lambda: [s for s in statuses if s.state == PlannerStatus.SUCCEEDED]
+    assert peer.spin_until(done, 20), [s.state for s in statuses]
+    s = done()[-1]
+    assert s.path_length == s.optimal_length == shortest(M, START, GOAL)
+    assert s.converged and s.method == "tql_rwkt"

@@ -10,6 +10,7 @@
 
 use super::state::{Event, FramedPose, NodeState};
 use super::{setup, NodeError};
+use crate::core::params::Method;
 use crate::core::planner::PlanError;
 use crate::ros::convert;
 use crate::ros::jobs::{self, JobInput, JobOutput};
@@ -19,10 +20,9 @@ use crate::ros::msgs::nav2_msgs::{
 };
 use crate::ros::msgs::nav_msgs::Path;
 use crate::ros::msgs::std_msgs::Header;
-use crate::core::params::Method;
 use ros2_client::action::{
-    ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle,
-    GoalEndStatus, NewGoalHandle,
+    ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle, GoalEndStatus,
+    NewGoalHandle,
 };
 use ros2_client::action_msgs::GoalId;
 use ros2_client::{ActionTypeName, Name, Node, QosProfile, ServiceMapping};
@@ -58,7 +58,11 @@ pub(super) struct ActionGoal {
 }
 
 /// A finished goal waiting for its result to be handed over.
-type Finished = (ExecutingGoalHandle<ComputePathToPoseGoal>, GoalEndStatus, Res);
+type Finished = (
+    ExecutingGoalHandle<ComputePathToPoseGoal>,
+    GoalEndStatus,
+    Res,
+);
 
 /// The action server and its helpers.
 pub(super) struct PathAction {
@@ -222,6 +226,14 @@ impl NodeState {
         } else {
             self.robot_start().map_err(|e| (Res::TF_ERROR, e))?
         };
+        self.log.info(&format!(
+            "compute_path_to_pose: start ({sx:.3}, {sy:.3}){}",
+            if goal.use_start {
+                " given"
+            } else {
+                " of the robot"
+            }
+        ));
         let start = map.frame.cell_of(sx, sy).ok_or_else(|| {
             (
                 Res::START_OUTSIDE_MAP,
@@ -279,12 +291,14 @@ impl NodeState {
             Ok(accepted) => match action.server.start_executing_goal(accepted).await {
                 Ok(e) => e,
                 Err(e) => {
-                    self.log.warn(&format!("compute_path_to_pose: goal not started: {e:?}"));
+                    self.log
+                        .warn(&format!("compute_path_to_pose: goal not started: {e:?}"));
                     return;
                 }
             },
             Err(e) => {
-                self.log.warn(&format!("compute_path_to_pose: goal not accepted: {e:?}"));
+                self.log
+                    .warn(&format!("compute_path_to_pose: goal not accepted: {e:?}"));
                 return;
             }
         };
@@ -324,8 +338,8 @@ impl NodeState {
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
             let t0 = Instant::now();
-            let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {}))
-                .await;
+            let out =
+                tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
             let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
             let (status, result) = match (end.load(Ordering::Relaxed), out) {
                 (PREEMPTED, _) => (
@@ -336,7 +350,12 @@ impl NodeState {
                     GoalEndStatus::Canceled,
                     failed(Res::NONE, "canceled", header),
                 ),
-                (_, Ok(JobOutput { result: Ok(plan), .. })) => match plan.learning.path {
+                (
+                    _,
+                    Ok(JobOutput {
+                        result: Ok(plan), ..
+                    }),
+                ) => match plan.learning.path {
                     Some(p) => {
                         let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
                         let _ = events.send(Event::Publish(path.clone()));
@@ -357,7 +376,10 @@ impl NodeState {
                 },
                 (_, Ok(JobOutput { result: Err(e), .. })) => {
                     log.warn(&format!("compute_path_to_pose aborted: {e}"));
-                    (GoalEndStatus::Aborted, failed(code_of(&e), e.to_string(), header))
+                    (
+                        GoalEndStatus::Aborted,
+                        failed(code_of(&e), e.to_string(), header),
+                    )
                 }
                 (_, Err(e)) => (
                     GoalEndStatus::Aborted,

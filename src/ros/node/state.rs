@@ -232,6 +232,12 @@ impl NodeState {
             }
             Err(e) => e,
         };
+        if self.initial_pose.is_some() {
+            self.log.info(&format!(
+                "start from the last initialpose: no transform {} -> {} ({tf_err})",
+                p.global_frame, p.robot_base_frame
+            ));
+        }
         match &self.initial_pose {
             Some(ip) => self.to_global(ip).map(|(x, y, _)| (x, y)),
             None => Err(format!(
