@@ -126,7 +126,13 @@ def test_bad_input_is_rejected_with_a_status_and_a_rosout_warning_and_the_node_k
         s.next_status(SUCCEEDED, after=mark)
         assert s.peer.spin_until(lambda: s.plans, 10)
         assert_valid_path(m, s.plans[-1], (1, 1), (10, 10))
-        assert s.peer.spin_until(lambda: any(l.level == 30 and "not finite" in l.msg for l in logs), 10)
+        # /rosout is volatile: the first rejections may go out before the log reader has matched
+        # the node's writer (discovery takes longer with the action's endpoints), so reject one more.
+        for _ in range(5):
+            s.goal(pose_stamped(math.nan, 0.5))
+            if s.peer.spin_until(lambda: any(l.level == 30 and "not finite" in l.msg for l in logs), 2):
+                break
+        assert any(l.level == 30 and "not finite" in l.msg for l in logs)
     finally:
         s.close()
 
