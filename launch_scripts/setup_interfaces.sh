@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Builds the ROS 2 interface packages the typed rclpy peers use, from PyPI wheels (no ROS
-# install): this project's own package (the root CMakeLists.txt: tql_planner/msg/PlannerStatus,
-# and the node installed as a ROS package) and the official nav2_msgs ComputePathToPose and
-# tf2_msgs TFMessage definitions in tests/ros/interfaces. Cached in .venv/interfaces: rebuilt only
-# when a definition or build file changes. Writes .venv/interfaces/env.sh to source.
+# Builds, with colcon and the rosidl generators from PyPI wheels (no ROS install), the ROS 2
+# packages the typed rclpy peers use: this project's own (the root package.xml and CMakeLists.txt:
+# tql_planner/msg/PlannerStatus, and the node installed as lib/tql_planner/tql_planner_node) and
+# the official nav2_msgs ComputePathToPose and tf2_msgs TFMessage definitions in
+# tests/ros/interfaces. Cached in .venv/interfaces: rebuilt only when a definition or build file
+# changes. Writes .venv/interfaces/env.sh to source.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -11,10 +12,16 @@ bash launch_scripts/setup_python.sh
 W=$ROOT/.venv/interfaces
 INSTALL=$W/install
 stamp=$W/.inputs.sha
-want=$(cat CMakeLists.txt package.xml msg/*.msg \
+want=$(cat launch_scripts/setup_interfaces.sh CMakeLists.txt package.xml msg/*.msg \
   tests/ros/interfaces/*/CMakeLists.txt tests/ros/interfaces/*/package.xml \
   tests/ros/interfaces/*/*/* | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -f "$W/env.sh" ]; then
+  # Interfaces unchanged: refresh the installed node as colcon's install step would.
+  for bin in tql_planner_node tql_planner; do
+    if [ -x "target/release/$bin" ]; then
+      install -m 755 "target/release/$bin" "$INSTALL/lib/tql_planner/$bin"
+    fi
+  done
   exit 0
 fi
 echo "building ROS 2 interfaces into .venv/interfaces (once) ..." >&2
@@ -22,6 +29,7 @@ t0=$(date +%s)
 rm -rf "$W"
 mkdir -p "$W"
 VENV=$ROOT/.venv
+touch "$ROOT/.venv/COLCON_IGNORE"  # a workspace that holds this clone must not see the venv
 # The message wheels' *__rosidl_generator_pyExport.cmake name the include directories of the
 # machine that built them; point them at this venv's own.
 PYINC=$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
@@ -31,28 +39,26 @@ NPINC=$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')
   -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$NPINC#g"
 export PATH=$VENV/bin:$PATH
 export AMENT_PREFIX_PATH=$INSTALL:$VENV CMAKE_PREFIX_PATH=$INSTALL:$VENV
-build() { # name, source dir, extra cmake flags...
-  local name=$1 src=$2; shift 2
-  local b=$W/build/$name
-  mkdir -p "$b"
-  if ! { cmake -S "$src" -B "$b" -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
-           -DCMAKE_INSTALL_PREFIX="$INSTALL" -DPython3_EXECUTABLE="$VENV/bin/python" "$@" \
-         && cmake --build "$b" && cmake --install "$b"; } > "$b/build.log" 2>&1; then
-    echo "building $name failed; see $b/build.log" >&2
-    tail -n 30 "$b/build.log" >&2
-    exit 1
-  fi
-}
-build tf2_msgs tests/ros/interfaces/tf2_msgs
-build nav2_msgs tests/ros/interfaces/nav2_msgs
-# CMake refuses include directories inside the source tree, and .venv is inside it: configure
-# from a staging directory that links the package files, with the crate itself named.
+# CMake refuses include directories inside the source tree, and .venv is inside it: the package
+# is built from a staging directory that links its files, with the crate itself named.
 stage=$W/src/tql_planner
 mkdir -p "$stage"
 ln -sfn "$ROOT/CMakeLists.txt" "$stage/CMakeLists.txt"
 ln -sfn "$ROOT/package.xml" "$stage/package.xml"
 ln -sfn "$ROOT/msg" "$stage/msg"
-build tql_planner "$stage" -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target"
+# A colcon build, as in a ROS 2 workspace: dependencies ordered from package.xml (tf2_msgs and
+# nav2_msgs, then tql_planner), one merged install prefix. cargo reuses the project's target/.
+if ! (cd "$W" && colcon --log-base "$W/log" build --merge-install \
+        --base-paths "$W/src" "$ROOT/tests/ros/interfaces" \
+        --build-base "$W/build" --install-base "$INSTALL" \
+        --event-handlers console_direct- console_stderr- \
+        --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
+          -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target" \
+        > "$W/build.log" 2>&1); then
+  echo "colcon build failed; see .venv/interfaces/build.log" >&2
+  tail -n 40 "$W/build.log" >&2
+  exit 1
+fi
 cat > "$W/env.sh" <<EOS
 export AMENT_PREFIX_PATH=$INSTALL:$VENV\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}
 export PYTHONPATH=$INSTALL/lib/python3.11/site-packages\${PYTHONPATH:+:\$PYTHONPATH}
