@@ -133,15 +133,18 @@ impl TqlRule {
         for (a, slot) in tests.iter_mut().enumerate() {
             let t = env.step(s, a);
             let old = v[base + a] as f64;
+            // A refused move's successor is `s` itself, whose row is changing under this loop:
+            // its best is read off the row; any other successor's kept best is current.
             let bootstrap = match self.bootstrap {
                 Bootstrap::Printed => old,
                 Bootstrap::Successor if t.terminal => 0.0,
+                Bootstrap::Successor if t.next == s => row_max(v) as f64,
                 Bootstrap::Successor => best[t.next.index()] as f64,
             };
             v[base + a] = self.blend(old, t.reward, bootstrap) as f32;
-            best[s.index()] = row_max(v);
             *slot = Some(t);
         }
+        best[s.index()] = row_max(v);
         let row = &v[base..base + n];
         let k = match prefer {
             Some(a) if row[a] == best[s.index()] => a,
