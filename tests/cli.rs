@@ -217,3 +217,37 @@ fn map_info_reports_size_origin_and_counts() {
         .sum::<u64>();
     assert!(total <= 604 * 307);
 }
+
+#[test]
+fn coordinates_in_every_spelling_and_argument_errors_under_json_get_the_json_error_object() {
+    let map = s(map_path("random-32-32-10.map"));
+    // Negative coordinates are coordinates, with or without `=`: outside the map, exit 5.
+    for start in [&["--start", "-1,3"][..], &["--start=-1,3"][..]] {
+        let mut args = vec!["plan", "--map", &map];
+        args.extend_from_slice(start);
+        args.extend_from_slice(&["--goal", "5,5", "--json"]);
+        let (code, v) = cli_json(&args);
+        assert_eq!(
+            (code, v["error"]["code"].as_str()),
+            (5, Some("start_outside_map")),
+            "{v}"
+        );
+    }
+    // Malformed coordinates and clap's own refusals: the JSON error object and exit 2.
+    for bad in [
+        vec!["--start", "1,", "--goal", "5,5"],
+        vec!["--start", "a,b", "--goal", "5,5"],
+        vec!["--start", "1e99,2", "--goal", "5,5"],
+        vec!["--start", "1,1", "--goal", "5,5", "--bogus"],
+        vec!["--start", "1,1"],
+    ] {
+        let mut args = vec!["plan", "--map", map.as_str()];
+        args.extend_from_slice(&bad);
+        args.push("--json");
+        let (code, v) = cli_json(&args);
+        assert_eq!(code, 2, "{bad:?}: {v}");
+        assert_eq!(v["status"], "error");
+        assert_eq!(v["error"]["code"], "invalid_arguments", "{bad:?}");
+        assert!(!v["error"]["message"].as_str().unwrap().is_empty());
+    }
+}

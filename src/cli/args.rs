@@ -69,11 +69,16 @@ pub struct PlanArgs {
     /// Shared learning flags.
     #[command(flatten)]
     pub learn: LearnArgs,
-    /// Start cell X,Y in the map file's convention.
-    #[arg(long, requires = "goal", conflicts_with = "scen")]
+    /// Start cell X,Y in the map file's convention (negative values are read as coordinates).
+    #[arg(
+        long,
+        requires = "goal",
+        conflicts_with = "scen",
+        allow_hyphen_values = true
+    )]
     pub start: Option<String>,
     /// Goal cell X,Y.
-    #[arg(long, requires = "start")]
+    #[arg(long, requires = "start", allow_hyphen_values = true)]
     pub goal: Option<String>,
     /// Moving AI scenario file to take the query from.
     #[arg(long, requires = "query")]
@@ -131,10 +136,10 @@ pub struct ExperimentArgs {
     #[command(flatten)]
     pub learn: LearnArgs,
     /// Start cell X,Y.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub start: String,
     /// Goal cell X,Y (not with --random-goals).
-    #[arg(long, conflicts_with = "random_goals")]
+    #[arg(long, conflicts_with = "random_goals", allow_hyphen_values = true)]
     pub goal: Option<String>,
     /// Comma-separated curves: the paper's methods (run with the paper's settings, then `--config`
     /// and `--set`) and `default` (the planner's own defaults). Default: all four and `default`;

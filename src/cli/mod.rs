@@ -19,7 +19,10 @@ use serde_json::Value;
 
 /// Runs the command line and returns the process exit status.
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return argument_error(e),
+    };
     let json = cli.command.json();
     let result = match cli.command {
         Command::Plan(a) => plan::run(&a),
@@ -28,6 +31,26 @@ pub fn main() -> i32 {
         Command::Experiment(a) => experiment::run(&a),
     };
     report(result, json)
+}
+
+/// Reports a command line clap refused: as the JSON error object when `--json` was given
+/// (code `invalid_arguments`, exit 2), else clap's own message; help and version print as usual.
+fn argument_error(e: clap::Error) -> i32 {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        let _ = e.print();
+        return 0;
+    }
+    if std::env::args().any(|a| a == "--json") {
+        // clap's first line names the problem; the rest is usage help.
+        let text = e.to_string();
+        let first = text.lines().next().unwrap_or_default();
+        let message = first.trim_start_matches("error: ").to_string();
+        report(Err(CliError::usage(message)), true)
+    } else {
+        let _ = e.print();
+        2
+    }
 }
 
 /// Prints a command's outcome (JSON on stdout with `--json`, text otherwise) and gives its exit status.

@@ -30,6 +30,14 @@ pub enum MapMsgError {
     /// Origin not finite.
     #[error("map origin must be finite")]
     Origin,
+    /// A cell value outside OccupancyGrid's -1 (unknown) and 0..=100.
+    #[error("map cell {index} holds {value}: values must be -1 (unknown) or 0..=100")]
+    Value {
+        /// Row-major index of the first such cell.
+        index: usize,
+        /// Its value.
+        value: i8,
+    },
 }
 
 /// Where a map lies in the world: enough to go between poses and cells.
@@ -125,6 +133,14 @@ pub fn occupancy_from_msg(msg: &OccupancyGrid) -> Result<OccupancyMap, MapMsgErr
     ];
     if !all.iter().all(|v| v.is_finite()) {
         return Err(MapMsgError::Origin);
+    }
+    if let Some((index, &value)) = msg
+        .data
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(-1..=100).contains(*v))
+    {
+        return Err(MapMsgError::Value { index, value });
     }
     Ok(OccupancyMap {
         width: info.width,
@@ -364,6 +380,16 @@ mod tests {
         ));
         m.info.resolution = 0.1;
         assert!(occupancy_from_msg(&m).is_ok());
+        for bad in [101, -5] {
+            m.data = vec![0, -1, bad, 100];
+            assert_eq!(
+                occupancy_from_msg(&m).unwrap_err(),
+                MapMsgError::Value {
+                    index: 2,
+                    value: bad
+                }
+            );
+        }
     }
 
     #[test]

@@ -119,6 +119,12 @@ def test_bad_input_is_rejected_with_a_status_and_a_rosout_warning_and_the_node_k
         mark = len(s.status.poll())
         s.map_pub.publish(zero)
         assert "resolution" in s.next_status(REJECTED, after=mark).message
+        for value in (101, -5):  # OccupancyGrid values are -1 or 0..=100
+            odd = grid_msg(12, 12)
+            odd.data[5] = value
+            mark = len(s.status.poll())
+            s.map_pub.publish(odd)
+            assert f"holds {value}" in s.next_status(REJECTED, after=mark).message
         assert s.node.alive()
         # The last good map is still in force: a goal next to its obstacle plans around it.
         mark = len(s.status.poll())
