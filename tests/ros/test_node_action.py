@@ -197,3 +197,40 @@ def test_planner_status_is_read_with_the_generated_type(peer, start_node):
     s = done()[-1]
     assert s.path_length == s.optimal_length == shortest(M, START, GOAL)
     assert s.converged and s.method == "tql_rwkt"
+
+
+def test_asking_again_for_the_same_goal_learns_from_the_kept_table_with_formula_5(peer, start_node):
+    # As Nav2's navigator does: the same goal again from where the robot is now, then again after
+    # an obstacle appeared on the path.
+    node = start_node()
+    a = ActionPeer(peer, node)
+    r = a.result(a.send())
+    first = assert_valid_path(M, r.result.path, START, GOAL)
+    mark = node.mark()
+    r = a.result(a.send(start_cell=(1, 5)))
+    assert r.status == 4
+    assert len(assert_valid_path(M, r.result.path, (1, 5), GOAL)) - 1 == shortest(M, (1, 5), GOAL)
+    node.wait_for(r"kept Q-table \(same goal and map\)", 5, since=mark)
+    # An obstacle across the old path, through the wall's gap.
+    blocked = grid_msg(12, 12, WALL + POCKET + [(6, 9), (6, 10)])
+    pub = peer.publisher(OccupancyGrid, "/map", LATCHED)
+    assert peer.spin_until(lambda: pub.get_subscription_count() > 0, 10)
+    mark = node.mark()
+    pub.publish(blocked)
+    node.wait_for(r"map 12x12", 10, since=mark)
+    mark = node.mark()
+    r = a.result(a.send())
+    assert r.status == 4, r.result.error_msg
+    cells = assert_valid_path(blocked, r.result.path, START, GOAL)
+    assert (6, 9) not in cells and (6, 10) not in cells and cells != first
+    assert len(cells) - 1 == shortest(blocked, START, GOAL)
+    node.wait_for(r"kept Q-table \(2 new obstacle cells, formula 5 applied\)", 5, since=mark)
+    # Cells freed since: the kept values could undervalue them, so learning starts afresh.
+    mark = node.mark()
+    pub.publish(M)
+    node.wait_for(r"map 12x12", 10, since=mark)
+    mark = node.mark()
+    r = a.result(a.send())
+    assert r.status == 4
+    assert len(assert_valid_path(M, r.result.path, START, GOAL)) - 1 == shortest(M, START, GOAL)
+    assert not any("kept Q-table" in l for l in list(node.lines)[mark:])

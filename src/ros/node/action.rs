@@ -3,6 +3,11 @@
 //! `get_plan`; every failure is an aborted goal with Nav2's error code and a message.
 //!
 //! - A goal that arrives while another runs preempts it: the old one is aborted.
+//! - A navigator asks again and again for the same goal (Nav2's default tree replans once a
+//!   second): the Q-table of the last goal is kept, and a request for the same goal cell on the
+//!   same map starts from it; when the map has new obstacles since, formula 5 is applied to the
+//!   moves into them first (the transfer the `goal_pose` path does on a map update). A map with
+//!   another geometry, or one where cells became free, starts afresh.
 //! - A cancel request for the running goal stops its learning; the goal ends canceled.
 //! - Results go out from one task, in order: ros2-client hands a result over only once the client
 //!   asked for it, and reading those requests from one place keeps one goal's request from being
@@ -10,8 +15,12 @@
 
 use super::state::{Event, FramedPose, NodeState};
 use super::{setup, NodeError};
+use crate::core::cell::{CellId, Coord};
+use crate::core::grid::Grid;
 use crate::core::params::Method;
 use crate::core::planner::PlanError;
+use crate::core::qtable::QTable;
+use crate::core::transfer::penalize_moves_into;
 use crate::ros::convert;
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
@@ -41,8 +50,8 @@ pub(super) enum ActionEvent {
     Goal(NewGoalHandle<ComputePathToPoseGoal>),
     /// A cancel request.
     Cancel(CancelHandle),
-    /// A goal's planning ended (its result is on its way).
-    Done(GoalId),
+    /// A goal's planning ended (its result is on its way), with what it learned if it succeeded.
+    Done(GoalId, Option<Box<Learned>>),
 }
 
 /// How a running goal is to end when its learning stops early.
@@ -64,12 +73,20 @@ type Finished = (
     Res,
 );
 
+/// What the last successful goal learned, for the next request of the same goal.
+pub(super) struct Learned {
+    grid: Arc<Grid>,
+    goal: Coord,
+    q_table: QTable,
+}
+
 /// The action server and its helpers.
 pub(super) struct PathAction {
     server: Arc<PathServer>,
     results: mpsc::UnboundedSender<Finished>,
     events: mpsc::UnboundedSender<ActionEvent>,
     running: Option<ActionGoal>,
+    learned: Option<Learned>,
 }
 
 /// How long a finished goal waits for its client to ask for the result.
@@ -142,14 +159,51 @@ impl PathAction {
             results,
             events: done_events,
             running: None,
+            learned: None,
         })
     }
 
-    /// Forgets the running goal once its planning has ended.
-    pub(super) fn finished(&mut self, id: GoalId) {
+    /// Forgets the running goal once its planning has ended, keeping what it learned.
+    pub(super) fn finished(&mut self, id: GoalId, learned: Option<Box<Learned>>) {
         if self.running.as_ref().is_some_and(|g| g.id == id) {
             self.running = None;
         }
+        if let Some(l) = learned {
+            self.learned = Some(*l);
+        }
+    }
+
+    /// The kept Q-table for `input`'s goal, with formula 5 applied for new obstacles, and a word
+    /// on it for the log; `None` when learning must start afresh.
+    fn warm_table(&self, input: &JobInput, r_b: f64) -> Option<(QTable, String)> {
+        let l = self.learned.as_ref()?;
+        let (old, new) = (&l.grid, &input.grid);
+        if l.goal != input.query.goal
+            || (old.width(), old.height(), old.connectivity())
+                != (new.width(), new.height(), new.connectivity())
+        {
+            return None;
+        }
+        if Arc::ptr_eq(old, new) {
+            return Some((l.q_table.clone(), "same goal and map".into()));
+        }
+        let mut new_obstacles = Vec::new();
+        for c in (0..new.len() as u32).map(CellId) {
+            match (old.is_blocked(c), new.is_blocked(c)) {
+                (true, false) => return None, // freed cells: the kept values may undervalue them
+                (false, true) => new_obstacles.push(c),
+                _ => {}
+            }
+        }
+        let mut q = l.q_table.clone();
+        penalize_moves_into(new, &mut q, &new_obstacles, r_b);
+        Some((
+            q,
+            format!(
+                "{} new obstacle cells, formula 5 applied",
+                new_obstacles.len()
+            ),
+        ))
     }
 
     /// Stops the running goal's learning (shutdown).
@@ -323,6 +377,15 @@ impl NodeState {
         };
         let Some(map) = &self.map else { return };
         let frame = map.frame.clone();
+        let mut input = input;
+        let r_b = input.settings.learning.r_b;
+        if let Some((q, why)) = action.warm_table(&input, r_b) {
+            self.log.info(&format!(
+                "compute_path_to_pose: learning from the kept Q-table ({why})"
+            ));
+            input.warm = Some(q);
+        }
+        let goal_cell = input.query.goal;
         let end = Arc::new(AtomicU8::new(RUNNING));
         let cancel = Arc::new(AtomicBool::new(false));
         action.running = Some(ActionGoal {
@@ -341,6 +404,7 @@ impl NodeState {
             let out =
                 tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
             let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
+            let mut learned = None;
             let (status, result) = match (end.load(Ordering::Relaxed), out) {
                 (PREEMPTED, _) => (
                     GoalEndStatus::Aborted,
@@ -357,6 +421,21 @@ impl NodeState {
                     }),
                 ) => match plan.learning.path {
                     Some(p) => {
+                        log.info(&format!(
+                            "compute_path_to_pose: {} moves, {} episodes, {}",
+                            p.moves(),
+                            plan.learning.episodes,
+                            if plan.learning.converged_at_episode.is_some() {
+                                "converged"
+                            } else {
+                                "not converged"
+                            }
+                        ));
+                        learned = Some(Box::new(Learned {
+                            grid: Arc::clone(&grid),
+                            goal: goal_cell,
+                            q_table: plan.q_table,
+                        }));
                         let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
                         let _ = events.send(Event::Publish(path.clone()));
                         (
@@ -387,7 +466,7 @@ impl NodeState {
                 ),
             };
             let _ = results.send((executing, status, result));
-            let _ = done.send(ActionEvent::Done(goal_id));
+            let _ = done.send(ActionEvent::Done(goal_id, learned));
         });
     }
 

@@ -397,7 +397,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                 Some(event) = action_rx.recv() => match event {
                     action::ActionEvent::Goal(h) => state.on_action_goal(&mut path_action, h).await,
                     action::ActionEvent::Cancel(h) => state.on_action_cancel(&mut path_action, h).await,
-                    action::ActionEvent::Done(id) => path_action.finished(id),
+                    action::ActionEvent::Done(id, learned) => path_action.finished(id, learned),
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
             }
