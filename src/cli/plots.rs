@@ -11,11 +11,13 @@ use std::sync::Once;
 /// DejaVu Sans, bundled so that plots have text on any machine (licence in `config/fonts`).
 const FONT: &[u8] = include_bytes!("../../config/fonts/DejaVuSans.ttf");
 
-const COLOURS: [RGBColor; 4] = [
+const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
 ];
 
 fn register_font() {
