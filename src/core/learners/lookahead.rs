@@ -23,7 +23,7 @@
 //!   works; the Dijkstra pass is exact when a backup never raises a value above its source's
 //!   (always with `gamma` 1 and negative step rewards, the profile this is measured with).
 //! - **Episodes start afresh.** The first step of each episode rolls out a new window.
-//! - **Memory.** Five dense per-cell arrays (17 bytes a cell) reused by every window: nothing is
+//! - **Memory.** Six dense per-cell arrays (18 bytes a cell) reused by every window: nothing is
 //!   allocated per step or per window once the heap has grown.
 
 use crate::core::cell::CellId;
