@@ -282,15 +282,14 @@ impl<'g> Learner<'g> {
                 stable_for,
             });
             last_greedy = greedy;
-            let settled = match p.convergence {
-                Convergence::StablePath => stable_for >= p.convergence_episodes,
-                Convergence::BellmanResidual => consistent,
+            let settled_at = match p.convergence {
+                Convergence::StablePath => {
+                    (stable_for >= p.convergence_episodes).then(|| episode + 1 - stable_for)
+                }
+                Convergence::BellmanResidual => consistent.then_some(episode),
             };
-            if settled && out.converged_at_episode.is_none() {
-                out.converged_at_episode = Some(match p.convergence {
-                    Convergence::StablePath => episode + 1 - stable_for,
-                    Convergence::BellmanResidual => episode,
-                });
+            if settled_at.is_some() && out.converged_at_episode.is_none() {
+                out.converged_at_episode = settled_at;
                 converged_path = last_greedy.clone();
                 if p.stop_on_convergence {
                     break;
@@ -332,15 +331,12 @@ struct Scratch {
 impl Scratch {
     /// What the last run on `grid` left, or fresh memory.
     fn take(grid: &Grid) -> Self {
-        let cells = grid.len();
-        match grid.take_scratch::<Scratch>() {
-            Some(s) if s.greedy.stamp.len() == cells => s,
-            _ => Scratch {
-                recorder: LoopErasedPath::new(cells),
-                greedy: GreedyScratch::new(cells),
-                lookahead: None,
-            },
-        }
+        // A grid's cells never change in number, and changing one drops its scratch.
+        grid.take_scratch::<Scratch>().unwrap_or_else(|| Scratch {
+            recorder: LoopErasedPath::new(grid.len()),
+            greedy: GreedyScratch::new(grid.len()),
+            lookahead: None,
+        })
     }
 
     fn give_back(self, grid: &Grid) {
@@ -413,20 +409,15 @@ impl EpisodeRunner<'_> {
                         stop,
                         &mut |_: &mut QTable, _: CellId| None,
                     ),
-                    (Some(w), None) => {
+                    (windows, lookahead) => {
+                        if let Some(la) = lookahead.as_mut() {
+                            la.new_episode();
+                        }
                         let mut hook = |q: &mut QTable, c| {
-                            w.before_step(grid, q, c);
-                            None
-                        };
-                        tql::run_episode(env, q, rule, start, cap, rec, rng, stop, &mut hook)
-                    }
-                    (w, Some(la)) => {
-                        la.new_episode();
-                        let mut hook = |q: &mut QTable, c| {
-                            if let Some(w) = w.as_mut() {
+                            if let Some(w) = windows.as_mut() {
                                 w.before_step(grid, q, c);
                             }
-                            la.before_step(env, q, c)
+                            lookahead.as_mut().and_then(|la| la.before_step(env, q, c))
                         };
                         tql::run_episode(env, q, rule, start, cap, rec, rng, stop, &mut hook)
                     }

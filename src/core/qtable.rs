@@ -102,14 +102,11 @@ impl QTable {
         Some(&page[start..start + self.actions])
     }
 
-    /// The stored row of `cell`, its page allocated (zeros) if need be.
+    /// The stored row of `cell` in a table with a prior, its page allocated (zeros) if need be.
     #[inline]
     fn stored_mut(&mut self, cell: CellId) -> &mut [f32] {
         let i = cell.index();
         let actions = self.actions;
-        if self.prior.is_none() {
-            return &mut self.dense[i * actions..(i + 1) * actions];
-        }
         let page = self.pages[i / PAGE_CELLS]
             .get_or_insert_with(|| vec![0.0; PAGE_CELLS * actions].into_boxed_slice());
         let start = (i % PAGE_CELLS) * actions;

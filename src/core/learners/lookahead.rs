@@ -23,7 +23,7 @@
 //!   works; the Dijkstra pass is exact when a backup never raises a value above its source's
 //!   (always with `gamma` 1 and negative step rewards, the profile this is measured with).
 //! - **Episodes start afresh.** The first step of each episode rolls out a new window.
-//! - **Memory.** Six dense per-cell arrays (18 bytes a cell) reused by every window: nothing is
+//! - **Memory.** Five dense per-cell arrays (14 bytes a cell) reused by every window: nothing is
 //!   allocated per step or per window once the heap has grown.
 
 use crate::core::cell::CellId;
@@ -85,7 +85,6 @@ pub struct Lookahead {
     stamp: Vec<u32>,
     mark: Vec<Mark>,
     reward: Vec<f32>,
-    depth: Vec<u32>,
     value: Vec<f32>,
     /// The action that reached each seen cell on its best route from the window's root.
     parent: Vec<u8>,
@@ -112,7 +111,6 @@ impl Lookahead {
             stamp: vec![0; cells],
             mark: vec![Mark::Seen; cells],
             reward: vec![0.0; cells],
-            depth: vec![0; cells],
             value: vec![0.0; cells],
             parent: vec![0; cells],
             heap: BinaryHeap::new(),
@@ -142,7 +140,7 @@ impl Lookahead {
     }
 
     /// Bytes held per cell by the dense arrays.
-    pub const BYTES_PER_CELL: usize = 4 + 1 + 4 + 4 + 4 + 1;
+    pub const BYTES_PER_CELL: usize = 4 + 1 + 4 + 4 + 1;
 
     /// Forgets the current window, so the next [`Lookahead::before_step`] rolls out a new one.
     pub fn new_episode(&mut self) {
@@ -246,7 +244,6 @@ impl Lookahead {
         self.stamp[r] = w;
         self.mark[r] = Mark::Seen;
         self.reward[r] = 0.0;
-        self.depth[r] = 0;
         self.heap.push(Entry {
             key: Self::bootstrap(env, q, root) as f32,
             reward: 0.0,
@@ -282,7 +279,6 @@ impl Lookahead {
                 self.stamp[n] = w;
                 self.mark[n] = Mark::Seen;
                 self.reward[n] = reward;
-                self.depth[n] = depth;
                 self.parent[n] = a as u8;
                 self.heap.push(Entry {
                     key: (reward as f64 + ahead * Self::bootstrap(env, q, t.next)) as f32,

@@ -120,8 +120,7 @@ impl TqlRule {
         rng: &mut impl Rng,
         prefer: Option<usize>,
     ) -> Transition {
-        let n = N;
-        let base = s.index() * n;
+        let base = s.index() * N;
         // Values are never NaN (finite, validated parameters) nor -0.0 (no reward is -0.0), so
         // a comparison max equals `f32::max` bit for bit, without its NaN handling.
         let row_max = |v: &[f32]| {
@@ -145,7 +144,7 @@ impl TqlRule {
             *slot = Some(t);
         }
         best[s.index()] = row_max(v);
-        let row = &v[base..base + n];
+        let row = &v[base..base + N];
         let k = match prefer {
             Some(a) if row[a] == best[s.index()] => a,
             _ if self.random_ties => qtable::argmax_random(row, rng),

@@ -13,7 +13,7 @@
 //!   asked for it, and reading those requests from one place keeps one goal's request from being
 //!   taken by another goal's sender. A client that never asks is given up on after a while.
 
-use super::state::{Event, FramedPose, NodeState};
+use super::state::{Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::cell::{CellId, Coord};
 use crate::core::grid::Grid;
@@ -288,32 +288,18 @@ impl NodeState {
                 " of the robot"
             }
         ));
-        let start = map.frame.cell_of(sx, sy).ok_or_else(|| {
-            (
-                Res::START_OUTSIDE_MAP,
-                format!("start ({sx:.3}, {sy:.3}) is outside the map"),
-            )
-        })?;
-        let goal_cell = map.frame.cell_of(gx, gy).ok_or_else(|| {
-            (
-                Res::GOAL_OUTSIDE_MAP,
-                format!("goal ({gx:.3}, {gy:.3}) is outside the map"),
-            )
-        })?;
-        let free = |c| map.grid.cell(c).is_some_and(|id| !map.grid.is_blocked(id));
-        if !free(start) {
-            return Err((
-                Res::START_OCCUPIED,
-                format!("start ({sx:.3}, {sy:.3}) is in an obstacle"),
-            ));
-        }
-        let tolerance = params.goal_tolerance / map.frame.resolution;
-        let snapped = jobs::snap_to_free(&map.grid, goal_cell, tolerance).ok_or_else(|| {
-            (
-                Res::GOAL_OCCUPIED,
-                format!("goal ({gx:.3}, {gy:.3}) is in an obstacle"),
-            )
-        })?;
+        let query = self
+            .query((sx, sy), (gx, gy), params.goal_tolerance)
+            .map_err(|e| {
+                let code = match e {
+                    QueryError::NoMap => Res::UNKNOWN,
+                    QueryError::StartOutside(_) => Res::START_OUTSIDE_MAP,
+                    QueryError::GoalOutside(_) => Res::GOAL_OUTSIDE_MAP,
+                    QueryError::StartOccupied(_) => Res::START_OCCUPIED,
+                    QueryError::GoalOccupied(_) => Res::GOAL_OCCUPIED,
+                };
+                (code, e.to_string())
+            })?;
         let mut settings = params.settings.clone();
         if let Ok(m) = Method::from_name(id) {
             settings.learning.method = m;
@@ -321,10 +307,7 @@ impl NodeState {
         Ok((
             JobInput {
                 grid: Arc::clone(&map.grid),
-                query: crate::core::planner::Query {
-                    start,
-                    goal: snapped,
-                },
+                query,
                 settings,
                 warm: None,
             },

@@ -91,6 +91,26 @@ pub(super) enum Event {
     Publish(Path),
 }
 
+/// Why world positions do not make a query on the current map.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub(super) enum QueryError {
+    /// No map yet.
+    #[error("no map received yet")]
+    NoMap,
+    /// The start position is not on the map.
+    #[error("start ({:.3}, {:.3}) is outside the map", .0.0, .0.1)]
+    StartOutside((f64, f64)),
+    /// The goal position is not on the map.
+    #[error("goal ({:.3}, {:.3}) is outside the map", .0.0, .0.1)]
+    GoalOutside((f64, f64)),
+    /// The start cell is blocked.
+    #[error("start ({:.3}, {:.3}) is in an obstacle", .0.0, .0.1)]
+    StartOccupied((f64, f64)),
+    /// No free cell within the goal tolerance.
+    #[error("goal ({:.3}, {:.3}) is in an obstacle", .0.0, .0.1)]
+    GoalOccupied((f64, f64)),
+}
+
 pub(super) struct Publishers {
     pub(super) plan: Publisher<Path>,
     pub(super) markers: Publisher<MarkerArray>,
@@ -253,24 +273,22 @@ impl NodeState {
         start: (f64, f64),
         goal: (f64, f64),
         tolerance_m: f64,
-    ) -> Result<Query, String> {
-        let map = self.map.as_ref().ok_or("no map received yet")?;
-        let cell = |(x, y): (f64, f64), what: &str| {
-            map.frame
-                .cell_of(x, y)
-                .ok_or_else(|| format!("{what} ({x:.3}, {y:.3}) is outside the map"))
-        };
-        let s = cell(start, "start")?;
-        let g = cell(goal, "goal")?;
+    ) -> Result<Query, QueryError> {
+        let map = self.map.as_ref().ok_or(QueryError::NoMap)?;
+        let s = map
+            .frame
+            .cell_of(start.0, start.1)
+            .ok_or(QueryError::StartOutside(start))?;
+        let g = map
+            .frame
+            .cell_of(goal.0, goal.1)
+            .ok_or(QueryError::GoalOutside(goal))?;
         let free = |c: Coord| map.grid.cell(c).is_some_and(|id| !map.grid.is_blocked(id));
         if !free(s) {
-            return Err(format!(
-                "start ({:.3}, {:.3}) is in an obstacle",
-                start.0, start.1
-            ));
+            return Err(QueryError::StartOccupied(start));
         }
         let snapped = jobs::snap_to_free(&map.grid, g, tolerance_m / map.frame.resolution)
-            .ok_or_else(|| format!("goal ({:.3}, {:.3}) is in an obstacle", goal.0, goal.1))?;
+            .ok_or(QueryError::GoalOccupied(goal))?;
         Ok(Query {
             start: s,
             goal: snapped,
@@ -639,7 +657,9 @@ impl NodeState {
             let (x, y, _) = self.to_global(&start)?;
             (x, y)
         };
-        let query = self.query(s, (gx, gy), req.tolerance as f64)?;
+        let query = self
+            .query(s, (gx, gy), req.tolerance as f64)
+            .map_err(|e| e.to_string())?;
         let map = self.map.as_ref().ok_or("no map received yet")?;
         Ok((
             JobInput {
