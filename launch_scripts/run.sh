@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the bundled default: tql_planner_node on the TurtleBot3 world map, which it
 # loads and publishes on /map itself. Send it goals from RViz ("2D Goal Pose") or with
-#   launch_scripts/send_goal.sh 0.5 0.5 --start -2.0 -0.5
+#   launch_scripts/goal_sender.sh 0.5 0.5 --start -2.0 -0.5
 # Extra arguments go to the node (e.g. --ros-args -p method:=tql). Ctrl-C stops it.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -71,6 +71,7 @@ class PlannerStatus(IdlStruct, typename="tql_planner::msg::dds_::PlannerStatus_"
     optimal_length: int32
     converged: bool
     replan_episodes: uint32
+    cells_tested: uint64
     message: str
 
 

@@ -24,6 +24,8 @@ pub struct PlannerStatus {
     pub converged: bool,
     /// Episodes the last replan after a map change took, 0 if none.
     pub replan_episodes: u32,
+    /// Cells the deep tentative tests (lookahead) expanded in this plan.
+    pub cells_tested: u64,
     /// What happened, for a person.
     pub message: String,
 }
@@ -51,6 +53,7 @@ impl PlannerStatus {
         ("optimal_length", "int32"),
         ("converged", "bool"),
         ("replan_episodes", "uint32"),
+        ("cells_tested", "uint64"),
         ("message", "string"),
     ];
 

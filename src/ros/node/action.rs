@@ -13,7 +13,7 @@
 //!   asked for it, and reading those requests from one place keeps one goal's request from being
 //!   taken by another goal's sender. A client that never asks is given up on after a while.
 
-use super::state::{Event, FramedPose, NodeState, QueryError};
+use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::cell::{CellId, Coord};
 use crate::core::grid::Grid;
@@ -21,7 +21,7 @@ use crate::core::params::Method;
 use crate::core::planner::PlanError;
 use crate::core::qtable::QTable;
 use crate::core::transfer::penalize_moves_into;
-use crate::ros::convert;
+use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
 use crate::ros::msgs::nav2_msgs::{
@@ -29,6 +29,7 @@ use crate::ros::msgs::nav2_msgs::{
 };
 use crate::ros::msgs::nav_msgs::Path;
 use crate::ros::msgs::std_msgs::Header;
+use crate::ros::msgs::tql_planner::PlannerStatus;
 use ros2_client::action::{
     ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle, GoalEndStatus,
     NewGoalHandle,
@@ -88,6 +89,9 @@ pub(super) struct PathAction {
     running: Option<ActionGoal>,
     learned: Option<Learned>,
 }
+
+/// The message of a goal aborted because a newer one arrived.
+const PREEMPTED_MESSAGE: &str = "preempted by a newer goal";
 
 /// How long a finished goal waits for its client to ask for the result.
 const RESULT_WAIT: Duration = Duration::from_secs(30);
@@ -175,7 +179,8 @@ impl PathAction {
 
     /// The kept Q-table for `input`'s goal, with formula 5 applied for new obstacles, and a word
     /// on it for the log; `None` when learning must start afresh.
-    fn warm_table(&self, input: &JobInput, r_b: f64) -> Option<(QTable, String)> {
+    /// The flag is true when there were new obstacles (a replan after a map change).
+    fn warm_table(&self, input: &JobInput, r_b: f64) -> Option<(QTable, String, bool)> {
         let l = self.learned.as_ref()?;
         let (old, new) = (&l.grid, &input.grid);
         if l.goal != input.query.goal
@@ -185,7 +190,7 @@ impl PathAction {
             return None;
         }
         if Arc::ptr_eq(old, new) {
-            return Some((l.q_table.clone(), "same goal and map".into()));
+            return Some((l.q_table.clone(), "same goal and map".into(), false));
         }
         let mut new_obstacles = Vec::new();
         for c in (0..new.len() as u32).map(CellId) {
@@ -203,6 +208,7 @@ impl PathAction {
                 "{} new obstacle cells, formula 5 applied",
                 new_obstacles.len()
             ),
+            !new_obstacles.is_empty(),
         ))
     }
 
@@ -362,12 +368,20 @@ impl NodeState {
         let frame = map.frame.clone();
         let mut input = input;
         let r_b = input.settings.learning.r_b;
-        if let Some((q, why)) = action.warm_table(&input, r_b) {
+        let mut replan = false;
+        if let Some((q, why, new_obstacles)) = action.warm_table(&input, r_b) {
             self.log.info(&format!(
                 "compute_path_to_pose: learning from the kept Q-table ({why})"
             ));
             input.warm = Some(q);
+            replan = new_obstacles;
         }
+        let mut status = self.status(PlannerStatus::SUCCEEDED, "");
+        status.method = input.settings.learning.method.name().to_string();
+        let caps = MarkerCaps {
+            cells: params.max_marker_cells as usize,
+            arrows: params.max_marker_arrows as usize,
+        };
         let goal_cell = input.query.goal;
         let end = Arc::new(AtomicU8::new(RUNNING));
         let cancel = Arc::new(AtomicBool::new(false));
@@ -388,10 +402,11 @@ impl NodeState {
                 tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
             let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
             let mut learned = None;
-            let (status, result) = match (end.load(Ordering::Relaxed), out) {
+            let mut report = None;
+            let (end_status, result) = match (end.load(Ordering::Relaxed), out) {
                 (PREEMPTED, _) => (
                     GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
+                    failed(Res::UNKNOWN, PREEMPTED_MESSAGE, header),
                 ),
                 (CANCELED, _) => (
                     GoalEndStatus::Canceled,
@@ -400,27 +415,41 @@ impl NodeState {
                 (
                     _,
                     Ok(JobOutput {
-                        result: Ok(plan), ..
+                        result: Ok(plan),
+                        optimal_length,
+                        learn_ms,
                     }),
-                ) => match plan.learning.path {
+                ) => match &plan.learning.path {
                     Some(p) => {
-                        log.info(&format!(
-                            "compute_path_to_pose: {} moves, {} episodes, {}",
+                        let l = &plan.learning;
+                        let message = format!(
+                            "compute_path_to_pose: {} moves (A*: {}), {} after {} episodes, {learn_ms:.1} ms",
                             p.moves(),
-                            plan.learning.episodes,
-                            if plan.learning.converged_at_episode.is_some() {
+                            optimal_length.map_or("?".into(), |o| o.to_string()),
+                            if l.converged() {
                                 "converged"
                             } else {
                                 "not converged"
-                            }
-                        ));
+                            },
+                            l.episodes,
+                        );
+                        log.info(&message);
+                        status.message = message;
+                        status.episode = l.episodes;
+                        status.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
+                        status.path_length = p.moves() as i32;
+                        status.optimal_length = optimal_length.map_or(-1, |o| o as i32);
+                        status.converged = l.converged();
+                        status.cells_tested = l.lookahead_tested;
+                        let markers =
+                            convert::q_markers(&frame, &grid, &plan.q_table, caps, header.clone());
                         learned = Some(Box::new(Learned {
                             grid: Arc::clone(&grid),
                             goal: goal_cell,
                             q_table: plan.q_table,
                         }));
                         let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
-                        let _ = events.send(Event::Publish(path.clone()));
+                        report = Some((Some(path.clone()), Some(markers)));
                         (
                             GoalEndStatus::Succeeded,
                             Res {
@@ -448,7 +477,21 @@ impl NodeState {
                     failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
                 ),
             };
-            let _ = results.send((executing, status, result));
+            if end_status != GoalEndStatus::Canceled && result.error_msg != PREEMPTED_MESSAGE {
+                let (path, markers) = report.unwrap_or_default();
+                if path.is_none() {
+                    status.state = PlannerStatus::FAILED;
+                    status.message = format!("compute_path_to_pose: {}", result.error_msg);
+                }
+                let out = ActionOutput {
+                    path,
+                    markers,
+                    status,
+                    replan,
+                };
+                let _ = events.send(Event::Publish(Box::new(out)));
+            }
+            let _ = results.send((executing, end_status, result));
             let _ = done.send(ActionEvent::Done(goal_id, learned));
         });
     }

@@ -87,8 +87,21 @@ pub(super) struct ActiveJob {
 pub(super) enum Event {
     Progress(u64, EpisodeReport),
     Done(u64, Box<JobOutput>),
-    /// A path planned for the action, to publish on `plan` as planner_server does.
-    Publish(Path),
+    /// What an action goal's planning produced, to publish as the `goal_pose` path does.
+    Publish(Box<ActionOutput>),
+}
+
+/// An action goal's plan: the path for `plan` (as planner_server does), its Q-value markers and
+/// its `planner_status`.
+pub(super) struct ActionOutput {
+    /// The path, when one was found.
+    pub(super) path: Option<Path>,
+    /// The Q-value markers of the learned table.
+    pub(super) markers: Option<MarkerArray>,
+    /// SUCCEEDED or FAILED, with the plan's figures.
+    pub(super) status: PlannerStatus,
+    /// Whether the goal learned from a kept table after new obstacles (a replan).
+    pub(super) replan: bool,
 }
 
 /// Why world positions do not make a query on the current map.
@@ -196,6 +209,7 @@ impl NodeState {
             optimal_length: -1,
             converged: false,
             replan_episodes: self.last_replan_episodes,
+            cells_tested: 0,
             message: message.to_string(),
         }
     }
@@ -570,8 +584,24 @@ impl NodeState {
                 };
                 self.finish(pubs, active, *out).await;
             }
-            Event::Publish(path) => {
-                let _ = pubs.plan.async_publish(path).await;
+            Event::Publish(out) => {
+                let ActionOutput {
+                    path,
+                    markers,
+                    mut status,
+                    replan,
+                } = *out;
+                if replan {
+                    self.last_replan_episodes = status.episode;
+                }
+                status.replan_episodes = self.last_replan_episodes;
+                if let Some(path) = path {
+                    let _ = pubs.plan.async_publish(path).await;
+                }
+                if let Some(markers) = markers {
+                    let _ = pubs.markers.async_publish(markers).await;
+                }
+                let _ = pubs.status.async_publish(status).await;
             }
         }
     }
@@ -640,6 +670,7 @@ impl NodeState {
         st.path_length = path.moves() as i32;
         st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
         st.converged = l.converged();
+        st.cells_tested = l.lookahead_tested;
         let _ = pubs.status.async_publish(st).await;
     }
 

@@ -1,4 +1,4 @@
-# The one nav2_msgs interface the tests use, built from its official definition (see SOURCES.md).
+# The nav2_msgs interfaces the tests and the simulated stack use, built from its official definition (see SOURCES.md).
 cmake_minimum_required(VERSION 3.16)
 project(nav2_msgs)
 find_package(ament_cmake REQUIRED)
@@ -9,6 +9,7 @@ find_package(nav_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ComputePathToPose.action"
+  "action/NavigateToPose.action"
   DEPENDENCIES builtin_interfaces geometry_msgs nav_msgs action_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)

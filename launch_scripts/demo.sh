@@ -1,0 +1,139 @@
+#!/usr/bin/env bash
+# The simulated robot stack around tql_planner_node, in one command: a map server, a kinematic
+# differential-drive robot, a Nav2-shaped navigator (compute_path_to_pose, replanning once a
+# second and on map changes), an obstacle injector and a goal sender drive N goals with one
+# obstacle put across the robot's path; a recorder keeps the node's outputs as a rosbag2 bag.
+# Prints a table, writes DIR/summary.json, DIR/run.png and DIR/learning.png, and exits 0 when
+# every goal was reached.
+#
+#   launch_scripts/demo.sh [--map YAML] [--goals N] [--seed N] [--out DIR] [--headless]
+#                          [--start X,Y] [--speed M_PER_S] [--config PARAMS]
+#
+# Without --headless, RViz is started with config/tql_planner.rviz when rviz2 is on the PATH.
+# Sets up what it needs on first use (cargo build, .venv, the typed interfaces). Ctrl-C stops
+# every part it started.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+
+MAP=config/maps/turtlebot3_world.yaml
+GOALS=3
+SEED=1
+OUT=out/demo
+HEADLESS=0
+START=""
+SPEED=0.5
+CONFIG=config/tql_planner.yaml
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --map) MAP=${2:?--map needs a file}; shift 2 ;;
+    --goals) GOALS=${2:?--goals needs N}; shift 2 ;;
+    --seed) SEED=${2:?--seed needs N}; shift 2 ;;
+    --out) OUT=${2:?--out needs a directory}; shift 2 ;;
+    --start) START=${2:?--start needs X,Y}; shift 2 ;;
+    --speed) SPEED=${2:?--speed needs m/s}; shift 2 ;;
+    --config) CONFIG=${2:?--config needs a file}; shift 2 ;;
+    --headless) HEADLESS=1; shift ;;
+    -h|--help) usage 0 ;;
+    *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
+  esac
+done
+case "$GOALS" in ''|*[!0-9]*|0) echo "demo.sh: --goals needs a whole number >= 1" >&2; exit 2 ;; esac
+case "$SEED" in ''|*[!0-9]*) echo "demo.sh: --seed needs a whole number" >&2; exit 2 ;; esac
+[ -f "$MAP" ] || { echo "demo.sh: no map file '$MAP'" >&2; exit 2; }
+[ -f "$CONFIG" ] || { echo "demo.sh: no parameters file '$CONFIG'" >&2; exit 2; }
+
+step() { printf '\033[1m[%s] %s\033[0m\n' "$1" "$2"; }
+t_start=$(date +%s)
+step 1/5 "building tql_planner (cargo build --release)"
+cargo build --release --quiet --bins
+step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib)"
+bash launch_scripts/setup_python.sh
+step 3/5 "typed ROS interfaces (nav2_msgs, tf2_msgs, tql_planner) in .venv/interfaces"
+bash launch_scripts/setup_interfaces.sh
+set +u
+source .venv/interfaces/env.sh
+set -u
+export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
+export PYTHONUNBUFFERED=1
+PY=$ROOT/.venv/bin/python
+
+rm -rf "$OUT"
+mkdir -p "$OUT/logs"
+OUT=$(cd "$OUT" && pwd)
+if [ -z "$START" ]; then
+  if [ "$MAP" = config/maps/turtlebot3_world.yaml ]; then
+    START=-2.0,-0.5  # where TurtleBot3's simulation spawns the robot in this world
+  else
+    START=$(cd launch_scripts && "$PY" -c '
+import sys
+from ros_common import centre_of, clear_cells, load_map_yaml
+g = load_map_yaml(sys.argv[1])
+cells = clear_cells(g, 0.2)
+if not cells:
+    sys.exit("demo.sh: the map has no free cell with 0.2 m of clearance for the robot")
+mc = sum(c for c, _ in cells) / len(cells); mr = sum(r for _, r in cells) / len(cells)
+c = min(cells, key=lambda k: (k[0] - mc) ** 2 + (k[1] - mr) ** 2)
+print("%.3f,%.3f" % centre_of(g, *c))' "$ROOT/$MAP")
+  fi
+fi
+SX=${START%,*}; SY=${START#*,}
+
+PIDS=()
+cleanup() {
+  trap - INT TERM EXIT
+  for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null || true; done
+  for _ in 1 2 3 4 5 6 7 8 9 10; do
+    alive=0
+    for p in "${PIDS[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ $alive = 0 ] && break
+    sleep 0.3
+  done
+  for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+interrupted() { echo; echo "demo.sh: interrupted, stopping the stack"; cleanup; exit 130; }
+trap cleanup EXIT
+trap interrupted INT TERM
+
+start() {  # start NAME CMD...: a part of the stack in the background, its output in logs/NAME.log
+  local name=$1; shift
+  "$@" >"$OUT/logs/$name.log" 2>&1 &
+  PIDS+=($!)
+}
+
+step 4/5 "starting the stack on $MAP (logs in $OUT/logs)"
+INJECT_AT=$(( (GOALS + 1) / 2 ))
+start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
+  -r goal_pose:=tql_planner/goal_pose
+cd launch_scripts
+start recorder "$PY" recorder.py "$OUT/bag" plan planner_status q_value_markers map
+start map_server "$PY" map_server.py "$ROOT/$MAP"
+start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED"
+start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
+start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --save "$OUT"
+if [ "$HEADLESS" = 0 ]; then
+  if command -v rviz2 >/dev/null; then
+    start rviz rviz2 -d "$ROOT/config/tql_planner.rviz"
+  else
+    echo "    (rviz2 is not on the PATH: running without RViz; --headless skips this check)"
+  fi
+fi
+ok=0
+step 5/5 "driving $GOALS goals (seed $SEED), an obstacle on the way to goal $INJECT_AT"
+"$PY" goal_sender.py --random "$GOALS" --seed "$SEED" --timeout 120 || ok=$?
+# A goal sender stopped by Ctrl-C exits 130 by itself, so bash does not run the INT trap.
+[ "$ok" = 130 ] && interrupted
+# Close the bag before reading it.
+kill -INT "${PIDS[1]}" 2>/dev/null || true
+for _ in $(seq 50); do kill -0 "${PIDS[1]}" 2>/dev/null || break; sleep 0.1; done
+cd "$ROOT"
+report=0
+(cd launch_scripts && "$PY" demo_report.py "$OUT" --map "$ROOT/$MAP" --cli "$ROOT/target/release/tql_planner" \
+  --config "$ROOT/$CONFIG" --paper-config "$ROOT/config/paper.yaml" --seed "$SEED") || report=$?
+echo "demo took $(( $(date +%s) - t_start )) s"
+if [ "$ok" != 0 ] || [ "$report" != 0 ]; then
+  echo "demo.sh: not every goal was reached on a valid path (see $OUT/logs)" >&2
+  exit 1
+fi

@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""A kinematic differential-drive robot: drives along the last nav_msgs/Path it was given on
+`cmd_path` (pure pursuit at a set speed, turning in place on sharp corners) and publishes its
+pose on /tf (with tf2_msgs: map -> odom, as a localiser like AMCL publishes it, and odom ->
+base_link, as odometry does) and on `odom`.
+An empty path stops it.
+
+  sim_robot.py [--x -2.0] [--y -0.5] [--yaw 0] [--speed 0.5] [--turn-rate 2.0] [--rate 20]
+"""
+import argparse
+import math
+import threading
+import time
+
+import rclpy
+from geometry_msgs.msg import TransformStamped
+from nav_msgs.msg import Odometry, Path
+from tf2_msgs.msg import TFMessage
+
+from ros_common import RELIABLE, TF, compose, set_yaw, stop_on_signals
+
+LOOKAHEAD_M = 0.08  # pure pursuit: aim this far along the path
+TURN_IN_PLACE = 0.6  # rad of heading error beyond which the robot turns on the spot
+ARRIVED_M = 0.02
+
+
+def wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class Robot:
+    def __init__(self, node, a):
+        self.node = node
+        self.a = a
+        self.start = (a.x, a.y, a.yaw)
+        self.odom_pose = (0.0, 0.0, 0.0)  # base_link in odom
+        self.path = []
+        self.index = 0
+        self.lock = threading.Lock()
+        node.create_subscription(Path, "cmd_path", self.on_path, RELIABLE)
+        self.tf_pub = node.create_publisher(TFMessage, "/tf", TF)
+        self.odom_pub = node.create_publisher(Odometry, "odom", RELIABLE)
+
+    def transform(self, parent, child, pose, stamp):
+        t = TransformStamped()
+        t.header.frame_id, t.header.stamp, t.child_frame_id = parent, stamp, child
+        t.transform.translation.x, t.transform.translation.y = pose[0], pose[1]
+        set_yaw(t.transform.rotation, pose[2])
+        return t
+
+    def on_path(self, msg):
+        with self.lock:
+            self.path = [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+            self.index = 0
+
+    def map_pose(self):
+        return compose(self.start, self.odom_pose)
+
+    def step(self, dt):
+        """One control and integration step: (v, w) towards the lookahead point."""
+        x, y, th = self.map_pose()
+        v = w = 0.0
+        with self.lock:
+            path = self.path
+            if path:
+                # The nearest point from the current index on, then the point LOOKAHEAD_M beyond.
+                best = min(range(self.index, len(path)),
+                           key=lambda i: (path[i][0] - x) ** 2 + (path[i][1] - y) ** 2)
+                self.index = best
+                target = path[-1]
+                for px, py in path[best:]:
+                    if math.hypot(px - x, py - y) >= LOOKAHEAD_M:
+                        target = (px, py)
+                        break
+                dist_end = math.hypot(path[-1][0] - x, path[-1][1] - y)
+                if dist_end < ARRIVED_M:
+                    self.path = []
+                else:
+                    err = wrap(math.atan2(target[1] - y, target[0] - x) - th)
+                    if abs(err) > TURN_IN_PLACE:
+                        w = math.copysign(self.a.turn_rate, err)
+                    else:
+                        v = min(self.a.speed, dist_end / dt)
+                        w = max(-self.a.turn_rate, min(self.a.turn_rate, 3.0 * err))
+        ox, oy, ot = self.odom_pose
+        ot2 = ot + w * dt
+        mid = ot + 0.5 * w * dt
+        self.odom_pose = (ox + v * dt * math.cos(mid), oy + v * dt * math.sin(mid), wrap(ot2))
+        stamp = self.node.get_clock().now().to_msg()
+        self.tf_pub.publish(TFMessage(transforms=[
+            self.transform(self.a.frame, self.a.odom_frame, self.start, stamp),
+            self.transform(self.a.odom_frame, self.a.base_frame, self.odom_pose, stamp)]))
+        o = Odometry()
+        o.header.frame_id, o.header.stamp, o.child_frame_id = self.a.odom_frame, stamp, self.a.base_frame
+        o.pose.pose.position.x, o.pose.pose.position.y = self.odom_pose[0], self.odom_pose[1]
+        set_yaw(o.pose.pose.orientation, self.odom_pose[2])
+        o.twist.twist.linear.x, o.twist.twist.angular.z = v, w
+        self.odom_pub.publish(o)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--x", type=float, default=-2.0)
+    ap.add_argument("--y", type=float, default=-0.5)
+    ap.add_argument("--yaw", type=float, default=0.0)
+    ap.add_argument("--speed", type=float, default=0.5, help="m/s")
+    ap.add_argument("--turn-rate", type=float, default=2.0, help="rad/s")
+    ap.add_argument("--rate", type=float, default=20.0, help="Hz of control and TF")
+    ap.add_argument("--frame", default="map")
+    ap.add_argument("--odom-frame", default="odom")
+    ap.add_argument("--base-frame", default="base_link")
+    a = ap.parse_args()
+    if not (a.speed > 0 and a.turn_rate > 0 and a.rate > 0):
+        ap.error("--speed, --turn-rate and --rate must be positive")
+    stop = threading.Event()
+    stop_on_signals(stop)
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    node = rclpy.create_node("sim_robot")
+    robot = Robot(node, a)
+    node.get_logger().info(f"robot at ({a.x:.2f}, {a.y:.2f}), {a.speed} m/s")
+    dt = 1.0 / a.rate
+    next_t = time.monotonic()
+    while not stop.is_set():
+        robot.step(dt)
+        next_t += dt
+        rclpy.spin_once(node, timeout_sec=max(0.0, next_t - time.monotonic()))
+        if time.monotonic() < next_t:
+            time.sleep(max(0.0, next_t - time.monotonic()))
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

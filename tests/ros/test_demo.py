@@ -1,0 +1,78 @@
+"""The simulated robot stack of launch_scripts/demo.sh, run for real in a shorter form: the
+node, map server, kinematic robot, navigator, obstacle injector, goal sender and recorder."""
+import json
+import os
+import signal
+import subprocess
+import time
+
+from conftest import ROOT
+
+
+def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain, tmp_path):
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    run = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / "demo.sh"), "--headless", "--goals", "2",
+                            "--speed", "1.5", "--seed", "1", "--out", str(out)],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    run.stdout, run.stderr = run.communicate(timeout=300)
+    print(run.stdout[-3000:])
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    goals = summary["goals"]
+    assert len(goals) == 2 and all(g["arrived"] for g in goals), goals
+    # Every plan of the run was checked against the map in force (valid moves through free
+    # cells from the robot to the goal; after the injection, none through the new obstacle).
+    assert summary["problems"] == []
+    for g in goals:
+        assert g["path_length"] == g["optimal_length"] > 0, g
+    replanned = [g for g in goals if g["replanned"]]
+    assert len(replanned) == 1 and summary["obstacle"]["cells"], goals
+    r = replanned[0]
+    # The replan learns from the kept table with formula 5 and is optimal on the changed map.
+    # Under the default profile a fresh learner converges in one episode here too, so the
+    # transfer cannot take fewer; it must not take more.
+    assert r["replan_path_length"] == r["replan_optimal_length"] == r["cold_path_length"], r
+    assert 1 <= r["replan_episodes"] <= r["cold_episodes"], r
+    for png in ("run.png", "learning.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "bag" / "metadata.yaml").exists()
+    assert_nothing_left(run.pid)
+
+
+def assert_nothing_left(group):
+    """No process of the demo's process group (the node and every part) is still running."""
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-a", "-g", str(group)], capture_output=True, text=True)
+    assert left.stdout.strip() == "", left.stdout
+
+
+def test_ctrl_c_stops_the_demo_and_every_part_it_started(domain, tmp_path):
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    run = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / "demo.sh"), "--headless", "--out", str(out)],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           start_new_session=True)
+    seen = []
+    for line in run.stdout:
+        seen.append(line)
+        if line.startswith("goal 1/"):
+            break
+    time.sleep(1.0)  # the robot is driving
+    os.killpg(run.pid, signal.SIGINT)  # as a terminal's Ctrl-C does: the whole foreground group
+    rest, _ = run.communicate(timeout=30)
+    assert run.returncode == 130, "".join(seen) + rest
+    assert "interrupted, stopping the stack" in rest
+    assert_nothing_left(run.pid)
+
+
+def test_the_rviz_config_shows_the_topics_the_stack_publishes():
+    import yaml
+
+    view = yaml.safe_load((ROOT / "config" / "tql_planner.rviz").read_text())["Visualization Manager"]
+    topics = {d["Topic"]["Value"] for d in view["Displays"] if "Topic" in d}
+    assert topics == {"/map", "/plan", "/q_value_markers", "/cmd_path", "/odom"}
+    goal_tool = [t for t in view["Tools"] if t["Class"] == "rviz_default_plugins/SetGoal"]
+    assert goal_tool[0]["Topic"]["Value"] == "/goal_pose"  # the navigator takes goals there
+    assert view["Global Options"]["Fixed Frame"] == "map"
