@@ -20,6 +20,9 @@ import sys
 from ros_common import cell_of, is_free, load_map_yaml
 
 
+START_SLACK_M = 0.2
+
+
 def read_record(path):
     goals = {}
     for line in pathlib.Path(path).read_text().splitlines():
@@ -49,8 +52,10 @@ def path_check(grid, cells, start, goal):
     """Why `cells` is not a valid 4-connected path through free cells from start to goal; None if it is."""
     if not cells or None in cells:
         return "path leaves the map"
-    # The node reads the robot's pose a moment after the navigator did: allow a move or two.
-    if abs(cells[0][0] - start[0]) + abs(cells[0][1] - start[1]) > 2 or cells[-1] != goal:
+    # The node reads the robot's pose a moment after the navigator did (the robot drives on):
+    # allow START_SLACK_M.
+    slack = START_SLACK_M / grid["resolution"]
+    if math.dist(cells[0], start) > slack or cells[-1] != goal:
         return f"path runs {cells[0]} -> {cells[-1]}, not {start} -> {goal}"
     for a, b in zip(cells, cells[1:]):
         if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:

@@ -28,7 +28,8 @@ from ros_common import LATCHED, RELIABLE, Tf2d, set_yaw, stop_on_signals
 
 PLAN_TIMEOUT_S = 30.0
 TF_TIMEOUT_S = 5.0
-MAX_PLAN_FAILURES = 3
+MAX_PLAN_FAILURES = 4
+RETRY_S = 0.5
 
 
 class Navigator:
@@ -152,7 +153,7 @@ class Navigator:
         self.log(event="goal", goal_index=index, t=t0, goal=[gx, gy])
         self.node.get_logger().info(f"goal {index}: ({gx:.2f}, {gy:.2f})")
         trajectory = []
-        path, seen_version, last_plan, failures = None, None, 0.0, 0
+        path, seen_version, last_plan, failures, recoveries = None, None, 0.0, 0, 0
         waypoints = []
         result = NavigateToPose.Result()
 
@@ -187,15 +188,23 @@ class Navigator:
             remaining = math.hypot(gx - pose[0], gy - pose[1])
             if remaining <= self.a.goal_tolerance:
                 return end("succeeded")
-            reason = ("new goal" if path is None else "map changed" if version != seen_version
-                      else "periodic" if now - last_plan >= self.a.replan_period else None)
+            reason = None
+            if path is None:
+                reason = "new goal" if now - last_plan >= RETRY_S else None
+            elif version != seen_version:
+                reason = "map changed"
+            elif now - last_plan >= self.a.replan_period:
+                reason = "periodic"
             if reason:
                 seen_version, last_plan = version, now
                 new_path, code, message = self.plan(goal, index, reason, pose)
                 if new_path is None:
+                    # As Nav2's tree retries the planner before giving up (e.g. the planner has
+                    # no transform for the robot yet): keep the last path and ask again.
                     failures += 1
-                    if path is None or failures >= MAX_PLAN_FAILURES:
+                    if failures >= MAX_PLAN_FAILURES:
                         return end("aborted", code or NavigateToPose.Result.UNKNOWN, message)
+                    recoveries += 1
                 else:
                     failures = 0
                     path = new_path
@@ -210,6 +219,7 @@ class Navigator:
                 el = now - t0
                 fb.navigation_time.sec, fb.navigation_time.nanosec = int(el), int((el % 1) * 1e9)
                 fb.distance_remaining = float(path_remaining(waypoints, pose))
+                fb.number_of_recoveries = recoveries
                 handle.publish_feedback(fb)
             time.sleep(0.02)
         return end("aborted", NavigateToPose.Result.UNKNOWN, "shutting down")

@@ -10,7 +10,6 @@ TOPIC defaults to the node's outputs (plan, planner_status, q_value_markers); TY
 /tf_static, cmd_path and odom. Stops and closes the bag on SIGINT or SIGTERM.
 """
 import argparse
-import importlib
 import pathlib
 import sys
 import threading
@@ -22,7 +21,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from ros_common import stop_on_signals
+from ros_common import message_class, stop_on_signals
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 KNOWN = {
@@ -57,17 +56,12 @@ def bag_qos(latched):
                liveliness_lease_duration=forever, avoid_ros_namespace_conventions=False)
 
 
-def message_class(msgtype):
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
     ap.add_argument("topics", nargs="*", default=["plan", "planner_status", "q_value_markers"])
     ap.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap")
-    a = ap.parse_args()
+    a = ap.parse_intermixed_args()
     specs = []
     for t in a.topics:
         name, _, msgtype = t.partition(":")

@@ -1,5 +1,6 @@
 """What the parts of the simulated stack share: QoS profiles, map_server YAML loading, poses and
 a small 2-D TF buffer fed by /tf and /tf_static. No part imports another part."""
+import importlib
 import math
 import pathlib
 import signal
@@ -201,3 +202,9 @@ def clear_cells(grid, clearance_m, within=None):
         (c, r) for r in range(grid["height"]) for c in range(grid["width"]) if is_free(grid, c, r))
     return sorted(c for c in cells if all(
         is_free(grid, c[0] + dx, c[1] + dy) for dx in range(-k, k + 1) for dy in range(-k, k + 1)))
+
+
+def message_class(msgtype):
+    """The generated Python class of a ROS type name such as nav_msgs/msg/Path."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)

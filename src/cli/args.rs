@@ -23,6 +23,9 @@ pub enum Command {
     Bench(BenchArgs),
     /// Reproduce the paper's experiments: learning curves, or episodes over random goals.
     Experiment(ExperimentArgs),
+    /// Replay a rosbag2 bag (MCAP or sqlite3) offline through the node's planning code.
+    #[cfg(feature = "ros")]
+    Replay(ReplayArgs),
 }
 
 impl Command {
@@ -33,6 +36,8 @@ impl Command {
             Command::MapInfo(a) => a.json,
             Command::Bench(a) => a.json,
             Command::Experiment(a) => a.json,
+            #[cfg(feature = "ros")]
+            Command::Replay(a) => a.json,
         }
     }
 }
@@ -86,6 +91,26 @@ pub struct PlanArgs {
     /// Index (0-based) of the query in the scenario file.
     #[arg(long, requires = "scen")]
     pub query: Option<usize>,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `replay`.
+#[cfg(feature = "ros")]
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The bag: a rosbag2 directory (metadata.yaml) or one .mcap or .db3 file.
+    pub bag: PathBuf,
+    /// The node's parameters file (ROS 2 params file, as the node reads it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Any node parameter, as NAME=VALUE (repeatable; applied after --config).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Write the plans as a rosbag2 bag (MCAP) of nav_msgs/Path on `plan` in this new directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -9,6 +9,8 @@ mod measure;
 mod plan;
 mod plots;
 mod progress;
+#[cfg(feature = "ros")]
+mod replay;
 mod setup;
 
 pub use args::{Cli, Command};
@@ -16,6 +18,7 @@ pub use error::CliError;
 
 use clap::Parser;
 use serde_json::Value;
+use std::io::Write as _;
 
 /// Runs the command line and returns the process exit status.
 pub fn main() -> i32 {
@@ -29,6 +32,8 @@ pub fn main() -> i32 {
         Command::MapInfo(a) => map_info::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Experiment(a) => experiment::run(&a),
+        #[cfg(feature = "ros")]
+        Command::Replay(a) => replay::run(&a),
     };
     report(result, json)
 }
@@ -57,16 +62,19 @@ fn argument_error(e: clap::Error) -> i32 {
 fn report(result: Result<(Value, String), CliError>, json: bool) -> i32 {
     match result {
         Ok((value, text)) => {
-            if json {
-                println!("{value}");
+            // A closed stdout (`| head`) is not an error of the command: nothing to print to.
+            let mut out = std::io::stdout().lock();
+            let _ = if json {
+                writeln!(out, "{value}")
             } else {
-                print!("{text}");
-            }
+                write!(out, "{text}")
+            };
             0
         }
         Err(e) => {
             if json {
-                println!(
+                let _ = writeln!(
+                    std::io::stdout().lock(),
                     "{}",
                     serde_json::json!({"status": "error", "error": {"code": e.code, "message": e.message}})
                 );

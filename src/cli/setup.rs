@@ -18,18 +18,13 @@ pub fn settings(args: &LearnArgs) -> Result<Settings, CliError> {
 /// Settings from `base`, then `--config`, then `--set`, then the dedicated flags.
 pub fn settings_over(base: Settings, args: &LearnArgs) -> Result<Settings, CliError> {
     let mut s = base;
-    if let Some(path) = &args.config {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            CliError::new("invalid_parameters", format!("{}: {e}", path.display()), 4)
-        })?;
-        s.apply_params_file(&text, "tql_planner")?;
-    }
-    for item in &args.set {
-        let (name, value) = item
-            .split_once('=')
-            .ok_or_else(|| CliError::usage(format!("--set expects NAME=VALUE, got '{item}'")))?;
-        s.set(name.trim(), &parse_value(value.trim()))?;
-    }
+    let s_ref = std::cell::RefCell::new(&mut s);
+    config_and_sets(
+        args.config.as_deref(),
+        &args.set,
+        |text| Ok(s_ref.borrow_mut().apply_params_file(text, "tql_planner")?),
+        |name, value| Ok(s_ref.borrow_mut().set(name, value)?),
+    )?;
     if let Some(m) = &args.method {
         s.set("method", &ParamValue::String(m.clone()))?;
     }
@@ -43,6 +38,28 @@ pub fn settings_over(base: Settings, args: &LearnArgs) -> Result<Settings, CliEr
         s.set("time_budget_s", &ParamValue::Double(t))?;
     }
     Ok(s)
+}
+
+/// Applies `--config` (the file's text to `file`), then each `--set NAME=VALUE` (to `set`).
+pub fn config_and_sets(
+    config: Option<&std::path::Path>,
+    sets: &[String],
+    mut file: impl FnMut(&str) -> Result<(), CliError>,
+    mut set: impl FnMut(&str, &ParamValue) -> Result<(), CliError>,
+) -> Result<(), CliError> {
+    if let Some(path) = config {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CliError::new("invalid_parameters", format!("{}: {e}", path.display()), 4)
+        })?;
+        file(&text)?;
+    }
+    for item in sets {
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| CliError::usage(format!("--set expects NAME=VALUE, got '{item}'")))?;
+        set(name.trim(), &parse_value(value.trim()))?;
+    }
+    Ok(())
 }
 
 /// A `--set` value, read as a YAML scalar like a `-p name:=value` of the node; anything else is

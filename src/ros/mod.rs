@@ -1,6 +1,7 @@
 //! The ROS 2 node: the only async code. The submodules other than [`node`] are plain logic.
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID`.
+//! - [`bag`]: rosbag2 bags (MCAP, sqlite3) read and written without ROS.
 //! - [`names`]: name resolution and remapping.
 //! - [`params`]: the node's parameters.
 //! - [`msgs`]: message types.
@@ -10,6 +11,7 @@
 //! - [`node`]: the node itself.
 
 pub mod args;
+pub mod bag;
 pub mod convert;
 pub mod jobs;
 pub mod msgs;

@@ -21,6 +21,14 @@ impl Time {
         }
     }
 
+    /// From nanoseconds since the epoch, exactly.
+    pub fn from_nanos(ns: u64) -> Self {
+        Time {
+            sec: (ns / 1_000_000_000).min(i32::MAX as u64) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+
     /// As seconds.
     pub fn as_secs_f64(&self) -> f64 {
         self.sec as f64 + self.nanosec as f64 * 1e-9

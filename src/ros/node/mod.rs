@@ -14,22 +14,22 @@ use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::tql_planner::PlannerStatus;
 use crate::ros::names::Resolver;
 use crate::ros::params::{declared, NodeParams};
-use crate::ros::tf::TfBuffer;
 use crate::settings::ParamValue;
 use futures::StreamExt;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions,
-    ParameterValue, Publisher, QosProfile, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
+    Publisher, QosProfile, ServiceMapping, ServiceTypeName,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
 mod action;
+pub mod replay;
 mod state;
 
-use state::{FramedPose, Logger, NodeState, Publishers};
+use state::{DdsPublishers, Logger, NodeState, Publishers};
 /// Why the node could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
@@ -181,7 +181,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         use_sim_time.store(true, Ordering::Relaxed);
     }
     let log = Logger {
-        handle: Arc::new(node.logging_handle()),
+        handle: Some(Arc::new(node.logging_handle())),
         level: args.log_level.unwrap_or(LogLevel::Info),
         name: node.fully_qualified_name(),
     };
@@ -243,11 +243,11 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         ("planner_status", "tql_planner", "PlannerStatus"),
         &qos(true, false, 20),
     )?;
-    let pubs = Publishers {
+    let pubs = Publishers::Dds(Box::new(DdsPublishers {
         plan: node.create_publisher(&plan_topic, None).map_err(setup)?,
         markers: node.create_publisher(&markers_topic, None).map_err(setup)?,
         status: node.create_publisher(&status_topic, None).map_err(setup)?,
-    };
+    }));
     let map_pub: Option<Publisher<OccupancyGrid>> = if params.map_yaml.is_empty() {
         None
     } else {
@@ -277,21 +277,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let spinner_task = tokio::spawn(spinner.spin());
 
     let (events_tx, mut events_rx) = mpsc::unbounded_channel();
-    let mut state = NodeState {
-        params: Arc::clone(&shared),
-        log,
-        map: None,
-        plan: None,
-        active: None,
-        next_job: 0,
-        tf: TfBuffer::default(),
-        initial_pose: None,
-        sim_time: None,
-        use_sim_time,
-        events: events_tx,
-        last_replan_episodes: 0,
-        announced: params.clone(),
-    };
+    let mut state = NodeState::new(Arc::clone(&shared), log, use_sim_time, events_tx);
     if let Some(publisher) = &map_pub {
         let map = crate::io::load_map(std::path::Path::new(&params.map_yaml))
             .map_err(|e| NodeError::MapYaml(e.to_string()))?;
@@ -307,9 +293,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         resolver.resolve("plan")?,
         params.settings.learning.method.name()
     ));
-    let _ = pubs
-        .status
-        .async_publish(state.status(PlannerStatus::IDLE, "ready"))
+    pubs.status(state.status(PlannerStatus::IDLE, "ready"))
         .await;
 
     let mut service_cancels: Vec<Arc<AtomicBool>> = Vec::new();
@@ -333,21 +317,9 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     Ok((msg, _)) => state.on_goal(&pubs, msg).await,
                     Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
                 },
-                Some(Ok((msg, _))) = inits.next() => {
-                    let pose = FramedPose::of(&PoseStamped { header: msg.header.clone(), pose: msg.pose.pose });
-                    if pose.finite() {
-                        state.log.info(&format!("initial pose ({:.3}, {:.3}) in '{}'", pose.x, pose.y, pose.frame));
-                        state.initial_pose = Some(pose);
-                    } else {
-                        state.reject(&pubs, "initialpose rejected: pose is not finite").await;
-                    }
-                }
-                Some(Ok((msg, _))) = tfs.next() => {
-                    state.tf.insert(&msg.transforms, false);
-                }
-                Some(Ok((msg, _))) = tf_statics.next() => {
-                    state.tf.insert(&msg.transforms, true);
-                }
+                Some(Ok((msg, _))) = inits.next() => state.on_initial_pose(&pubs, msg).await,
+                Some(Ok((msg, _))) = tfs.next() => { state.tf.insert(&msg.transforms, false); }
+                Some(Ok((msg, _))) = tf_statics.next() => { state.tf.insert(&msg.transforms, true); }
                 Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
                 Some(req) = requests.next() => {
                     let (req_id, req) = match req {
@@ -371,7 +343,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                             let Some(map) = &state.map else { continue };
                             let frame = map.frame.clone();
                             let server = Arc::clone(&server);
-                            let handle = Arc::clone(&state.log.handle);
+                            let log = state.log.clone();
                             tokio::spawn(async move {
                                 let grid = Arc::clone(&input.grid);
                                 let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
@@ -380,14 +352,14 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                                         convert::path_msg(&frame, &grid, p.cells(), header.clone(), Some(yaw)).poses
                                     }),
                                     Ok(JobOutput { result: Err(e), .. }) => {
-                                        rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan failed: {}", e);
+                                        log.warn(&format!("get_plan failed: {e}"));
                                         None
                                     }
                                     Err(_) => None,
                                 };
                                 let plan = Path { header, poses: poses.unwrap_or_default() };
                                 if let Err(e) = server.async_send_response(req_id, GetPlanResponse { plan }).await {
-                                    rosout!(*handle, ros2_client::log::LogLevel::Warn, "get_plan response not sent: {:?}", e);
+                                    log.warn(&format!("get_plan response not sent: {e:?}"));
                                 }
                             });
                         }

@@ -11,7 +11,7 @@ use crate::ros::args::LogLevel;
 use crate::ros::convert::{self, MapFrame, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Time;
-use crate::ros::msgs::geometry_msgs::PoseStamped;
+use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::ros::msgs::nav_msgs::{GetPlanRequest, OccupancyGrid, Path};
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::tql_planner::PlannerStatus;
@@ -26,7 +26,8 @@ use tokio::sync::mpsc;
 /// Logs to stderr and `/rosout` at or above the chosen level.
 #[derive(Clone)]
 pub(super) struct Logger {
-    pub(super) handle: Arc<NodeLoggingHandle>,
+    /// `/rosout`, absent offline.
+    pub(super) handle: Option<Arc<NodeLoggingHandle>>,
     pub(super) level: LogLevel,
     pub(super) name: String,
 }
@@ -44,7 +45,9 @@ impl Logger {
             LogLevel::Fatal => ("FATAL", ros2_client::log::LogLevel::Fatal),
         };
         eprintln!("[{tag}] [{}]: {msg}", self.name);
-        rosout!(*self.handle, ros, "{}", msg);
+        if let Some(handle) = &self.handle {
+            rosout!(**handle, ros, "{}", msg);
+        }
     }
     pub(super) fn info(&self, msg: &str) {
         self.log(LogLevel::Info, msg);
@@ -124,10 +127,64 @@ pub(super) enum QueryError {
     GoalOccupied((f64, f64)),
 }
 
-pub(super) struct Publishers {
+/// Where the node's outputs go: its DDS publishers, or a list (offline replay).
+pub(super) enum Publishers {
+    /// The node's topics.
+    Dds(Box<DdsPublishers>),
+    /// Kept in order, for offline replay.
+    Collect(Mutex<Vec<Output>>),
+}
+
+/// The node's publishers.
+pub(super) struct DdsPublishers {
     pub(super) plan: Publisher<Path>,
     pub(super) markers: Publisher<MarkerArray>,
     pub(super) status: Publisher<PlannerStatus>,
+}
+
+/// One message the node published.
+pub(super) enum Output {
+    Plan(Path),
+    Markers,
+    Status(PlannerStatus),
+}
+
+impl Publishers {
+    fn keep(&self, out: Output) {
+        if let Publishers::Collect(list) = self {
+            match list.lock() {
+                Ok(mut l) => l.push(out),
+                Err(poisoned) => poisoned.into_inner().push(out),
+            }
+        }
+    }
+
+    pub(super) async fn plan(&self, msg: Path) {
+        match self {
+            Publishers::Dds(p) => {
+                let _ = p.plan.async_publish(msg).await;
+            }
+            _ => self.keep(Output::Plan(msg)),
+        }
+    }
+
+    pub(super) async fn markers(&self, msg: MarkerArray) {
+        match self {
+            Publishers::Dds(p) => {
+                let _ = p.markers.async_publish(msg).await;
+            }
+            _ => self.keep(Output::Markers),
+        }
+    }
+
+    pub(super) async fn status(&self, msg: PlannerStatus) {
+        match self {
+            Publishers::Dds(p) => {
+                let _ = p.status.async_publish(msg).await;
+            }
+            _ => self.keep(Output::Status(msg)),
+        }
+    }
 }
 
 /// A start or goal pose in some frame.
@@ -167,6 +224,9 @@ pub(super) struct NodeState {
     pub(super) last_replan_episodes: u32,
     /// Parameters as last logged.
     pub(super) announced: NodeParams,
+    /// Whether status messages give learning times (not offline: replay output is the same on
+    /// every run).
+    pub(super) report_times: bool,
 }
 
 pub(super) fn wall_time() -> Time {
@@ -177,6 +237,35 @@ pub(super) fn wall_time() -> Time {
 }
 
 impl NodeState {
+    /// A node with no map, plan or job yet.
+    pub(super) fn new(
+        params: Arc<Mutex<NodeParams>>,
+        log: Logger,
+        use_sim_time: Arc<AtomicBool>,
+        events: mpsc::UnboundedSender<Event>,
+    ) -> NodeState {
+        let announced = match params.lock() {
+            Ok(p) => p.clone(),
+            Err(poisoned) => poisoned.into_inner().clone(),
+        };
+        NodeState {
+            params,
+            log,
+            map: None,
+            plan: None,
+            active: None,
+            next_job: 0,
+            tf: TfBuffer::default(),
+            initial_pose: None,
+            sim_time: None,
+            use_sim_time,
+            events,
+            last_replan_episodes: 0,
+            announced,
+            report_times: true,
+        }
+    }
+
     pub(super) fn params(&self) -> NodeParams {
         match self.params.lock() {
             Ok(p) => p.clone(),
@@ -227,7 +316,7 @@ impl NodeState {
 
     async fn warn_status(&self, pubs: &Publishers, state: u8, message: &str) {
         self.log.warn(message);
-        let _ = pubs.status.async_publish(self.status(state, message)).await;
+        pubs.status(self.status(state, message)).await;
     }
 
     /// `pose` in the global frame (through TF when it is in another frame).
@@ -386,7 +475,28 @@ impl NodeState {
         self.start_job(query, gyaw, JobKind::Goal, None);
         let mut st = self.status(PlannerStatus::LEARNING, "learning a plan for the new goal");
         st.path_length = -1;
-        let _ = pubs.status.async_publish(st).await;
+        pubs.status(st).await;
+    }
+
+    pub(super) async fn on_initial_pose(
+        &mut self,
+        pubs: &Publishers,
+        msg: PoseWithCovarianceStamped,
+    ) {
+        let pose = FramedPose::of(&PoseStamped {
+            header: msg.header,
+            pose: msg.pose.pose,
+        });
+        if pose.finite() {
+            self.log.info(&format!(
+                "initial pose ({:.3}, {:.3}) in '{}'",
+                pose.x, pose.y, pose.frame
+            ));
+            self.initial_pose = Some(pose);
+        } else {
+            self.reject(pubs, "initialpose rejected: pose is not finite")
+                .await;
+        }
     }
 
     pub(super) async fn on_map(&mut self, pubs: &Publishers, msg: OccupancyGrid) {
@@ -475,9 +585,7 @@ impl NodeState {
             grid: Arc::clone(&grid),
         });
         if self.active.is_none() {
-            let _ = pubs
-                .status
-                .async_publish(self.status(PlannerStatus::IDLE, &received))
+            pubs.status(self.status(PlannerStatus::IDLE, &received))
                 .await;
         }
         if !same_geometry {
@@ -533,7 +641,7 @@ impl NodeState {
                     Some(q),
                 );
                 let st = self.status(PlannerStatus::LEARNING, "replanning after a map change");
-                let _ = pubs.status.async_publish(st).await;
+                pubs.status(st).await;
             }
             Err(e) => {
                 self.plan = None;
@@ -558,7 +666,7 @@ impl NodeState {
                     PlannerStatus::LEARNING,
                     &format!("replanning from scratch: {why}"),
                 );
-                let _ = pubs.status.async_publish(st).await;
+                pubs.status(st).await;
             }
             Err(e) => {
                 let m = format!("cannot replan ({why}): {e}");
@@ -575,7 +683,7 @@ impl NodeState {
                     st.episode = r.episode;
                     st.episode_steps = r.steps;
                     st.path_length = r.greedy_length.map_or(-1, |l| l as i32);
-                    let _ = pubs.status.async_publish(st).await;
+                    pubs.status(st).await;
                 }
             }
             Event::Done(id, out) => {
@@ -596,12 +704,12 @@ impl NodeState {
                 }
                 status.replan_episodes = self.last_replan_episodes;
                 if let Some(path) = path {
-                    let _ = pubs.plan.async_publish(path).await;
+                    pubs.plan(path).await;
                 }
                 if let Some(markers) = markers {
-                    let _ = pubs.markers.async_publish(markers).await;
+                    pubs.markers(markers).await;
                 }
-                let _ = pubs.status.async_publish(status).await;
+                pubs.status(status).await;
             }
         }
     }
@@ -628,13 +736,13 @@ impl NodeState {
             header.clone(),
             Some(job.goal_yaw),
         );
-        let _ = pubs.plan.async_publish(msg).await;
+        pubs.plan(msg).await;
         let caps = MarkerCaps {
             cells: params.max_marker_cells as usize,
             arrows: params.max_marker_arrows as usize,
         };
         let markers = convert::q_markers(&map.frame, &map.grid, &plan.q_table, caps, header);
-        let _ = pubs.markers.async_publish(markers).await;
+        pubs.markers(markers).await;
         if let JobKind::Replan { .. } = job.kind {
             self.last_replan_episodes = plan.learning.episodes;
         }
@@ -651,8 +759,8 @@ impl NodeState {
                 format!("replan after {new_obstacles} new obstacle cells")
             }
         };
-        let message = format!(
-            "{what}: {} moves (A*: {}), {} after {} episodes, {:.1} ms",
+        let mut message = format!(
+            "{what}: {} moves (A*: {}), {} after {} episodes",
             path.moves(),
             out.optimal_length.map_or("?".into(), |o| o.to_string()),
             if l.converged() {
@@ -661,8 +769,10 @@ impl NodeState {
                 "not converged"
             },
             l.episodes,
-            out.learn_ms
         );
+        if self.report_times {
+            message.push_str(&format!(", {:.1} ms", out.learn_ms));
+        }
         self.log.info(&message);
         let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
         st.episode = l.episodes;
@@ -671,7 +781,7 @@ impl NodeState {
         st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
         st.converged = l.converged();
         st.cells_tested = l.lookahead_tested;
-        let _ = pubs.status.async_publish(st).await;
+        pubs.status(st).await;
     }
 
     /// The query of a `get_plan` request: its start if it names a frame, else the robot's.

@@ -1,0 +1,172 @@
+"""Recorded-bag replay: the bags of tests/tools/make_bags.py (real rosbag2 bags written with
+rosbags, MCAP and sqlite3) replayed offline by `tql_planner replay` and over DDS into the
+running node by launch_scripts/replay.sh, and checked by launch_scripts/check_bag.py."""
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from conftest import CLI_BIN, ROOT, NodeProcess
+
+PY = sys.executable
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bags")
+    subprocess.run([PY, str(ROOT / "tests" / "tools" / "make_bags.py"), "--faults", str(out)], check=True)
+    return out
+
+
+def offline(bag, *extra):
+    run = subprocess.run([str(CLI_BIN), "replay", str(bag), "--json", *extra], capture_output=True, text=True)
+    return run.returncode, run.stdout, run.stderr
+
+
+def plans_of(stdout):
+    return json.loads(stdout)["plans"]
+
+
+def test_offline_replay_plans_every_goal_and_the_transfer_replan_the_same_on_every_run(bags):
+    code, first, _ = offline(bags / "tb3_mcap")
+    assert code == 0
+    code, second, _ = offline(bags / "tb3_mcap")
+    assert code == 0 and second == first  # byte for byte
+    plans = plans_of(first)
+    assert [p["state"] for p in plans] == ["SUCCEEDED"] * 4 + ["REJECTED"]
+    assert [p["replan"] for p in plans] == [False, False, True, False, False]
+    for p in plans[:4]:
+        assert p["path_length"] == p["optimal_length"] == len(p["cells"]) - 1, p["message"]
+        assert len(p["path"]) == len(p["cells"])
+        for a, b in zip(p["cells"], p["cells"][1:]):
+            assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
+    # The replan is caused by the map at 3.5 s, keeps the held goal and start, and goes around.
+    held, replan = plans[1], plans[2]
+    assert replan["goal_time_ns"] == replan["map_time_ns"] == 1_700_000_003_500_000_000
+    assert (replan["start"], replan["goal"]) == (held["start"], held["goal"])
+    assert replan["path_length"] > held["path_length"]
+    assert "replan after 22 new obstacle cells" in replan["message"]
+    assert "in an obstacle" in plans[4]["message"] and plans[4]["cells"] == []
+    # Starts come from TF at each goal's time: G2 from where the robot stood at 3.0 s (G1).
+    assert plans[1]["start"] == plans[0]["goal"]
+
+
+def test_both_storages_give_the_same_plans(bags):
+    _, mcap, _ = offline(bags / "tb3_mcap")
+    _, sqlite, _ = offline(bags / "tb3_sqlite3")
+    assert plans_of(mcap) == plans_of(sqlite)
+    # A storage file on its own (no metadata.yaml) reads the same.
+    _, single, _ = offline(bags / "tb3_sqlite3" / "tb3_sqlite3.db3")
+    assert plans_of(single) == plans_of(sqlite)
+
+
+def test_out_writes_the_plans_as_a_rosbag2_bag_of_paths(bags, tmp_path):
+    code, stdout, _ = offline(bags / "tb3_mcap", "--out", str(tmp_path / "plans"))
+    assert code == 0
+    succeeded = [p for p in plans_of(stdout) if p["state"] == "SUCCEEDED"]
+    with AnyReader([tmp_path / "plans"]) as reader:
+        (conn,) = reader.connections
+        assert (conn.topic, conn.msgtype) == ("/plan", "nav_msgs/msg/Path")
+        got = [(t, reader.deserialize(raw, conn.msgtype)) for _, t, raw in reader.messages()]
+    assert [t for t, _ in got] == [p["goal_time_ns"] for p in succeeded]
+    for (_, msg), p in zip(got, succeeded):
+        assert msg.header.frame_id == "map"
+        assert [[q.pose.position.x, q.pose.position.y] for q in msg.poses] == p["path"]
+
+
+@pytest.mark.parametrize("name", ["tb3_mcap", "tb3_sqlite3"])
+def test_replay_over_dds_agrees_with_offline_and_passes_the_checker(bags, tmp_path, domain, name):
+    node = NodeProcess(["--ros-args", "--params-file", str(ROOT / "config" / "tql_planner.yaml"),
+                        "-p", "use_sim_time:=true"], domain)
+    try:
+        node.wait_for("ready")
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        out = tmp_path / "recorded"
+        run = subprocess.run(["bash", str(ROOT / "launch_scripts" / "replay.sh"), str(bags / name), "--clock",
+                              "--record", str(out)], env=env, capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stdout + run.stderr
+    finally:
+        node.stop()
+    check = subprocess.run([PY, str(ROOT / "launch_scripts" / "check_bag.py"), str(out), "--require-optimal",
+                            "--json"], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+    report = json.loads(check.stdout)
+    assert report["valid"] and len(report["plans"]) == 4 and not any(p["not_checked"] for p in report["plans"])
+    with AnyReader([out]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/plan"]
+        dds = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
+    _, stdout, _ = offline(bags / name)
+    want = [p["path"] for p in plans_of(stdout) if p["state"] == "SUCCEEDED"]
+    assert [[[q.pose.position.x, q.pose.position.y] for q in m.poses] for m in dds] == want
+
+
+def test_the_checker_finds_a_path_through_an_obstacle(bags, tmp_path):
+    """check_bag.py on a bag whose plan crosses the wall of the map in force."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_KILTED)
+    src = bags / "tb3_mcap"
+    with AnyReader([src]) as reader:
+        maps = [(c, t, raw) for c, t, raw in reader.messages() if c.topic == "/map"]
+    _, stdout, _ = offline(src)
+    held = plans_of(stdout)[1]  # the straight path the wall at 3.5 s cuts
+    T = ts.types
+    path = T["nav_msgs/msg/Path"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="map"),
+        poses=[T["geometry_msgs/msg/PoseStamped"](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="map"),
+            pose=T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+                                             orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+            for x, y in held["path"]])
+    with Writer(tmp_path / "bad", version=9) as w:
+        mc = w.add_connection("/map", "nav_msgs/msg/OccupancyGrid", typestore=ts)
+        for _, t, raw in maps:
+            w.write(mc, t, raw)
+        pc = w.add_connection("/plan", "nav_msgs/msg/Path", typestore=ts)
+        w.write(pc, maps[-1][1] + 1, ts.serialize_cdr(path, "nav_msgs/msg/Path"))
+    check = subprocess.run([PY, str(ROOT / "launch_scripts" / "check_bag.py"), str(tmp_path / "bad")],
+                           capture_output=True, text=True)
+    assert check.returncode == 1, check.stdout
+    assert "occupied cell" in check.stdout and "INVALID" in check.stdout
+
+
+def test_damaged_and_foreign_bags_are_clear_errors_never_crashes(bags, tmp_path):
+    cases = {}
+    trunc = tmp_path / "truncated"
+    shutil.copytree(bags / "tb3_mcap", trunc)
+    f = trunc / "tb3_mcap.mcap"
+    f.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+    cases["truncated"] = (trunc, "corrupt_bag", "truncated or corrupt")
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(bags / "tb3_sqlite3", corrupt)
+    f = corrupt / "tb3_sqlite3.db3"
+    data = bytearray(f.read_bytes())
+    data[0:4096] = bytes(4096)  # the sqlite header page zeroed
+    f.write_bytes(bytes(data))
+    cases["corrupt"] = (corrupt, "corrupt_bag", "truncated or corrupt")
+    unknown = tmp_path / "unknown_storage"
+    shutil.copytree(bags / "tb3_mcap", unknown)
+    meta = unknown / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("storage_identifier: mcap", "storage_identifier: rosbag_v2"))
+    cases["unknown storage"] = (unknown, "unknown_storage", "rosbag_v2")
+    cases["wrong type"] = (bags / "wrong_type", "unexpected_type", "std_msgs/msg/String")
+    cases["missing"] = (tmp_path / "nothing", "missing_bag", "no bag at")
+    for what, (bag, code, text) in cases.items():
+        rc, stdout, stderr = offline(bag)
+        assert rc == 3, (what, rc, stderr)
+        err = json.loads(stdout)
+        assert err["status"] == "error" and err["error"]["code"] == code and text in err["error"]["message"], what
+        assert "panicked" not in stderr, what
+    # A message that does not decode is reported and skipped; the rest is replayed.
+    rc, stdout, _ = offline(bags / "bad_message")
+    assert rc == 0
+    out = json.loads(stdout)
+    assert len(out["plans"]) == 5
+    assert [s["topic"] for s in out["skipped"]] == ["/goal_pose"]
+    assert "does not decode" in out["skipped"][0]["reason"]
