@@ -51,3 +51,5 @@ tql_planner:
     max_marker_cells: 1000
     max_marker_arrows: 300
     status_every_episodes: 10
+    # Largest map (width x height) accepted; larger ones are refused before allocating.
+    max_map_cells: 25000000

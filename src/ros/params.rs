@@ -16,6 +16,7 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("max_marker_cells", ParamType::Integer),
     ("max_marker_arrows", ParamType::Integer),
     ("status_every_episodes", ParamType::Integer),
+    ("max_map_cells", ParamType::Integer),
 ];
 
 /// Planner settings the node does not expose (it takes `robot_radius` in metres instead).
@@ -54,6 +55,9 @@ pub struct NodeParams {
     pub max_marker_arrows: i64,
     /// Publish `planner_status` every this many episodes while learning.
     pub status_every_episodes: i64,
+    /// Largest map (width x height) the node takes; larger ones are refused before any grid or
+    /// Q-table is allocated for them.
+    pub max_map_cells: i64,
     /// Stamp with the time on `/clock` (`rosgraph_msgs/Clock`); declared by ros2-client itself.
     pub use_sim_time: bool,
 }
@@ -71,6 +75,7 @@ impl Default for NodeParams {
             max_marker_cells: 1000,
             max_marker_arrows: 300,
             status_every_episodes: 10,
+            max_map_cells: 25_000_000,
             use_sim_time: false,
         }
     }
@@ -90,6 +95,7 @@ impl NodeParams {
             "max_marker_cells" => Integer(self.max_marker_cells),
             "max_marker_arrows" => Integer(self.max_marker_arrows),
             "status_every_episodes" => Integer(self.status_every_episodes),
+            "max_map_cells" => Integer(self.max_map_cells),
             "use_sim_time" => Bool(self.use_sim_time),
             n if HIDDEN.contains(&n) => return None,
             n => return self.settings.get(n),
@@ -143,6 +149,13 @@ impl NodeParams {
             "max_marker_cells" => self.max_marker_cells = count(value, 0)?,
             "max_marker_arrows" => self.max_marker_arrows = count(value, 0)?,
             "status_every_episodes" => self.status_every_episodes = count(value, 1)?,
+            "max_map_cells" => {
+                self.max_map_cells = match value {
+                    ParamValue::Integer(i) if (1..=4_000_000_000).contains(i) => *i,
+                    ParamValue::Integer(_) => return Err(invalid("must be in 1..=4000000000")),
+                    _ => return Err(wrong(ParamType::Integer)),
+                }
+            }
             "use_sim_time" => match value {
                 ParamValue::Bool(b) => self.use_sim_time = *b,
                 _ => return Err(wrong(ParamType::Bool)),

@@ -60,6 +60,22 @@ impl Quaternion {
         }
     }
 
+    /// The yaw of the rotation after normalising, or `None` when this is no rotation (zero
+    /// length or not finite). A non-normalised quaternion is read as the rotation it scales.
+    pub fn normalized_yaw(&self) -> Option<f64> {
+        let n = (self.x * self.x + self.y * self.y + self.z * self.z + self.w * self.w).sqrt();
+        if !(n.is_finite() && n > 1e-9) {
+            return None;
+        }
+        let q = Quaternion {
+            x: self.x / n,
+            y: self.y / n,
+            z: self.z / n,
+            w: self.w / n,
+        };
+        Some(q.yaw())
+    }
+
     /// The rotation's yaw (about z), ignoring roll and pitch.
     pub fn yaw(&self) -> f64 {
         (2.0 * (self.w * self.z + self.x * self.y))

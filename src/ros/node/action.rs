@@ -272,14 +272,14 @@ impl NodeState {
             .as_ref()
             .ok_or((Res::UNKNOWN, "no map received yet".to_string()))?;
         let g = FramedPose::of(&goal.goal);
-        if !g.finite() {
-            return Err((Res::UNKNOWN, "goal pose is not finite".into()));
+        if let Some(problem) = g.problem() {
+            return Err((Res::UNKNOWN, format!("goal {problem}")));
         }
         let (gx, gy, gyaw) = self.to_global(&g).map_err(|e| (Res::TF_ERROR, e))?;
         let (sx, sy) = if goal.use_start {
             let s = FramedPose::of(&goal.start);
-            if !s.finite() {
-                return Err((Res::UNKNOWN, "start pose is not finite".into()));
+            if !(s.x.is_finite() && s.y.is_finite()) {
+                return Err((Res::UNKNOWN, "start pose is not finite (NaN or inf)".into()));
             }
             let (x, y, _) = self.to_global(&s).map_err(|e| (Res::TF_ERROR, e))?;
             (x, y)

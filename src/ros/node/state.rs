@@ -201,11 +201,22 @@ impl FramedPose {
             frame: p.header.frame_id.trim_start_matches('/').to_string(),
             x: p.pose.position.x,
             y: p.pose.position.y,
-            yaw: p.pose.orientation.yaw(),
+            // NaN for a zero or non-finite quaternion: no heading can be read from it.
+            yaw: p.pose.orientation.normalized_yaw().unwrap_or(f64::NAN),
         }
     }
     pub(super) fn finite(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
+        self.problem().is_none()
+    }
+    /// What makes this pose unusable, if anything.
+    pub(super) fn problem(&self) -> Option<&'static str> {
+        if !(self.x.is_finite() && self.y.is_finite()) {
+            Some("pose is not finite (NaN or inf)")
+        } else if !self.yaw.is_finite() {
+            Some("orientation is a zero or non-finite quaternion")
+        } else {
+            None
+        }
     }
 }
 
@@ -449,9 +460,9 @@ impl NodeState {
 
     pub(super) async fn on_goal(&mut self, pubs: &Publishers, msg: PoseStamped) {
         let goal = FramedPose::of(&msg);
-        if !goal.finite() {
+        if let Some(problem) = goal.problem() {
             return self
-                .reject(pubs, "goal rejected: pose is not finite (NaN or inf)")
+                .reject(pubs, &format!("goal rejected: {problem}"))
                 .await;
         }
         let (gx, gy, gyaw) = match self.to_global(&goal) {
@@ -494,7 +505,8 @@ impl NodeState {
             ));
             self.initial_pose = Some(pose);
         } else {
-            self.reject(pubs, "initialpose rejected: pose is not finite")
+            let problem = pose.problem().unwrap_or_default();
+            self.reject(pubs, &format!("initialpose rejected: {problem}"))
                 .await;
         }
     }
@@ -509,12 +521,27 @@ impl NodeState {
             );
             return self.reject(pubs, &m).await;
         }
+        if let Err(m) = self.within_cap(msg.info.width, msg.info.height) {
+            return self.reject(pubs, &m).await;
+        }
         let occupancy = match convert::occupancy_from_msg(&msg) {
             Ok(o) => o,
             Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
         };
         self.take_map(pubs, MapFrame::from_info(&msg.info), occupancy)
             .await;
+    }
+
+    /// Refuses a map larger than `max_map_cells` before anything is allocated for it.
+    pub(super) fn within_cap(&self, width: u32, height: u32) -> Result<(), String> {
+        let cells = u64::from(width) * u64::from(height);
+        let cap = self.params().max_map_cells.max(1) as u64;
+        if cells > cap {
+            return Err(format!(
+                "map rejected: {width}x{height} = {cells} cells is more than max_map_cells ({cap})"
+            ));
+        }
+        Ok(())
     }
 
     pub(super) fn build_grid(&self, occupancy: &OccupancyMap) -> Result<Grid, String> {
@@ -532,6 +559,9 @@ impl NodeState {
         frame: MapFrame,
         occupancy: OccupancyMap,
     ) {
+        if let Err(m) = self.within_cap(occupancy.width, occupancy.height) {
+            return self.reject(pubs, &m).await;
+        }
         let grid = match self.build_grid(&occupancy) {
             Ok(g) => g,
             Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
@@ -788,8 +818,13 @@ impl NodeState {
     pub(super) fn service_query(&self, req: &GetPlanRequest) -> Result<(JobInput, f64), String> {
         let goal = FramedPose::of(&req.goal);
         let start = FramedPose::of(&req.start);
-        if !goal.finite() || !start.finite() || !req.tolerance.is_finite() || req.tolerance < 0.0 {
-            return Err("request has a non-finite pose or a negative tolerance".into());
+        // The start's orientation is not used, and is often left all zero.
+        let start_ok = start.x.is_finite() && start.y.is_finite();
+        if let Some(problem) = goal.problem() {
+            return Err(format!("goal {problem}"));
+        }
+        if !start_ok || !req.tolerance.is_finite() || req.tolerance < 0.0 {
+            return Err("request has a non-finite start or a negative tolerance".into());
         }
         let (gx, gy, gyaw) = self.to_global(&goal)?;
         let s = if start.frame.is_empty() {
