@@ -170,3 +170,21 @@ def test_damaged_and_foreign_bags_are_clear_errors_never_crashes(bags, tmp_path)
     assert len(out["plans"]) == 5
     assert [s["topic"] for s in out["skipped"]] == ["/goal_pose"]
     assert "does not decode" in out["skipped"][0]["reason"]
+
+
+def test_a_latched_map_from_the_bag_reaches_a_node_that_starts_after_it_was_played(domain, start_node):
+    """replay.sh plays /map with the bag's QoS (transient local): a node that joins late gets it."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    bag = ROOT / "tests" / "fuzz_corpus" / "bag_mcap"  # a 6x5 map, TF and a goal, 0.2 s long
+    player = subprocess.Popen([PY, str(ROOT / "launch_scripts" / "replay.py"), str(bag), "--wait-for", "none",
+                               "--linger", "20"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              cwd=ROOT / "launch_scripts")
+    try:
+        for line in player.stdout:
+            if "played 4 messages" in line:
+                break
+        node = start_node()  # everything has been played before this node exists
+        node.wait_for(r"map 6x5 at 0\.5000 m/cell", 15)
+    finally:
+        player.terminate()
+        player.wait(10)
