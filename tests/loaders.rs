@@ -91,3 +91,56 @@ fn broken_files_are_reported_not_panicked_on() {
     std::fs::write(&txt, "x").unwrap();
     assert!(tql_planner::io::load_map(&txt).is_err());
 }
+
+/// Each kind of bad map_server file is an error naming the problem; a 16-bit PNG is not bad:
+/// it is read at its full depth and thresholded like an 8-bit one, as map_server does.
+#[test]
+fn bad_map_files_name_the_problem_and_16_bit_pngs_are_read_at_full_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let meta = "resolution: 0.05\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    std::fs::write(dir.path().join("magic.pgm"), b"P7\n4 3\n255\n000000000000").unwrap();
+    std::fs::write(dir.path().join("short.pgm"), b"P5\n4 3\n255\n\x00\x00\x00").unwrap();
+    std::fs::write(
+        dir.path().join("ok.pgm"),
+        b"P5\n4 3\n255\n\x00\x00\x00\x00\xfe\xfe\xfe\xfe\xcd\xcd\xcd\xcd",
+    )
+    .unwrap();
+    let cases = [
+        (yaml("a.yaml", &format!("image: magic.pgm\n{meta}")), "unsupported image format"),
+        (yaml("b.yaml", &format!("image: short.pgm\n{meta}")), "shorter than width*height"),
+        (yaml("c.yaml", &format!("image: nothere.pgm\n{meta}")), "nothere.pgm"),
+        (yaml("d.yaml", meta), "missing key 'image'"),
+        (yaml("e.yaml", "image: ok.pgm\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n"), "missing key 'resolution'"),
+        (yaml("f.yaml", "image: ok.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.2\n"), "missing key 'occupied_thresh'"),
+        (yaml("g.yaml", "image: ok.pgm\nresolution: fast\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n"), "'resolution' must be a number"),
+        (yaml("h.yaml", "image: ok.pgm\nresolution: 0.05\norigin: 5\noccupied_thresh: 0.65\nfree_thresh: 0.2\n"), "'origin' must be a list"),
+        (yaml("i.yaml", "[not, a, mapping"), "map YAML"),
+    ];
+    for (path, why) in &cases {
+        let e = tql_planner::io::load_map(path).unwrap_err().to_string();
+        assert!(e.contains(why), "{}: {e}", path.display());
+    }
+    // 16-bit grey: 0 (black), 30000, 50000 and 65535 (white) read as occupied, unknown, unknown
+    // and free with thresholds 0.65 / 0.196, exactly as 8-bit 0, 117, 195, 255 would.
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, 4, 1);
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+        let mut w = enc.write_header().unwrap();
+        let px: Vec<u8> = [0u16, 30000, 50000, 65535]
+            .iter()
+            .flat_map(|v| v.to_be_bytes())
+            .collect();
+        w.write_image_data(&px).unwrap();
+    }
+    std::fs::write(dir.path().join("deep.png"), &png_bytes).unwrap();
+    let map =
+        tql_planner::io::load_map(&yaml("deep.yaml", &format!("image: deep.png\n{meta}"))).unwrap();
+    assert_eq!(map.data, vec![100, -1, -1, 0]);
+}
