@@ -13,27 +13,31 @@
 # Sets up what it needs on first use (cargo build, .venv, the typed interfaces). Ctrl-C stops
 # every part it started.
 set -euo pipefail
+CALLER=$PWD
 cd "$(dirname "$0")/.."
 ROOT=$PWD
+# Paths given on the command line are relative to where demo.sh was started.
+from_caller() { case "$1" in /*) printf '%s' "$1" ;; *) printf '%s' "$CALLER/$1" ;; esac; }
 
-MAP=config/maps/turtlebot3_world.yaml
+DEFAULT_MAP=$ROOT/config/maps/turtlebot3_world.yaml
+MAP=$DEFAULT_MAP
 GOALS=3
 SEED=1
-OUT=out/demo
+OUT=$ROOT/out/demo
 HEADLESS=0
 START=""
 SPEED=0.5
-CONFIG=config/tql_planner.yaml
+CONFIG=$ROOT/config/tql_planner.yaml
 usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 while [ $# -gt 0 ]; do
   case "$1" in
-    --map) MAP=${2:?--map needs a file}; shift 2 ;;
+    --map) MAP=$(from_caller "${2:?--map needs a file}"); shift 2 ;;
     --goals) GOALS=${2:?--goals needs N}; shift 2 ;;
     --seed) SEED=${2:?--seed needs N}; shift 2 ;;
-    --out) OUT=${2:?--out needs a directory}; shift 2 ;;
+    --out) OUT=$(from_caller "${2:?--out needs a directory}"); shift 2 ;;
     --start) START=${2:?--start needs X,Y}; shift 2 ;;
     --speed) SPEED=${2:?--speed needs m/s}; shift 2 ;;
-    --config) CONFIG=${2:?--config needs a file}; shift 2 ;;
+    --config) CONFIG=$(from_caller "${2:?--config needs a file}"); shift 2 ;;
     --headless) HEADLESS=1; shift ;;
     -h|--help) usage 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
@@ -59,11 +63,16 @@ export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
 export PYTHONUNBUFFERED=1
 PY=$ROOT/.venv/bin/python
 
+# Only a previous demo's output (or an empty directory) is replaced.
+if [ -e "$OUT" ] && ! { [ -d "$OUT/logs" ] || [ -z "$(ls -A "$OUT" 2>/dev/null)" ]; }; then
+  echo "demo.sh: $OUT exists and is not a demo output directory; choose another --out" >&2
+  exit 2
+fi
 rm -rf "$OUT"
 mkdir -p "$OUT/logs"
 OUT=$(cd "$OUT" && pwd)
 if [ -z "$START" ]; then
-  if [ "$MAP" = config/maps/turtlebot3_world.yaml ]; then
+  if [ "$MAP" = "$DEFAULT_MAP" ]; then
     START=-2.0,-0.5  # where TurtleBot3's simulation spawns the robot in this world
   else
     START=$(cd launch_scripts && "$PY" -c '
@@ -75,7 +84,7 @@ if not cells:
     sys.exit("demo.sh: the map has no free cell with 0.2 m of clearance for the robot")
 mc = sum(c for c, _ in cells) / len(cells); mr = sum(r for _, r in cells) / len(cells)
 c = min(cells, key=lambda k: (k[0] - mc) ** 2 + (k[1] - mr) ** 2)
-print("%.3f,%.3f" % centre_of(g, *c))' "$ROOT/$MAP")
+print("%.3f,%.3f" % centre_of(g, *c))' "$MAP")
   fi
 fi
 SX=${START%,*}; SY=${START#*,}
@@ -109,7 +118,7 @@ start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
   -r goal_pose:=tql_planner/goal_pose
 cd launch_scripts
 start recorder "$PY" recorder.py "$OUT/bag" plan planner_status q_value_markers map
-start map_server "$PY" map_server.py "$ROOT/$MAP"
+start map_server "$PY" map_server.py "$MAP"
 start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED"
 start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
 start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --save "$OUT"
@@ -130,8 +139,8 @@ kill -INT "${PIDS[1]}" 2>/dev/null || true
 for _ in $(seq 50); do kill -0 "${PIDS[1]}" 2>/dev/null || break; sleep 0.1; done
 cd "$ROOT"
 report=0
-(cd launch_scripts && "$PY" demo_report.py "$OUT" --map "$ROOT/$MAP" --cli "$ROOT/target/release/tql_planner" \
-  --config "$ROOT/$CONFIG" --paper-config "$ROOT/config/paper.yaml" --seed "$SEED") || report=$?
+(cd launch_scripts && "$PY" demo_report.py "$OUT" --map "$MAP" --cli "$ROOT/target/release/tql_planner" \
+  --config "$CONFIG" --paper-config "$ROOT/config/paper.yaml" --seed "$SEED") || report=$?
 echo "demo took $(( $(date +%s) - t_start )) s"
 if [ "$ok" != 0 ] || [ "$report" != 0 ]; then
   echo "demo.sh: not every goal was reached on a valid path (see $OUT/logs)" >&2
