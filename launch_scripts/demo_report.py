@@ -21,6 +21,7 @@ from ros_common import cell_of, is_free, load_map_yaml
 
 
 START_SLACK_M = 0.2
+START_WINDOW_S = 1.0
 
 
 def read_record(path):
@@ -48,15 +49,17 @@ def offline(cli, map_yaml, config, start, goal):
         return {"status": "error", "error": {"message": out.stderr.strip()}}
 
 
-def path_check(grid, cells, start, goal):
-    """Why `cells` is not a valid 4-connected path through free cells from start to goal; None if it is."""
+def path_check(grid, cells, starts, goal):
+    """Why `cells` is not a valid 4-connected path through free cells from one of `starts` (where
+    the robot was around the request) to goal; None if it is."""
     if not cells or None in cells:
         return "path leaves the map"
-    # The node reads the robot's pose a moment after the navigator did (the robot drives on):
-    # allow START_SLACK_M.
+    # The node reads the robot's pose from its own TF a moment before or after the navigator
+    # did, and the robot drives on: the path must start within START_SLACK_M of where the robot
+    # was within START_WINDOW_S of the request.
     slack = START_SLACK_M / grid["resolution"]
-    if math.dist(cells[0], start) > slack or cells[-1] != goal:
-        return f"path runs {cells[0]} -> {cells[-1]}, not {start} -> {goal}"
+    if not any(math.dist(cells[0], s) <= slack for s in starts) or cells[-1] != goal:
+        return f"path runs {cells[0]} -> {cells[-1]}, not from near {starts[0]} -> {goal}"
     for a, b in zip(cells, cells[1:]):
         if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
             return f"move {a} -> {b} is not to a neighbour"
@@ -119,7 +122,9 @@ def main():
             after = obstacle is not None and p["t"] >= obstacle["t"]
             grid = changed if after else base
             cells = [cell_of(grid, x, y) for x, y in p["path"]]
-            why = path_check(grid, cells, cell_of(grid, *p["start"]), gcell)
+            traj = (g["result"] or {}).get("trajectory") or []
+            near = [cell_of(grid, q[0], q[1]) for q in traj if abs(q[2] - p["t"]) <= START_WINDOW_S]
+            why = path_check(grid, cells, [cell_of(grid, *p["start"])] + near, gcell)
             if why:
                 problems.append(f"goal {i}, {p['reason']} plan: {why}")
             if after and wall & set(cells):
@@ -133,7 +138,7 @@ def main():
                    replan_episodes=None, cold_episodes=None, plans=len(g["plans"]),
                    driven_m=None)
         traj = (g["result"] or {}).get("trajectory") or []
-        row["driven_m"] = round(sum(math.dist(p, q) for p, q in zip(traj, traj[1:])), 3)
+        row["driven_m"] = round(sum(math.dist(p[:2], q[:2]) for p, q in zip(traj, traj[1:])), 3)
         if not row["arrived"]:
             problems.append(f"goal {i} not reached: {(g['result'] or {}).get('error_msg', 'no result')}")
         if replan:

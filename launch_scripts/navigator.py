@@ -184,7 +184,7 @@ class Navigator:
                 time.sleep(0.05)
                 continue
             if not trajectory or math.hypot(pose[0] - trajectory[-1][0], pose[1] - trajectory[-1][1]) > 0.01:
-                trajectory.append([pose[0], pose[1]])
+                trajectory.append([pose[0], pose[1], now])
             remaining = math.hypot(gx - pose[0], gy - pose[1])
             if remaining <= self.a.goal_tolerance:
                 return end("succeeded")
