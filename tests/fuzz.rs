@@ -115,12 +115,16 @@ proptest! {
         for t in [&mutated, &text] {
             let mut s = tql_planner::settings::Settings::default();
             let _ = s.apply_params_file(t, "tql_planner");
-            let mut p = tql_planner::ros::params::NodeParams::default();
-            let _ = p.apply_params_file(t, "tql_planner");
+            #[cfg(feature = "ros")]
+            {
+                let mut p = tql_planner::ros::params::NodeParams::default();
+                let _ = p.apply_params_file(t, "tql_planner");
+            }
         }
     }
 
     /// `--ros-args` command lines built from the parser's own vocabulary and arbitrary words.
+    #[cfg(feature = "ros")]
     #[test]
     fn ros_args_parser_never_panics(words in prop::collection::vec(prop_oneof![
         Just("--ros-args".to_string()), Just("--".to_string()), Just("-r".to_string()),
@@ -135,6 +139,7 @@ proptest! {
 
     /// rosbag2 bags (MCAP and sqlite3): mutated storage files are read and, when they read,
     /// replayed through the node's handlers.
+    #[cfg(feature = "ros")]
     #[test]
     fn bag_reader_and_replay_never_panic(which in 0..2usize, e in edits()) {
         let (dir, file) = [("bag_mcap", "bag_mcap.mcap"), ("bag_sqlite3", "bag_sqlite3.db3")][which];
