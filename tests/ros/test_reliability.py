@@ -228,15 +228,20 @@ def test_a_map_publisher_that_dies_and_returns(peer, start_node, domain):
         mark = len(s.status.poll())
         s.goal(pose_stamped(1.05, 1.05))
         s.next_status(SUCCEEDED, after=mark)  # the node kept the map
+        assert s.peer.spin_until(lambda: s.plans, 10)
         back = matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED))
         walled = grid_msg(12, 12, [(x, 5) for x in range(11)])
         mark = s.node.mark()
         back.publish(walled)
         s.node.wait_for(r"map 12x12 .*new obstacle cells", 10, since=mark)
-        mark, n = len(s.status.poll()), len(s.plans)
+        mark = len(s.status.poll())
         s.goal(pose_stamped(0.15, 1.05))
         s.next_status(SUCCEEDED, after=mark)
-        assert s.peer.spin_until(lambda: len(s.plans) > n, 10)
+        # (the new wall first replans the held goal, then this goal is planned)
+        def ends_at_goal():
+            end = s.plans[-1].poses[-1].pose.position if s.plans else None
+            return end is not None and abs(end.x - 0.15) < 1e-6 and abs(end.y - 1.05) < 1e-6
+        assert s.peer.spin_until(ends_at_goal, 10)
         assert_valid_path(walled, s.plans[-1], (1, 1), (1, 10))
     finally:
         s.close()
