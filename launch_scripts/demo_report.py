@@ -232,7 +232,7 @@ def plot_run(out, grid, goals, wall, markers):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("tql_planner demo: paths driven")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="best", fontsize=7, framealpha=0.7)
     fig.tight_layout()
     fig.savefig(out / "run.png", dpi=110)
     plt.close(fig)
