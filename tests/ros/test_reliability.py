@@ -143,8 +143,12 @@ def flood(peer, pub, n, rate_hz, rng):
 
 
 def run_floods(peer, start_node, subscribers):
+    # Two malloc arenas: each goal's learning runs on a blocking-pool thread, and glibc gives
+    # threads arenas of their own (up to 8 per core) that keep freed pages, so without this the
+    # RSS also counts how many pool threads a flood happened to start (one run: +17 MB on the
+    # second flood; others +0 to +4 MB). The heap's own growth is what is measured here.
     node = start_node("--ros-args", "--params-file", str(ROOT / "config" / "tql_planner.yaml"),
-                      "-p", f"map_yaml:={TB3}")
+                      "-p", f"map_yaml:={TB3}", env={"MALLOC_ARENA_MAX": "2"})
     statuses = peer.collect(PlannerStatus, "/planner_status", RELIABLE)
     if subscribers:
         plans = peer.collect(Path, "/plan", LATCHED)
