@@ -56,12 +56,7 @@ step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib)"
 bash launch_scripts/setup_python.sh
 step 3/5 "typed ROS interfaces (nav2_msgs, tf2_msgs, tql_planner) in .venv/interfaces"
 bash launch_scripts/setup_interfaces.sh
-set +u
-source .venv/interfaces/env.sh
-set -u
-export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
-export PYTHONUNBUFFERED=1
-PY=$ROOT/.venv/bin/python
+source launch_scripts/ros_env.sh
 
 # Only a previous demo's output (or an empty directory) is replaced.
 if [ -e "$OUT" ] && ! { [ -d "$OUT/logs" ] || [ -z "$(ls -A "$OUT" 2>/dev/null)" ]; }; then

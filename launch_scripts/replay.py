@@ -14,6 +14,7 @@ import threading
 import time
 
 import rclpy
+from rosgraph_msgs.msg import Clock
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
@@ -63,11 +64,7 @@ def main():
                 pubs[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, qos_of(c))
             except (ImportError, AttributeError, ValueError) as e:
                 node.get_logger().warn(f"not playing {c.topic}: type {c.msgtype} is not available ({e})")
-    clock_pub = None
-    if a.clock:
-        from rosgraph_msgs.msg import Clock
-
-        clock_pub = node.create_publisher(Clock, "/clock", 10)
+    clock_pub = node.create_publisher(Clock, "/clock", 10) if a.clock else None
     # Wait for the subscribers (the node, a recorder) to match: until --wait-for has one and the
     # subscriptions to all our topics have not changed for a second, or 10 s.
     waited = pubs.get(a.wait_for)
@@ -83,8 +80,6 @@ def main():
     time.sleep(0.3)  # let the other side match our writers too
 
     def publish_clock(bag_ns):
-        from rosgraph_msgs.msg import Clock
-
         m = Clock()
         m.clock.sec, m.clock.nanosec = bag_ns // 10**9, bag_ns % 10**9
         clock_pub.publish(m)

@@ -29,12 +29,7 @@ BAG=$(cd "$(dirname "$BAG")" && pwd)/$(basename "$BAG")
 [ -z "$RECORD" ] || case "$RECORD" in /*) ;; *) RECORD=$ROOT/$RECORD ;; esac
 bash launch_scripts/setup_python.sh
 bash launch_scripts/setup_interfaces.sh >/dev/null
-set +u
-source .venv/interfaces/env.sh
-set -u
-export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
-export PYTHONUNBUFFERED=1
-PY=$ROOT/.venv/bin/python
+source launch_scripts/ros_env.sh
 cd launch_scripts
 rec=""
 cleanup() {

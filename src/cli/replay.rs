@@ -17,17 +17,18 @@ impl From<ReplayError> for CliError {
 
 /// The node's parameters: defaults, then `--config`, then `--set`.
 fn params(args: &ReplayArgs) -> Result<NodeParams, CliError> {
-    let p = std::cell::RefCell::new(NodeParams::default());
+    let mut p = NodeParams::default();
     config_and_sets(
+        &mut p,
         args.config.as_deref(),
         &args.set,
-        |text| {
-            p.borrow_mut().apply_params_file(text, "tql_planner")?;
+        |p, text| {
+            p.apply_params_file(text, "tql_planner")?;
             Ok(())
         },
-        |name, value| Ok(p.borrow_mut().set(name, value)?),
+        |p, name, value| Ok(p.set(name, value)?),
     )?;
-    Ok(p.into_inner())
+    Ok(p)
 }
 
 /// Runs `replay`.

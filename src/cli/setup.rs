@@ -18,12 +18,12 @@ pub fn settings(args: &LearnArgs) -> Result<Settings, CliError> {
 /// Settings from `base`, then `--config`, then `--set`, then the dedicated flags.
 pub fn settings_over(base: Settings, args: &LearnArgs) -> Result<Settings, CliError> {
     let mut s = base;
-    let s_ref = std::cell::RefCell::new(&mut s);
     config_and_sets(
+        &mut s,
         args.config.as_deref(),
         &args.set,
-        |text| Ok(s_ref.borrow_mut().apply_params_file(text, "tql_planner")?),
-        |name, value| Ok(s_ref.borrow_mut().set(name, value)?),
+        |s, text| Ok(s.apply_params_file(text, "tql_planner")?),
+        |s, name, value| Ok(s.set(name, value)?),
     )?;
     if let Some(m) = &args.method {
         s.set("method", &ParamValue::String(m.clone()))?;
@@ -40,24 +40,26 @@ pub fn settings_over(base: Settings, args: &LearnArgs) -> Result<Settings, CliEr
     Ok(s)
 }
 
-/// Applies `--config` (the file's text to `file`), then each `--set NAME=VALUE` (to `set`).
-pub fn config_and_sets(
+/// Applies `--config` (the file's text, through `file`), then each `--set NAME=VALUE` (through
+/// `set`) to `target`.
+pub fn config_and_sets<T>(
+    target: &mut T,
     config: Option<&std::path::Path>,
     sets: &[String],
-    mut file: impl FnMut(&str) -> Result<(), CliError>,
-    mut set: impl FnMut(&str, &ParamValue) -> Result<(), CliError>,
+    file: impl Fn(&mut T, &str) -> Result<(), CliError>,
+    set: impl Fn(&mut T, &str, &ParamValue) -> Result<(), CliError>,
 ) -> Result<(), CliError> {
     if let Some(path) = config {
         let text = std::fs::read_to_string(path).map_err(|e| {
             CliError::new("invalid_parameters", format!("{}: {e}", path.display()), 4)
         })?;
-        file(&text)?;
+        file(target, &text)?;
     }
     for item in sets {
         let (name, value) = item
             .split_once('=')
             .ok_or_else(|| CliError::usage(format!("--set expects NAME=VALUE, got '{item}'")))?;
-        set(name.trim(), &parse_value(value.trim()))?;
+        set(target, name.trim(), &parse_value(value.trim()))?;
     }
     Ok(())
 }

@@ -90,9 +90,6 @@ pub(super) struct PathAction {
     learned: Option<Learned>,
 }
 
-/// The message of a goal aborted because a newer one arrived.
-const PREEMPTED_MESSAGE: &str = "preempted by a newer goal";
-
 /// How long a finished goal waits for its client to ask for the result.
 const RESULT_WAIT: Duration = Duration::from_secs(30);
 
@@ -403,10 +400,11 @@ impl NodeState {
             let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
             let mut learned = None;
             let mut report = None;
-            let (end_status, result) = match (end.load(Ordering::Relaxed), out) {
+            let ended = end.load(Ordering::Relaxed);
+            let (end_status, result) = match (ended, out) {
                 (PREEMPTED, _) => (
                     GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, PREEMPTED_MESSAGE, header),
+                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
                 ),
                 (CANCELED, _) => (
                     GoalEndStatus::Canceled,
@@ -477,7 +475,8 @@ impl NodeState {
                     failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
                 ),
             };
-            if end_status != GoalEndStatus::Canceled && result.error_msg != PREEMPTED_MESSAGE {
+            // A preempted or canceled goal has no plan of its own to report.
+            if ended == RUNNING {
                 let (path, markers) = report.unwrap_or_default();
                 if path.is_none() {
                     status.state = PlannerStatus::FAILED;

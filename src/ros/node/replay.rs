@@ -212,13 +212,7 @@ async fn run(bag: &Bag, params: NodeParams) -> Result<ReplayReport, ReplayError>
                 None => break,
             }
         }
-        let outputs = match &pubs {
-            Publishers::Collect(list) => match list.lock() {
-                Ok(mut l) => std::mem::take(&mut *l),
-                Err(p) => std::mem::take(&mut *p.into_inner()),
-            },
-            Publishers::Dds(_) => Vec::new(),
-        };
+        let outputs = pubs.take_collected();
         let mut last_path = None;
         for out in outputs {
             match out {

@@ -159,6 +159,17 @@ impl Publishers {
         }
     }
 
+    /// What has been kept since the last call (offline replay); nothing for DDS.
+    pub(super) fn take_collected(&self) -> Vec<Output> {
+        match self {
+            Publishers::Collect(list) => match list.lock() {
+                Ok(mut l) => std::mem::take(&mut *l),
+                Err(poisoned) => std::mem::take(&mut *poisoned.into_inner()),
+            },
+            Publishers::Dds(_) => Vec::new(),
+        }
+    }
+
     pub(super) async fn plan(&self, msg: Path) {
         match self {
             Publishers::Dds(p) => {
