@@ -26,6 +26,10 @@ tql_planner:
     # random tie-breaking.
     value_prior: zero
     lookahead: 0
+    window_update: dijkstra
     reverse_backups: false
     convergence: stable_path
     random_ties: true
+    # The paper's grid: 4-connected unit moves, every free cell costs the same.
+    connectivity: 4
+    cost_travel_multiplier: 0.0

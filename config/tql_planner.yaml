@@ -26,19 +26,23 @@ tql_planner:
     boltzmann_min_temperature: 0.1
     egreedy_stages: "1:0.6,100:0.8,200:0.95"
     # Extensions (off in config/paper.yaml): the obstacle-free prior over the whole map with
-    # formula 5, deep tentative tests over 4096 cells, convergence on a zero Bellman residual
-    # along the walked path (and gamma 1 above).
+    # formula 5, deep tentative tests whose windows may grow to the goal (25,000,000 cells, the
+    # largest default map) with the adaptive (RTAA*) update, convergence on a zero Bellman
+    # residual along the walked path (and gamma 1 above).
     value_prior: obstacle_free
-    lookahead: 4096
+    lookahead: 25000000
+    window_update: adaptive
     reverse_backups: false
     convergence: bellman_residual
     random_ties: true
     time_budget_s: 10.0
     seed: 1
-    # Grid.
+    # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free
+    # cell of value v costs length * (1 + cost_travel_multiplier * v / 100), as Smac 2D.
     occupied_threshold: 65
     allow_unknown: false
-    connectivity: 4
+    connectivity: 8
+    cost_travel_multiplier: 2.0
     robot_radius: 0.0
     # Frames and TF.
     global_frame: map

@@ -4,7 +4,7 @@
 use crate::core::actions::Connectivity;
 use crate::core::grid::GridParams;
 use crate::core::params::{
-    Bootstrap, Convergence, EgreedyStage, LearningParams, Method, ValuePrior,
+    Bootstrap, Convergence, EgreedyStage, LearningParams, Method, ValuePrior, WindowUpdate,
 };
 use serde_yaml::Value;
 
@@ -78,7 +78,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             learning: LearningParams::scaled(),
-            grid: GridParams::default(),
+            grid: GridParams::robot(),
             time_budget_s: 0.0,
             seed: 1,
         }
@@ -108,6 +108,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("egreedy_stages", ParamType::String),
     ("value_prior", ParamType::String),
     ("lookahead", ParamType::Integer),
+    ("window_update", ParamType::String),
     ("reverse_backups", ParamType::Bool),
     ("convergence", ParamType::String),
     ("random_ties", ParamType::Bool),
@@ -115,6 +116,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
     ("connectivity", ParamType::Integer),
+    ("cost_travel_multiplier", ParamType::Double),
     ("time_budget_s", ParamType::Double),
     ("seed", ParamType::Integer),
 ];
@@ -147,6 +149,7 @@ impl Settings {
             "egreedy_stages" => String(format_stages(&l.egreedy_stages)),
             "value_prior" => String(l.value_prior.name().into()),
             "lookahead" => Integer(l.lookahead.into()),
+            "window_update" => String(l.window_update.name().into()),
             "reverse_backups" => Bool(l.reverse_backups),
             "convergence" => String(l.convergence.name().into()),
             "random_ties" => Bool(l.random_ties),
@@ -154,6 +157,7 @@ impl Settings {
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
             "connectivity" => Integer(u8::from(g.connectivity).into()),
+            "cost_travel_multiplier" => Double(g.cost_travel_multiplier),
             "time_budget_s" => Double(self.time_budget_s),
             "seed" => Integer(self.seed as i64),
             _ => return None,
@@ -179,6 +183,12 @@ impl Settings {
             return Err(format!(
                 "occupied_threshold must be in 1..=100, got {}",
                 self.grid.occupied_threshold
+            ));
+        }
+        let m = self.grid.cost_travel_multiplier;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(format!(
+                "cost_travel_multiplier must be a finite number >= 0, got {m}"
             ));
         }
         if !(self.time_budget_s.is_finite() && self.time_budget_s >= 0.0) {
@@ -253,7 +263,11 @@ impl Settings {
                 l.value_prior =
                     ValuePrior::from_name(string()?).map_err(|e| invalid(e.to_string()))?
             }
-            "lookahead" => l.lookahead = int(0, 1 << 24)? as u32,
+            "lookahead" => l.lookahead = int(0, u32_max)? as u32,
+            "window_update" => {
+                l.window_update =
+                    WindowUpdate::from_name(string()?).map_err(|e| invalid(e.to_string()))?
+            }
             "reverse_backups" => l.reverse_backups = boolean()?,
             "random_ties" => l.random_ties = boolean()?,
             "convergence" => {
@@ -267,6 +281,7 @@ impl Settings {
             "connectivity" => {
                 g.connectivity = Connectivity::try_from(int(0, 255)? as u8).map_err(invalid)?
             }
+            "cost_travel_multiplier" => g.cost_travel_multiplier = double()?,
             "time_budget_s" => self.time_budget_s = double()?,
             "seed" => self.seed = int(0, i64::MAX)? as u64,
             _ => return Err(SettingsError::UnknownName(name.to_string())),

@@ -1,4 +1,5 @@
-//! `tql_planner bench`: many queries per method, reported against A* on the same queries.
+//! `tql_planner bench`: many queries per method, reported against the tuned A*
+//! ([`crate::core::astar`]) on the same queries: path cost over the optimum, time over A*'s.
 
 use super::args::BenchArgs;
 use super::error::CliError;
@@ -33,8 +34,9 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         .clamp(1, queries.len().max(1));
     let mut report = Map::new();
     let mut astar_ms = Vec::new();
+    let mut generic_ms = Vec::new();
     let mut table = String::from(
-        "method        found  conv  optimal  mean_ratio  max_ratio  med_episodes  med_learn_ms  p95_learn_ms  med_x_astar  p95_x_astar  q_bytes/cell\n",
+        "method        found  conv  optimal  mean_cost/opt  max_cost/opt med_episodes  med_learn_ms  p95_learn_ms  med_x_astar  p95_x_astar  q_bytes/cell\n",
     );
     for method in &methods {
         let mut settings = base.clone();
@@ -51,6 +53,7 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
                 Ok(m) => {
                     if astar_ms.len() < queries.len() {
                         astar_ms.push(m.astar_ms);
+                        generic_ms.push(m.generic_astar_ms);
                     }
                     runs.push(m);
                 }
@@ -70,8 +73,8 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
             s["found_share"].as_f64().unwrap_or(0.0),
             s["converged_share"].as_f64().unwrap_or(0.0),
             s["optimal_share"].as_f64().unwrap_or(0.0),
-            s["mean_length_ratio"].as_f64().unwrap_or(0.0),
-            s["max_length_ratio"].as_f64().unwrap_or(0.0),
+            s["mean_cost_ratio"].as_f64().unwrap_or(0.0),
+            s["max_cost_ratio"].as_f64().unwrap_or(0.0),
             s["median_episodes_to_convergence"]
                 .as_f64()
                 .map_or("-".to_string(), |v| format!("{v}")),
@@ -92,6 +95,10 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         json!({"median": percentile(&astar_ms, 0.5), "p95": percentile(&astar_ms, 0.95), "per_query": astar_ms}),
     );
     report.insert(
+        "generic_astar_ms".into(),
+        json!({"median": percentile(&generic_ms, 0.5), "p95": percentile(&generic_ms, 0.95)}),
+    );
+    report.insert(
         "queries".into(),
         json!(queries
             .iter()
@@ -99,11 +106,17 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
             .collect::<Vec<_>>()),
     );
     report.insert("map".into(), json!(args.learn.map.display().to_string()));
-    // Shared by every query on the map: the move table (4 bytes a move) and component labels.
+    // Shared by every query on the map: the blocked mask, the cost values (when costed), the
+    // move table (4 bytes a move) and component labels.
     report.insert(
         "grid_bytes_per_cell".into(),
-        json!(4 * grid.connectivity().action_count() + 4),
+        json!(1 + usize::from(grid.has_costs()) + 4 * grid.connectivity().action_count() + 4),
     );
+    report.insert(
+        "connectivity".into(),
+        json!(grid.connectivity().action_count()),
+    );
+    report.insert("costs".into(), json!(grid.has_costs()));
     report.insert("seed".into(), json!(base.seed));
     report.insert(
         "tql_bootstrap".into(),
@@ -126,13 +139,16 @@ fn measure_all(
         queries.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
         for _ in 0..jobs {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(q) = queries.get(i) else { break };
-                on_start();
-                let r = measure(grid, *q, settings);
-                if let Ok(mut slot) = results[i].lock() {
-                    *slot = Some(r);
+            scope.spawn(|| {
+                let mut scratch = crate::core::astar::Scratch::default();
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(q) = queries.get(i) else { break };
+                    on_start();
+                    let r = measure(grid, *q, settings, &mut scratch);
+                    if let Ok(mut slot) = results[i].lock() {
+                        *slot = Some(r);
+                    }
                 }
             });
         }
@@ -242,13 +258,10 @@ fn scratch_bytes_per_cell(runs: &[Measured]) -> usize {
 /// the length ratios and times are over the queries that produced one.
 pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
     let n = (runs.len() + failed).max(1) as f64;
-    let ratio = |m: &Measured| {
-        let len = m.learning.path.as_ref().map_or(0, |p| p.moves());
-        if m.optimal_length == 0 {
-            1.0
-        } else {
-            len as f64 / m.optimal_length as f64
-        }
+    let ratio = |m: &Measured| match m.path_cost {
+        _ if m.optimal_cost == 0.0 => 1.0,
+        Some(c) => c / m.optimal_cost,
+        None => f64::INFINITY,
     };
     let ratios: Vec<f64> = runs.iter().map(ratio).collect();
     let converged: Vec<f64> = runs
@@ -260,22 +273,15 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         .iter()
         .map(|m| m.learn_ms / m.astar_ms.max(1e-9))
         .collect();
-    let optimal = runs
-        .iter()
-        .filter(|m| {
-            m.learning
-                .path
-                .as_ref()
-                .is_some_and(|p| p.moves() == m.optimal_length)
-        })
-        .count();
+    let optimal = runs.iter().filter(|m| m.optimal()).count();
     let best_optimal = runs
         .iter()
         .filter(|m| {
-            m.learning
-                .best_path
-                .as_ref()
-                .is_some_and(|p| p.moves() == m.optimal_length)
+            m.learning.best_path.as_ref().is_some_and(|p| {
+                // Cost of the best seen path is not kept; moves equal and the final path
+                // optimal, or the final path is that path.
+                m.optimal() && p.moves() == m.learning.path.as_ref().map_or(0, |q| q.moves())
+            })
         })
         .count();
     let peak_bytes = runs.iter().map(|m| m.q_table_bytes).max().unwrap_or(0);
@@ -285,6 +291,7 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         .sum();
     let total_ms: f64 = runs.iter().map(|m| m.learn_ms).sum();
     let tested: u64 = runs.iter().map(|m| m.learning.lookahead_tested).sum();
+    let expanded: usize = runs.iter().map(|m| m.astar_expanded).sum();
     let found = runs.len().max(1) as f64;
     json!({
         "queries": runs.len() + failed,
@@ -292,8 +299,8 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         "converged_share": converged.len() as f64 / n,
         "optimal_share": optimal as f64 / n,
         "best_seen_optimal_share": best_optimal as f64 / n,
-        "mean_length_ratio": ratios.iter().sum::<f64>() / found,
-        "max_length_ratio": ratios.iter().copied().fold(0.0, f64::max),
+        "mean_cost_ratio": ratios.iter().sum::<f64>() / found,
+        "max_cost_ratio": ratios.iter().copied().fold(0.0, f64::max),
         "median_episodes_to_convergence": percentile(&converged, 0.5),
         "median_learn_ms": percentile(&learn, 0.5),
         "p95_learn_ms": percentile(&learn, 0.95),
@@ -303,16 +310,21 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
         "steps": steps,
         "steps_per_second": steps as f64 / (total_ms / 1e3).max(1e-9),
         "lookahead_tested": tested,
+        "astar_expanded": expanded,
         "scratch_bytes_per_cell": scratch_bytes_per_cell(runs),
         "per_query": runs.iter().map(|m| json!({
             "path_length": m.learning.path.as_ref().map(|p| p.moves()),
+            "path_cost": m.path_cost,
             "optimal_length": m.optimal_length,
+            "optimal_cost": m.optimal_cost,
             "converged_at_episode": m.learning.converged_at_episode,
             "episodes": m.learning.episodes,
             "steps": m.learning.episode_lengths.iter().sum::<u64>(),
             "lookahead_tested": m.learning.lookahead_tested,
+            "astar_expanded": m.astar_expanded,
             "learn_ms": m.learn_ms,
             "astar_ms": m.astar_ms,
+            "generic_astar_ms": m.generic_astar_ms,
         })).collect::<Vec<_>>(),
     })
 }

@@ -1,7 +1,8 @@
-//! One measured query: learning timed, and A* on the same query as the reference.
+//! One measured query: learning timed, and the tuned A* on the same query as the reference.
 
 use super::error::CliError;
 use super::setup::Deadline;
+use crate::core::astar;
 use crate::core::episodes::Learning;
 use crate::core::grid::Grid;
 use crate::core::planner::{self, Query};
@@ -18,42 +19,85 @@ pub struct Measured {
     pub learning: Learning,
     /// Wall time of learning.
     pub learn_ms: f64,
-    /// A* length in moves.
+    /// Cost of the learned path (cells; move lengths times cost factors).
+    pub path_cost: Option<f64>,
+    /// Cost of the tuned A*'s path: the optimum.
+    pub optimal_cost: f64,
+    /// Moves of the tuned A*'s path.
     pub optimal_length: usize,
-    /// Wall time of one A* search (averaged over repeats to at least a millisecond).
+    /// Cells the tuned A* expanded.
+    pub astar_expanded: usize,
+    /// Wall time of one tuned A* search (averaged over repeats to at least a millisecond).
     pub astar_ms: f64,
+    /// Wall time of one search of the generic (`pathfinding` crate) A*, the cross-check.
+    pub generic_astar_ms: f64,
     /// Bytes of the Q-table.
     pub q_table_bytes: usize,
 }
 
-/// Learns `query` with `settings` and times A* on it.
-pub fn measure(grid: &Grid, query: Query, settings: &Settings) -> Result<Measured, CliError> {
+impl Measured {
+    /// Whether the learned path costs the optimum (to 1e-6 relative).
+    pub fn optimal(&self) -> bool {
+        self.path_cost
+            .is_some_and(|c| (c - self.optimal_cost).abs() <= 1e-6 * self.optimal_cost.max(1.0))
+    }
+}
+
+/// Times `f` over repeats until at least a millisecond has passed; the mean and the last result.
+fn timed<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let t = Instant::now();
+    let mut repeats = 1u32;
+    let mut out = f();
+    while t.elapsed().as_secs_f64() < 1e-3 {
+        out = f();
+        repeats += 1;
+    }
+    (t.elapsed().as_secs_f64() * 1e3 / repeats as f64, out)
+}
+
+/// Learns `query` with `settings` and times the tuned A* on it (with `scratch`, kept by the
+/// caller between queries as a planner keeps it), cross-checked by the generic A*.
+pub fn measure(
+    grid: &Grid,
+    query: Query,
+    settings: &Settings,
+    scratch: &mut astar::Scratch,
+) -> Result<Measured, CliError> {
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
     let mut deadline = Deadline::after(settings.time_budget_s);
     let t0 = Instant::now();
     let plan = planner::plan(grid, query, &settings.learning, &mut rng, &mut deadline)?;
     let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
     let (start, goal) = planner::resolve(grid, query)?;
-    let mut repeats = 0u32;
-    let mut optimal = None;
-    let t1 = Instant::now();
-    while repeats == 0 || t1.elapsed().as_secs_f64() < 1e-3 {
-        optimal = reference::astar(grid, start, goal).map(|p| p.moves());
-        repeats += 1;
-    }
-    let astar_ms = t1.elapsed().as_secs_f64() * 1e3 / repeats as f64;
-    let optimal_length = optimal.ok_or_else(|| {
+    let (astar_ms, found) = timed(|| astar::search(grid, start, goal, scratch));
+    let found = found.ok_or_else(|| {
         CliError::new(
             "internal",
             "A* found no path where the connectivity check found one",
             1,
         )
     })?;
+    let (generic_astar_ms, generic) = timed(|| reference::astar(grid, start, goal));
+    let generic_cost = generic.map_or(f64::INFINITY, |p| p.cost(grid));
+    if (generic_cost - found.cost).abs() > 1e-6 * found.cost.max(1.0) {
+        return Err(CliError::new(
+            "internal",
+            format!(
+                "the tuned A* ({}) and the generic A* ({generic_cost}) disagree on the optimum",
+                found.cost
+            ),
+            1,
+        ));
+    }
     Ok(Measured {
+        path_cost: plan.learning.path.as_ref().map(|p| p.cost(grid)),
         learning: plan.learning,
         learn_ms,
-        optimal_length,
+        optimal_cost: found.cost,
+        optimal_length: found.path.moves(),
+        astar_expanded: found.expanded,
         astar_ms,
+        generic_astar_ms,
         q_table_bytes: plan.q_table.bytes(),
     })
 }

@@ -14,7 +14,12 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
     let settings = setup::settings(&args.learn)?;
     let query = query(args)?;
     let (_map, grid) = setup::map_and_grid(&args.learn, &settings)?;
-    let m = measure(&grid, query, &settings)?;
+    let m = measure(
+        &grid,
+        query,
+        &settings,
+        &mut crate::core::astar::Scratch::default(),
+    )?;
     let (learning, learn_ms, astar_ms) = (&m.learning, m.learn_ms, m.astar_ms);
     let path = learning
         .path
@@ -40,7 +45,11 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
         "goal": [query.goal.x, query.goal.y],
         "path": cells,
         "path_length": path.moves(),
+        "path_cost": m.path_cost,
+        "path_distance": path.length(&grid),
         "optimal_length": m.optimal_length,
+        "optimal_cost": m.optimal_cost,
+        "optimal": m.optimal(),
         "converged": learning.converged(),
         "converged_at_episode": learning.converged_at_episode,
         "stop_reason": format!("{:?}", learning.stop).to_lowercase(),
@@ -53,8 +62,10 @@ pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
         "astar_ms": astar_ms,
     });
     let text = format!(
-        "{method}: path of {} moves (A*: {}), {} after {} episodes{}, learned in {:.1} ms (A* {:.3} ms)\n",
+        "{method}: path of cost {:.3} in {} moves (A*: {:.3} in {}), {} after {} episodes{}, learned in {:.1} ms (A* {:.3} ms)\n",
+        m.path_cost.unwrap_or(f64::INFINITY),
         path.moves(),
+        m.optimal_cost,
         m.optimal_length,
         if learning.converged() { "converged" } else { "not converged" },
         learning.episodes,

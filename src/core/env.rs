@@ -1,4 +1,14 @@
 //! The grid world the learners act in: moves, rewards and the goal.
+//!
+//! # Rewards of moves with a cost
+//!
+//! The paper's moves all earn `reward_step` (-1), and the move into the goal `reward_goal`. With
+//! octile lengths and cell costs ([`crate::core::grid`]) a move of cost `c` earns
+//! `reward_step * c`, and the move into the goal `reward_goal + reward_step * (c - 1)`: both are
+//! the paper's rewards when `c` is 1 (4-connected unit moves, bit for bit), and a path's return is
+//! then `reward_goal - reward_step - reward_step * cost`, so the learner's best path is the
+//! cheapest one, the path the reference A* finds. (Giving the goal move `reward_goal` whatever its
+//! cost would leave the last move's cost out, and the learner's optimum would differ from A*'s.)
 
 use super::cell::CellId;
 use super::grid::Grid;
@@ -77,13 +87,14 @@ impl<'g> Env<'g> {
             REFUSED => bump(self.reward_obstacle),
             n if n == self.goal.0 => Transition {
                 next: self.goal,
-                reward: self.reward_goal,
+                reward: self.reward_goal
+                    + self.reward_step * (self.grid.move_cost(action, self.goal) - 1.0),
                 terminal: true,
                 bumped: false,
             },
             n => Transition {
                 next: CellId(n),
-                reward: self.reward_step,
+                reward: self.reward_step * self.grid.move_cost(action, CellId(n)),
                 terminal: false,
                 bumped: false,
             },

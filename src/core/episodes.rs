@@ -197,10 +197,10 @@ impl<'g> Learner<'g> {
             lookahead: match scratch.lookahead {
                 _ if !(tql && p.lookahead > 0) => None,
                 Some(mut la) => {
-                    la.restart(p.lookahead, p.gamma);
+                    la.restart(p.lookahead, p.gamma, p.window_update);
                     Some(la)
                 }
-                None => Some(Lookahead::new(p.lookahead, p.gamma, cells)),
+                None => Some(Lookahead::new(p.lookahead, p.gamma, p.window_update, cells)),
             },
             env,
             rule: TqlRule::from_params(&p),
@@ -477,7 +477,10 @@ impl GreedyScratch {
 }
 
 /// Whether every move of `path` is greedy (its value the best of its cell, ties allowed) and has
-/// zero Bellman residual in the stored (`f32`) values: `Q(s, a) = r + gamma * max Q(s', .)`.
+/// zero Bellman residual in the stored values: `Q(s, a) = r + gamma * max Q(s', .)`. Zero tables
+/// store `f32` and are compared in it exactly. Tables with a prior store `f64` and are compared
+/// to [`RESIDUAL_TOLERANCE`] relative: their unwritten rows are sums of state values and costs
+/// taken in another order than a written row's, which differ in the last bits.
 fn is_settled(env: &Env<'_>, q: &QTable, path: &[CellId], gamma: f64) -> bool {
     path.windows(2).all(|pair| {
         let Some(a) = (0..env.actions()).find(|&a| env.step(pair[0], a).next == pair[1]) else {
@@ -490,6 +493,14 @@ fn is_settled(env: &Env<'_>, q: &QTable, path: &[CellId], gamma: f64) -> bool {
             t.reward + gamma * q.max(t.next)
         };
         let value = q.get(pair[0], a);
-        value == q.max(pair[0]) && (expected as f32) as f64 == value
+        if !q.has_prior() {
+            return value == q.max(pair[0]) && (expected as f32) as f64 == value;
+        }
+        let tolerance = RESIDUAL_TOLERANCE * value.abs().max(1.0);
+        value >= q.max(pair[0]) - tolerance && (expected - value).abs() <= tolerance
     })
 }
+
+/// Relative tolerance of the Bellman residual in `f64` tables: far below any cost difference of
+/// two paths (a path's cost is a sum of 1, sqrt(2) and cost factors), far above rounding.
+pub const RESIDUAL_TOLERANCE: f64 = 1e-9;

@@ -1,11 +1,20 @@
-//! The planning grid: which cells are blocked, built from OccupancyGrid semantics.
+//! The planning grid: which cells are blocked and what moving into the others costs, built from
+//! OccupancyGrid semantics.
+//!
+//! # Move costs
+//!
+//! A move of length `L` (1 along an axis, sqrt(2) diagonally) into a free cell of occupancy `v`
+//! (0..=100, below `occupied_threshold`) costs `L * (1 + cost_travel_multiplier * v / 100)`: Smac
+//! Planner 2D's travel cost with Nav2's 0..100 cost translation. `cost_travel_multiplier` 0 and
+//! 4-connected moves give the paper's unit moves. Unknown cells crossed under `allow_unknown`
+//! cost as free ones (`v` 0), as Smac 2D treats them with `allow_unknown`.
 
 use super::actions::Connectivity;
 use super::cell::{CellId, Coord};
 use super::moves::{components, MoveTable, NO_COMPONENT};
 use serde::{Deserialize, Serialize};
 use std::any::Any;
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// How occupancy values become blocked or free cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -17,8 +26,11 @@ pub struct GridParams {
     pub allow_unknown: bool,
     /// Obstacles are inflated by this many cells (Euclidean disc).
     pub robot_radius_cells: u32,
-    /// 4 (the paper) or 8 neighbours.
+    /// 4 (the paper) or 8 neighbours (diagonals of length sqrt(2), never cutting a corner).
     pub connectivity: Connectivity,
+    /// How much a cell's occupancy adds to the cost of moving into it (module docs); 0 makes
+    /// every free cell cost the same.
+    pub cost_travel_multiplier: f64,
 }
 
 impl Default for GridParams {
@@ -28,9 +40,25 @@ impl Default for GridParams {
             allow_unknown: false,
             robot_radius_cells: 0,
             connectivity: Connectivity::Four,
+            cost_travel_multiplier: 0.0,
         }
     }
 }
+
+impl GridParams {
+    /// The planner's defaults for robot maps: octile moves and costs on (README, "Plans a robot
+    /// can drive"). [`GridParams::default`] is the paper's: 4-connected unit moves.
+    pub fn robot() -> Self {
+        GridParams {
+            connectivity: Connectivity::Eight,
+            cost_travel_multiplier: DEFAULT_COST_TRAVEL_MULTIPLIER,
+            ..GridParams::default()
+        }
+    }
+}
+
+/// Smac Planner 2D's default `cost_travel_multiplier`.
+pub const DEFAULT_COST_TRAVEL_MULTIPLIER: f64 = 2.0;
 
 /// Why a grid could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -62,6 +90,17 @@ pub enum GridError {
     /// `occupied_threshold` outside 1..=100.
     #[error("occupied_threshold must be in 1..=100, got {0}")]
     Threshold(i16),
+    /// `cost_travel_multiplier` negative or not finite.
+    #[error("cost_travel_multiplier must be a finite number >= 0, got {0}")]
+    CostMultiplier(f64),
+    /// A cell value outside OccupancyGrid's -1..=100.
+    #[error("cell {index} has value {value}, outside OccupancyGrid's -1..=100")]
+    CellValue {
+        /// Row-major index of the cell.
+        index: usize,
+        /// Its value.
+        value: i8,
+    },
 }
 
 /// A rectangular grid of free and blocked cells. Dense storage, row-major.
@@ -70,9 +109,28 @@ pub struct Grid {
     width: u32,
     height: u32,
     blocked: Vec<bool>,
+    /// Each cell's occupancy 0..=100 (unknown as 0), or empty when every free cell costs 1.
+    cost_value: Arc<[u8]>,
+    /// `1 + cost_travel_multiplier * v / 100` for each value `v`.
+    cost_factor: [f64; 101],
     connectivity: Connectivity,
     derived: Derived,
 }
+
+/// Length of each action's move, in [`Connectivity`]'s action order.
+pub const MOVE_LENGTH: [f64; 8] = [
+    1.0,
+    1.0,
+    1.0,
+    1.0,
+    std::f64::consts::SQRT_2,
+    std::f64::consts::SQRT_2,
+    std::f64::consts::SQRT_2,
+    std::f64::consts::SQRT_2,
+];
+
+/// The factors of a grid whose free cells all cost 1.
+const UNIFORM: [f64; 101] = [1.0; 101];
 
 /// What is computed from the cells once and kept: the move table and component labels.
 /// Compared as always equal (it follows from the cells) and dropped whenever a cell changes.
@@ -120,6 +178,10 @@ impl Grid {
         if !(1..=100).contains(&params.occupied_threshold) {
             return Err(GridError::Threshold(params.occupied_threshold));
         }
+        let m = params.cost_travel_multiplier;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(GridError::CostMultiplier(m));
+        }
         let cells = check_size(width, height)?;
         if data.len() as u64 != cells {
             return Err(GridError::DataLength {
@@ -127,14 +189,31 @@ impl Grid {
                 actual: data.len() as u64,
             });
         }
+        if let Some((index, &value)) = data.iter().enumerate().find(|(_, v)| **v > 100 || **v < -1)
+        {
+            return Err(GridError::CellValue { index, value });
+        }
         let blocked = data
             .iter()
             .map(|&v| is_obstacle(v, params.occupied_threshold, params.allow_unknown))
             .collect();
+        let costed = m > 0.0 && data.iter().any(|&v| v > 0);
+        let mut cost_factor = UNIFORM;
+        if costed {
+            for (v, f) in cost_factor.iter_mut().enumerate() {
+                *f = 1.0 + m * v as f64 / 100.0;
+            }
+        }
         let mut grid = Grid {
             width,
             height,
             blocked,
+            cost_value: if costed {
+                data.iter().map(|&v| v.max(0) as u8).collect()
+            } else {
+                Arc::from(Vec::new())
+            },
+            cost_factor,
             connectivity: params.connectivity,
             derived: Derived::default(),
         };
@@ -160,9 +239,42 @@ impl Grid {
             width,
             height,
             blocked,
+            cost_value: Arc::from(Vec::new()),
+            cost_factor: UNIFORM,
             connectivity,
             derived: Derived::default(),
         })
+    }
+
+    /// Whether moves cost more than their length anywhere (some free cell has a value above 0
+    /// and the multiplier is positive).
+    pub fn has_costs(&self) -> bool {
+        !self.cost_value.is_empty()
+    }
+
+    /// Each cell's cost value (empty when uniform) and the factor of each value, shared.
+    pub fn cost_tables(&self) -> (Arc<[u8]>, [f64; 101]) {
+        (self.cost_value.clone(), self.cost_factor)
+    }
+
+    /// The occupancy value a free cell's cost is computed from (0 when uniform).
+    pub fn cost_value(&self, cell: CellId) -> u8 {
+        self.cost_value.get(cell.index()).copied().unwrap_or(0)
+    }
+
+    /// What entering `cell` multiplies a move's length by: `1 + multiplier * v / 100`.
+    #[inline]
+    pub fn cost_factor(&self, cell: CellId) -> f64 {
+        match self.cost_value.get(cell.index()) {
+            Some(&v) => self.cost_factor[v as usize],
+            None => 1.0,
+        }
+    }
+
+    /// The cost of the legal move `action` into `next`: its length times `next`'s factor.
+    #[inline]
+    pub fn move_cost(&self, action: usize, next: CellId) -> f64 {
+        MOVE_LENGTH[action] * self.cost_factor(next)
     }
 
     /// Width in cells.
@@ -219,6 +331,41 @@ impl Grid {
     pub fn set_blocked(&mut self, cell: CellId, blocked: bool) {
         self.blocked[cell.index()] = blocked;
         self.derived = Derived::default();
+    }
+
+    /// A copy whose free cells cost as `values` say (occupancy 0..=100 per cell, row-major) under
+    /// `multiplier`; the blocked cells stay as they are. For tests and benchmarks that lay a cost
+    /// field over an existing grid.
+    pub fn with_costs(&self, values: &[u8], multiplier: f64) -> Result<Grid, GridError> {
+        if !(multiplier.is_finite() && multiplier >= 0.0) {
+            return Err(GridError::CostMultiplier(multiplier));
+        }
+        if values.len() != self.len() {
+            return Err(GridError::DataLength {
+                expected: self.len() as u64,
+                actual: values.len() as u64,
+            });
+        }
+        if let Some((index, &v)) = values.iter().enumerate().find(|(_, v)| **v > 100) {
+            return Err(GridError::CellValue {
+                index,
+                value: v as i8,
+            });
+        }
+        let mut g = Grid {
+            derived: Derived::default(),
+            ..self.clone()
+        };
+        if multiplier > 0.0 && values.iter().any(|&v| v > 0) {
+            for (v, f) in g.cost_factor.iter_mut().enumerate() {
+                *f = 1.0 + multiplier * v as f64 / 100.0;
+            }
+            g.cost_value = values.into();
+        } else {
+            g.cost_factor = UNIFORM;
+            g.cost_value = Arc::from(Vec::new());
+        }
+        Ok(g)
     }
 
     /// Builds what queries share (the move table and component labels) now rather than on the

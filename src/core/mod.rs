@@ -2,6 +2,7 @@
 //! cancellation and progress through [`episodes::Monitor`].
 
 pub mod actions;
+pub mod astar;
 pub mod cell;
 pub mod env;
 pub mod episodes;

@@ -139,6 +139,38 @@ impl Convergence {
     }
 }
 
+/// How a deep test's window turns what it tested into values (see
+/// [`crate::core::learners::lookahead`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WindowUpdate {
+    /// LSS-LRTA*: formula 2 backed up over the window to its fixed point, in Dijkstra order.
+    #[default]
+    Dijkstra,
+    /// Real-Time Adaptive A*: one pass leaves each tested cell a state value (gamma 1 and a
+    /// prior; otherwise the Dijkstra backup runs).
+    Adaptive,
+}
+
+impl WindowUpdate {
+    /// The update's parameter name.
+    pub fn name(self) -> &'static str {
+        match self {
+            WindowUpdate::Dijkstra => "dijkstra",
+            WindowUpdate::Adaptive => "adaptive",
+        }
+    }
+
+    /// The update called `name`.
+    pub fn from_name(name: &str) -> Result<WindowUpdate, ParamError> {
+        match name {
+            "dijkstra" => Ok(WindowUpdate::Dijkstra),
+            "adaptive" => Ok(WindowUpdate::Adaptive),
+            other => Err(ParamError::UnknownName("window_update", other.to_string())),
+        }
+    }
+}
+
 /// One stage of the segmented epsilon-greedy schedule.
 ///
 /// The paper's convention is inverted: epsilon is the probability of the *greedy* action,
@@ -199,6 +231,8 @@ pub struct LearningParams {
     /// best-first over up to `n` cells around the robot and backs formula 2 up over them to its
     /// fixed point before the robot moves (see [`crate::core::learners::lookahead`]).
     pub lookahead: u32,
+    /// Extension: how a deep test's window becomes values.
+    pub window_update: WindowUpdate,
     /// Extension: after an episode reaches the goal, test every move of each cell of its
     /// loop-erased path again with formula 2, from the goal back to the start.
     pub reverse_backups: bool,
@@ -246,6 +280,7 @@ impl Default for LearningParams {
             ],
             value_prior: ValuePrior::Zero,
             lookahead: 0,
+            window_update: WindowUpdate::Dijkstra,
             reverse_backups: false,
             convergence: Convergence::StablePath,
             random_ties: true,
@@ -261,21 +296,27 @@ impl LearningParams {
     }
 
     /// The scaled profile, chosen by measurement (README, "Scaling to robot maps"): undiscounted
-    /// values (gamma 1), the obstacle-free prior with formula 5, deep tentative tests over
-    /// `lookahead` cells, convergence on the Bellman residual along the walked path. The rest is
-    /// the paper's: alpha 0.5 and random tie-breaking measured the same as alpha 1 and lowest-index
-    /// ties, since deep tests write formula 2's fixed point, which no alpha changes.
+    /// values (gamma 1), the obstacle-free prior with formula 5, deep tentative tests whose
+    /// windows may grow to the goal ([`SCALED_LOOKAHEAD`] cells) with the adaptive update,
+    /// convergence on the Bellman residual along the walked path. The rest is the paper's: alpha
+    /// 0.5 and random tie-breaking measured the same as alpha 1 and lowest-index ties, since deep
+    /// tests write formula 2's fixed point, which no alpha changes.
     pub fn scaled() -> Self {
         LearningParams {
             gamma: 1.0,
             value_prior: ValuePrior::ObstacleFree,
-            lookahead: 4096,
+            lookahead: SCALED_LOOKAHEAD,
+            window_update: WindowUpdate::Adaptive,
             reverse_backups: false,
             convergence: Convergence::BellmanResidual,
             ..LearningParams::default()
         }
     }
 }
+
+/// The scaled profile's `lookahead`: as many cells as the largest map the node accepts by
+/// default, so a window grows until it reaches the goal.
+pub const SCALED_LOOKAHEAD: u32 = 25_000_000;
 
 /// Why a set of learning parameters was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -48,6 +48,31 @@ impl Path {
         self.cells.len().saturating_sub(1)
     }
 
+    /// The path's cost on `grid`: each move's length times the entered cell's cost factor
+    /// ([`crate::core::grid`]). Consecutive cells that are no legal move apart cost infinity.
+    pub fn cost(&self, grid: &Grid) -> f64 {
+        let moves = grid.moves();
+        self.cells
+            .windows(2)
+            .map(|pair| {
+                (0..moves.actions())
+                    .find(|&a| moves.get(pair[0], a) == pair[1].0)
+                    .map_or(f64::INFINITY, |a| grid.move_cost(a, pair[1]))
+            })
+            .sum()
+    }
+
+    /// The path's Euclidean length in cells (moves of 1 and sqrt(2)), whatever the costs.
+    pub fn length(&self, grid: &Grid) -> f64 {
+        self.cells
+            .windows(2)
+            .map(|pair| {
+                let (a, b) = (grid.coord(pair[0]), grid.coord(pair[1]));
+                (((a.x - b.x).pow(2) + (a.y - b.y).pow(2)) as f64).sqrt()
+            })
+            .sum()
+    }
+
     /// Checks that the path is contiguous, in bounds, obstacle-free, loop-free, from `start` to `goal`.
     pub fn validate(&self, grid: &Grid, start: CellId, goal: CellId) -> Result<(), PathDefect> {
         let (first, last) = match (self.cells.first(), self.cells.last()) {

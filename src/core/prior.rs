@@ -2,13 +2,21 @@
 //!
 //! The paper transfers the values of an obstacle-free 4x4 task onto a 4x4 window around the
 //! robot, then adds `r_b` to the moves that are blocked in the real map (formula 5). The values
-//! those source tasks converge to have a closed form: in an obstacle-free grid the goal is `d`
-//! moves away (Manhattan distance when 4-connected, Chebyshev when 8-connected), so
+//! those source tasks converge to have a closed form. 4-connected, the goal is `d` moves away
+//! (Manhattan distance), so
 //!
 //! ```text
 //! V0(0) = 0 (the goal is terminal), V0(1) = r_goal, V0(d + 1) = r_step + gamma * V0(d)
-//! Q0(s, a) = r(s, a) + gamma * V0(s')        for s' the obstacle-free successor
+//! Q0(s, a) = r(s, a) + gamma * V0(s')        for s' the successor
 //! ```
+//!
+//! 8-connected with octile lengths (module [`crate::core::env`] for the rewards), the cheapest
+//! obstacle-free path makes `|dx - dy|` straight moves and `min(dx, dy)` diagonal ones; with
+//! `gamma` 1 its return is `r_goal - r_step + r_step * (max + (sqrt(2) - 1) * min)`, the octile
+//! distance in value form. With `gamma` below 1 the straight moves are taken first (discounting
+//! makes the dearer diagonals cheaper the later they come), a closed form of geometric sums.
+//! Cell costs are not part of the obstacle-free task (its cells are free and cost nothing extra);
+//! a move's own reward in a row is the map's, cost included.
 //!
 //! The `obstacle_free` prior writes these values for every free cell of the map, the window grown
 //! to the task, and applies formula 5 to every move the map blocks (obstacle or corner cutting).
@@ -18,22 +26,27 @@
 //! - **Map edges.** The obstacle-free task has the map's own edges, so a move off the map is
 //!   already refused there (`reward_edge`, the robot stays); formula 5 adds `r_b` only to moves the
 //!   obstacle-free task would allow and the map blocks.
-//! - **Optimism.** Obstacles only lengthen paths, so `V0` is never below the true value when the
-//!   goal's reward outweighs the steps (`r_goal >= r_step / (1 - gamma)`, always with the default
-//!   rewards and gamma 1): the prior is an admissible, consistent heuristic in value form. This is
-//!   what the `bellman_residual` convergence criterion relies on.
+//! - **Optimism.** Obstacles and costs only make paths dearer, so `V0` is never below the true
+//!   value when the goal's reward outweighs the steps (`r_goal >= r_step / (1 - gamma)`, always
+//!   with the default rewards and gamma 1): the prior is an admissible, consistent heuristic in
+//!   value form. This is what the `bellman_residual` convergence criterion relies on.
+//! - **State values over the prior.** A search may raise its knowledge of a cell's value
+//!   ([`QTable::set_state_value`], the deep tests' adaptive update): a row not written yet then
+//!   reads `r(s, a) + gamma * V(s')` with that value in place of `V0(s')`. Without any, the rows
+//!   are exactly the prior's.
 //! - **Blocked cells** keep zeros in the eager form: no episode starts in, enters or reads them.
 //! - **Lazily.** [`ObstacleFreePrior`] gives the same values on demand; a table made with it
 //!   ([`QTable::with_prior`]) reads them for rows it has not written, so a query touches only
 //!   the cells its episodes reach instead of the whole map.
 
-use crate::core::actions::Connectivity;
 use crate::core::cell::{CellId, Coord};
 use crate::core::env::Env;
-use crate::core::moves::{MoveTable, REFUSED};
+use crate::core::grid::MOVE_LENGTH;
+use crate::core::moves::{MoveTable, OFF_MAP, REFUSED};
 use crate::core::qtable::QTable;
+use std::sync::Arc;
 
-/// The obstacle-free values `V0(d)` for `d = 0..=max_distance`.
+/// The obstacle-free values `V0(d)` for `d = 0..=max_distance` moves, 4-connected.
 pub fn obstacle_free_values(env: &Env<'_>, gamma: f64, max_distance: usize) -> Vec<f64> {
     let mut v = Vec::with_capacity(max_distance + 1);
     v.push(0.0);
@@ -47,26 +60,24 @@ pub fn obstacle_free_values(env: &Env<'_>, gamma: f64, max_distance: usize) -> V
     v
 }
 
-/// Moves from `a` to `b` in a grid without obstacles.
-#[inline]
-fn distance(a: Coord, b: Coord, eight: bool) -> usize {
-    let (dx, dy) = ((a.x - b.x).unsigned_abs(), (a.y - b.y).unsigned_abs());
-    (if eight { dx.max(dy) } else { dx + dy }) as usize
-}
-
 /// The obstacle-free prior of one task, evaluated on demand: a [`QTable`] made with it reads
 /// these values for every row it has not written yet, so the prior costs nothing for the cells
 /// learning never reaches.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObstacleFreePrior {
     moves: MoveTable,
+    /// Each cell's cost value and the factors, shared with the grid (empty: uniform).
+    cost_value: Arc<[u8]>,
+    cost_factor: [f64; 101],
     width: i64,
     height: i64,
     goal: Coord,
+    goal_cell: CellId,
     eight: bool,
-    /// `V0(d)` for every distance on the map.
+    /// `V0(d)` for every 4-connected distance on the map.
     v0: Vec<f64>,
     reward_edge: f64,
+    reward_obstacle: f64,
     reward_goal: f64,
     reward_step: f64,
     gamma: f64,
@@ -77,14 +88,24 @@ impl ObstacleFreePrior {
     /// The prior of `env`'s task under discount `gamma`, with formula 5's `r_b`.
     pub fn new(env: &Env<'_>, gamma: f64, r_b: f64) -> Self {
         let grid = env.grid;
+        let eight = env.actions() == 8;
+        let (cost_value, cost_factor) = grid.cost_tables();
         ObstacleFreePrior {
             moves: env.moves().clone(),
+            cost_value,
+            cost_factor,
             width: grid.width() as i64,
             height: grid.height() as i64,
             goal: grid.coord(env.goal),
-            eight: env.actions() == 8,
-            v0: obstacle_free_values(env, gamma, (grid.width() + grid.height()) as usize),
+            goal_cell: env.goal,
+            eight,
+            v0: if eight {
+                Vec::new()
+            } else {
+                obstacle_free_values(env, gamma, (grid.width() + grid.height()) as usize)
+            },
             reward_edge: env.reward_edge,
+            reward_obstacle: env.reward_obstacle,
             reward_goal: env.reward_goal,
             reward_step: env.reward_step,
             gamma,
@@ -92,39 +113,108 @@ impl ObstacleFreePrior {
         }
     }
 
-    /// `Q0(cell, action)`, as stored (`f32`).
+    /// The goal cell of the task.
+    pub fn goal(&self) -> CellId {
+        self.goal_cell
+    }
+
+    /// The discount the values are taken under.
+    pub fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
+    /// `V0` of the cell at `from`: the obstacle-free return from it to the goal.
     #[inline]
-    pub fn value(&self, cell: CellId, action: usize) -> f32 {
-        let (x, y) = (cell.0 as i64 % self.width, cell.0 as i64 / self.width);
-        let here = Coord::new(x, y);
-        let offsets = if self.eight {
-            Connectivity::Eight.offsets()
-        } else {
-            Connectivity::Four.offsets()
-        };
-        let (dx, dy) = offsets[action];
-        let to = Coord::new(x + dx, y + dy);
-        let value = if !(0..self.width).contains(&to.x) || !(0..self.height).contains(&to.y) {
-            self.reward_edge + self.gamma * self.v0[distance(here, self.goal, self.eight)]
-        } else {
-            let free_value = if to == self.goal {
-                self.reward_goal
-            } else {
-                self.reward_step + self.gamma * self.v0[distance(to, self.goal, self.eight)]
-            };
-            // Formula 5: the map refuses a move the obstacle-free task allows.
-            if self.moves.get(cell, action) == REFUSED {
-                free_value + self.r_b
-            } else {
-                free_value
+    pub fn v0(&self, from: Coord) -> f64 {
+        let (dx, dy) = (
+            (from.x - self.goal.x).unsigned_abs(),
+            (from.y - self.goal.y).unsigned_abs(),
+        );
+        if !self.eight {
+            return self.v0[(dx + dy) as usize];
+        }
+        let diagonal = dx.min(dy) as f64;
+        let straight = (dx.max(dy) - dx.min(dy)) as f64;
+        let moves = straight + diagonal;
+        if moves == 0.0 {
+            return 0.0;
+        }
+        let (r, g) = (self.reward_step, self.gamma);
+        if g == 1.0 {
+            return self.reward_goal - r + r * (straight + std::f64::consts::SQRT_2 * diagonal);
+        }
+        // sum_{k=a}^{b-1} g^k
+        let sum = |a: f64, b: f64| (g.powf(a) - g.powf(b)) / (1.0 - g);
+        r * (sum(0.0, straight) + std::f64::consts::SQRT_2 * sum(straight, moves))
+            + g.powf(moves - 1.0) * (self.reward_goal - r)
+    }
+
+    /// `V0` of `cell`.
+    #[inline]
+    pub fn v0_cell(&self, cell: CellId) -> f64 {
+        let i = cell.0 as i64;
+        self.v0(Coord::new(i % self.width, i / self.width))
+    }
+
+    #[inline]
+    fn factor(&self, cell: u32) -> f64 {
+        match self.cost_value.get(cell as usize) {
+            Some(&v) => self.cost_factor[v as usize],
+            None => 1.0,
+        }
+    }
+
+    /// `Q0(cell, action)` with the state values `value` in place of `V0` for the successors:
+    /// the reward of the move (the map's, cost included) plus the discounted value of where it
+    /// leads; formula 5's `r_b` on moves the map refuses. Once a search has learned `cell`'s own
+    /// value (`own`), a refused move is valued as the deep tests' backup values it, by the real
+    /// model: `reward_obstacle + gamma * V(cell)` (the robot stays). Formula 5 on the prior's
+    /// `V0` of the blocked cell would overrate it wherever the prior overrates by more than
+    /// `|r_b|`, as in a maze, and the robot would walk into walls.
+    #[inline]
+    pub fn value_with(
+        &self,
+        cell: CellId,
+        action: usize,
+        own: Option<f64>,
+        value: impl Fn(CellId) -> f64,
+    ) -> f64 {
+        match self.moves.get(cell, action) {
+            OFF_MAP => self.reward_edge + self.gamma * own.unwrap_or_else(|| value(cell)),
+            REFUSED if own.is_some() => {
+                self.reward_obstacle + self.gamma * own.unwrap_or_default()
             }
-        };
-        value as f32
+            REFUSED => {
+                let (x, y) = (cell.0 as i64 % self.width, cell.0 as i64 / self.width);
+                let (dx, dy) = crate::core::actions::Connectivity::Eight.offsets()[action];
+                let to = Coord::new(x + dx, y + dy);
+                // Formula 5: the map refuses a move the obstacle-free task allows.
+                let free_value = if to == self.goal {
+                    self.reward_goal + self.reward_step * (MOVE_LENGTH[action] - 1.0)
+                } else {
+                    self.reward_step * MOVE_LENGTH[action] + self.gamma * self.v0(to)
+                };
+                free_value + self.r_b
+            }
+            n if n == self.goal_cell.0 => {
+                self.reward_goal + self.reward_step * (MOVE_LENGTH[action] * self.factor(n) - 1.0)
+            }
+            n => {
+                self.reward_step * MOVE_LENGTH[action] * self.factor(n)
+                    + self.gamma * value(CellId(n))
+            }
+        }
+    }
+
+    /// `Q0(cell, action)`.
+    #[inline]
+    pub fn value(&self, cell: CellId, action: usize) -> f64 {
+        self.value_with(cell, action, None, |c| self.v0_cell(c))
     }
 
     /// Fills `out` with the prior row of `cell`.
     #[inline]
-    pub fn row(&self, cell: CellId, out: &mut [f32]) {
+    pub fn row(&self, cell: CellId, out: &mut [f64]) {
         for (a, v) in out.iter_mut().enumerate() {
             *v = self.value(cell, a);
         }
@@ -141,7 +231,7 @@ pub fn write_obstacle_free(env: &Env<'_>, q: &mut QTable, gamma: f64, r_b: f64) 
             continue;
         }
         for a in 0..env.actions() {
-            q.set(cell, a, prior.value(cell, a) as f64);
+            q.set(cell, a, prior.value(cell, a));
         }
     }
 }
@@ -191,16 +281,43 @@ mod tests {
             write_obstacle_free(&env, &mut eager, 0.9, -300.0);
             let prior = ObstacleFreePrior::new(&env, 0.9, -300.0);
             let mut lazy = QTable::with_prior(12, conn.action_count(), prior);
+            // The eager table is a zero table, stored in f32; the lazy one reads f64.
+            let f32s = |row: &[f64]| row.iter().map(|v| *v as f32).collect::<Vec<_>>();
             for c in (0..12).map(CellId).filter(|c| !g.is_blocked(*c)) {
-                assert_eq!(&*lazy.row(c), &*eager.row(c));
-                assert_eq!(lazy.max(c), eager.max(c));
-                assert_eq!(lazy.argmax_first(c), eager.argmax_first(c));
+                assert_eq!(f32s(&lazy.row(c)), f32s(&eager.row(c)));
+                assert_eq!(lazy.max(c) as f32, eager.max(c) as f32);
             }
             // Writing one value keeps the rest of the row's prior values.
             lazy.set(CellId(0), 1, -7.0);
             eager.set(CellId(0), 1, -7.0);
-            assert_eq!(&*lazy.row(CellId(0)), &*eager.row(CellId(0)));
+            assert_eq!(f32s(&lazy.row(CellId(0))), f32s(&eager.row(CellId(0))));
         }
+    }
+
+    #[test]
+    fn eight_connected_values_are_octile_distances_and_kept_state_values_replace_them() {
+        let g = Grid::from_blocked(5, 5, vec![false; 25], Connectivity::Eight).unwrap();
+        let goal = g.cell(Coord::new(4, 4)).unwrap();
+        let params = LearningParams::default();
+        let env = Env::new(&g, goal, &params);
+        let prior = ObstacleFreePrior::new(&env, 1.0, -300.0);
+        // (0, 1) to (4, 4): 3 diagonal moves and 1 straight one.
+        let cost = 1.0 + 3.0 * std::f64::consts::SQRT_2;
+        assert!((prior.v0(Coord::new(0, 1)) - (101.0 - cost)).abs() < 1e-12);
+        // The same in discounted form, gamma 0.9: one straight step first, then diagonals.
+        let d = ObstacleFreePrior::new(&env, 0.9, -300.0);
+        let s2 = std::f64::consts::SQRT_2;
+        let by_hand = -1.0 + 0.9 * (-s2) + 0.81 * (-s2) + 0.729 * (100.0 - s2 + 1.0);
+        assert!((d.v0(Coord::new(0, 1)) - by_hand).abs() < 1e-9);
+        // A kept state value takes V0's place in a predecessor's unwritten row.
+        let mut q = QTable::with_prior(25, 8, prior.clone());
+        let next = g.cell(Coord::new(1, 2)).unwrap();
+        let from = g.cell(Coord::new(0, 1)).unwrap();
+        let diag = Connectivity::Eight.action_of((1, 1)).unwrap();
+        assert!((q.get(from, diag) - (-s2 + prior.v0_cell(next))).abs() < 1e-12);
+        q.set_state_value(next, 50.0);
+        assert_eq!(q.get(from, diag), -s2 + 50.0);
+        assert_eq!(q.state_value(next), 50.0);
     }
 
     #[test]

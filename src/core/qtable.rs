@@ -1,4 +1,4 @@
-//! The dense Q-table: one row of action values per cell.
+//! The Q-table: one row of action values per cell.
 
 use super::cell::CellId;
 use super::prior::ObstacleFreePrior;
@@ -8,11 +8,18 @@ use std::sync::Arc;
 /// Rows per page of storage.
 pub const PAGE_CELLS: usize = 256;
 
-/// Q-values stored row-major as `f32` (`cell * actions + action`). They start at 0, as in the
-/// paper, in one dense array (the paper's learners touch most of the map), or at an
-/// [`ObstacleFreePrior`] that is read for every row not yet written (one bit per cell says which),
-/// stored in pages of [`PAGE_CELLS`] rows allocated on their first write: a query then costs
-/// memory and time for the cells learning touches, not for the map.
+/// Q-values, stored in one of two ways.
+///
+/// - **Zero tables** (the paper's): `f32` rows in one dense array (`cell * actions + action`),
+///   starting at 0, with each row's largest value kept beside it. The paper's learners touch most
+///   of the map, and its reference curves are reproduced bit for bit in this precision.
+/// - **Tables with an [`ObstacleFreePrior`]**: a row not yet written reads the prior (one bit per
+///   cell says which); written rows are `f64`, in pages of [`PAGE_CELLS`] rows allocated on their
+///   first write, so a query costs memory and time for the cells learning touches, not for the
+///   map. `f64` because octile costs summed over thousands of moves lose the 1e-6 relative
+///   accuracy the cost-optimality checks ask for in `f32`. Beside the rows, a search may leave a
+///   **state value** per cell ([`QTable::set_state_value`], pages of `f64` too): unwritten rows of
+///   the cell's predecessors then read it in place of the prior's `V0`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     actions: usize,
@@ -22,8 +29,10 @@ pub struct QTable {
     /// Zero tables: each row's largest value, kept with every write (successor bootstraps then
     /// read one value instead of a row).
     best: Vec<f32>,
-    /// Tables with a prior: the pages written so far.
-    pages: Vec<Option<Box<[f32]>>>,
+    /// Tables with a prior: the pages of rows written so far.
+    pages: Vec<Option<Box<[f64]>>>,
+    /// Tables with a prior: pages of state values (NaN where none was set).
+    values: Vec<Option<Box<[f64]>>>,
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
@@ -32,13 +41,13 @@ pub struct QTable {
 /// One row of action values, by value (a prior row is computed, not stored).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row {
-    values: [f32; 8],
+    values: [f64; 8],
     len: usize,
 }
 
 impl std::ops::Deref for Row {
-    type Target = [f32];
-    fn deref(&self) -> &[f32] {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
         &self.values[..self.len]
     }
 }
@@ -52,6 +61,7 @@ impl QTable {
             dense: vec![0.0; cells * actions],
             best: vec![0.0; cells],
             pages: Vec::new(),
+            values: Vec::new(),
             prior: None,
             written: Vec::new(),
         }
@@ -59,12 +69,14 @@ impl QTable {
 
     /// A table that reads `prior` until a row is written.
     pub fn with_prior(cells: usize, actions: usize, prior: ObstacleFreePrior) -> Self {
+        let pages = cells.div_ceil(PAGE_CELLS);
         QTable {
             actions,
             cells,
             dense: Vec::new(),
             best: Vec::new(),
-            pages: vec![None; cells.div_ceil(PAGE_CELLS)],
+            pages: vec![None; pages],
+            values: vec![None; pages],
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
         }
@@ -80,23 +92,28 @@ impl QTable {
         self.cells
     }
 
-    /// Bytes held: the allocated pages, the page index and the written-row bits.
+    /// Whether the table reads a prior (and keeps state values).
+    pub fn has_prior(&self) -> bool {
+        self.prior.is_some()
+    }
+
+    /// Bytes held: the allocated pages, the page indices and the written-row bits.
     pub fn bytes(&self) -> usize {
-        let page = PAGE_CELLS * self.actions * std::mem::size_of::<f32>();
+        let f64s = std::mem::size_of::<f64>();
+        let row_page = PAGE_CELLS * self.actions * f64s;
+        let value_page = PAGE_CELLS * f64s;
+        let slot = std::mem::size_of::<Option<Box<[f64]>>>();
         (self.dense.len() + self.best.len()) * std::mem::size_of::<f32>()
-            + self.pages.iter().flatten().count() * page
-            + self.pages.len() * std::mem::size_of::<Option<Box<[f32]>>>()
+            + self.pages.iter().flatten().count() * row_page
+            + self.values.iter().flatten().count() * value_page
+            + (self.pages.len() + self.values.len()) * slot
             + self.written.len() * 8
     }
 
-    /// The stored row of `cell`, if its page exists.
+    /// The stored row of `cell`, if its page exists (tables with a prior).
     #[inline]
-    fn stored(&self, cell: CellId) -> Option<&[f32]> {
+    fn stored(&self, cell: CellId) -> Option<&[f64]> {
         let i = cell.index();
-        if self.prior.is_none() {
-            let start = i * self.actions;
-            return self.dense.get(start..start + self.actions);
-        }
         let page = self.pages[i / PAGE_CELLS].as_deref()?;
         let start = (i % PAGE_CELLS) * self.actions;
         Some(&page[start..start + self.actions])
@@ -104,7 +121,7 @@ impl QTable {
 
     /// The stored row of `cell` in a table with a prior, its page allocated (zeros) if need be.
     #[inline]
-    fn stored_mut(&mut self, cell: CellId) -> &mut [f32] {
+    fn stored_mut(&mut self, cell: CellId) -> &mut [f64] {
         let i = cell.index();
         let actions = self.actions;
         let page = self.pages[i / PAGE_CELLS]
@@ -121,6 +138,33 @@ impl QTable {
         (self.written[i / 64] >> (i % 64) & 1 == 0).then_some(prior)
     }
 
+    /// The state value a search left for `cell`, if any.
+    #[inline]
+    fn kept_value(&self, cell: CellId) -> Option<f64> {
+        let i = cell.index();
+        let page = self.values.get(i / PAGE_CELLS)?.as_deref()?;
+        let v = page[i % PAGE_CELLS];
+        (!v.is_nan()).then_some(v)
+    }
+
+    /// The value an unwritten row's move into `cell` bootstraps from: a kept state value, else
+    /// the prior's `V0`; 0 at the terminal goal.
+    #[inline]
+    fn successor_estimate(&self, prior: &ObstacleFreePrior, cell: CellId) -> f64 {
+        if cell == prior.goal() {
+            return 0.0;
+        }
+        self.kept_value(cell).unwrap_or_else(|| prior.v0_cell(cell))
+    }
+
+    /// The unwritten row's value of `action` from `cell`.
+    #[inline]
+    fn lazy(&self, prior: &ObstacleFreePrior, cell: CellId, action: usize) -> f64 {
+        prior.value_with(cell, action, self.kept_value(cell), |c| {
+            self.successor_estimate(prior, c)
+        })
+    }
+
     /// `Q(cell, action)`.
     #[inline]
     pub fn get(&self, cell: CellId, action: usize) -> f64 {
@@ -128,8 +172,8 @@ impl QTable {
             return self.dense[cell.index() * self.actions + action] as f64;
         }
         match self.pending(cell) {
-            Some(p) => p.value(cell, action) as f64,
-            None => self.stored(cell).map_or(0.0, |row| row[action] as f64),
+            Some(p) => self.lazy(p, cell, action),
+            None => self.stored(cell).map_or(0.0, |row| row[action]),
         }
     }
 
@@ -143,13 +187,47 @@ impl QTable {
             return;
         }
         if self.pending(cell).is_some() {
-            if let Some(p) = self.prior.clone() {
-                p.row(cell, self.stored_mut(cell));
-            }
+            let row = self.row(cell);
+            self.stored_mut(cell).copy_from_slice(&row);
             let i = cell.index();
             self.written[i / 64] |= 1 << (i % 64);
         }
-        self.stored_mut(cell)[action] = value as f32;
+        self.stored_mut(cell)[action] = value;
+    }
+
+    /// Leaves `value` as what a search learned of `cell`'s value (tables with a prior; returns
+    /// whether it was kept). Unwritten rows of `cell`'s predecessors read it from then on.
+    #[inline]
+    pub fn set_state_value(&mut self, cell: CellId, value: f64) -> bool {
+        if self.prior.is_none() {
+            return false;
+        }
+        let i = cell.index();
+        let page = self.values[i / PAGE_CELLS]
+            .get_or_insert_with(|| vec![f64::NAN; PAGE_CELLS].into_boxed_slice());
+        page[i % PAGE_CELLS] = value;
+        true
+    }
+
+    /// The best estimate of `cell`'s value in one read where possible: a written row's largest
+    /// value, a kept state value, else the prior's `V0` (each an upper bound of the row's largest
+    /// value when the table is optimistic, so a search may take it as its heuristic).
+    #[inline]
+    pub fn state_value(&self, cell: CellId) -> f64 {
+        let Some(prior) = self.prior.as_deref() else {
+            return self.best[cell.index()] as f64;
+        };
+        if cell == prior.goal() {
+            return 0.0;
+        }
+        let kept = self.kept_value(cell);
+        match self.pending(cell) {
+            Some(_) => kept.unwrap_or_else(|| prior.v0_cell(cell)),
+            None => {
+                let row = self.stored(cell).map_or(0.0, row_max);
+                kept.map_or(row, |k| k.min(row))
+            }
+        }
     }
 
     /// The action values of `cell`.
@@ -159,8 +237,23 @@ impl QTable {
             values: [0.0; 8],
             len: self.actions,
         };
+        if self.prior.is_none() {
+            let start = cell.index() * self.actions;
+            for (out, v) in row
+                .values
+                .iter_mut()
+                .zip(&self.dense[start..start + self.actions])
+            {
+                *out = *v as f64;
+            }
+            return row;
+        }
         match self.pending(cell) {
-            Some(p) => p.row(cell, &mut row.values[..self.actions]),
+            Some(p) => {
+                for a in 0..self.actions {
+                    row.values[a] = self.lazy(p, cell, a);
+                }
+            }
             None => {
                 if let Some(stored) = self.stored(cell) {
                     row.values[..self.actions].copy_from_slice(stored);
@@ -176,29 +269,27 @@ impl QTable {
         if self.prior.is_none() {
             return self.best[cell.index()] as f64;
         }
-        self.with_row(cell, row_max) as f64
-    }
-
-    /// Runs `f` on the row of `cell`, stored or computed from the prior.
-    #[inline(always)]
-    fn with_row<T>(&self, cell: CellId, f: impl FnOnce(&[f32]) -> T) -> T {
-        if self.prior.is_none() {
-            let start = cell.index() * self.actions;
-            return f(&self.dense[start..start + self.actions]);
-        }
-        f(&self.row(cell))
+        row_max(&self.row(cell))
     }
 
     /// The best action of `cell`, the lowest index among exact ties (deterministic).
     #[inline]
     pub fn argmax_first(&self, cell: CellId) -> usize {
-        self.with_row(cell, argmax_first)
+        if self.prior.is_none() {
+            let start = cell.index() * self.actions;
+            return argmax_first(&self.dense[start..start + self.actions]);
+        }
+        argmax_first(&self.row(cell))
     }
 
     /// The best action of `cell`, ties broken uniformly at random.
     #[inline]
     pub fn argmax_random(&self, cell: CellId, rng: &mut impl Rng) -> usize {
-        self.with_row(cell, |row| argmax_random(row, rng))
+        if self.prior.is_none() {
+            let start = cell.index() * self.actions;
+            return argmax_random(&self.dense[start..start + self.actions], rng);
+        }
+        argmax_random(&self.row(cell), rng)
     }
 
     /// All values, row-major, and each row's largest, for a table without a prior (the
@@ -211,15 +302,31 @@ impl QTable {
     }
 }
 
-/// The largest value of `row` (`-inf` for an empty row).
+/// A stored Q-value type (`f32` in zero tables, `f64` with a prior).
+pub trait Value: Copy + PartialOrd {
+    /// Below every value.
+    const NEG_INFINITY: Self;
+}
+
+impl Value for f32 {
+    const NEG_INFINITY: Self = f32::NEG_INFINITY;
+}
+
+impl Value for f64 {
+    const NEG_INFINITY: Self = f64::NEG_INFINITY;
+}
+
+/// The largest value of `row` (`-inf` for an empty row). Values are never NaN.
 #[inline]
-pub fn row_max(row: &[f32]) -> f32 {
-    row.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+pub fn row_max<T: Value>(row: &[T]) -> T {
+    row.iter()
+        .copied()
+        .fold(T::NEG_INFINITY, |m, x| if x > m { x } else { m })
 }
 
 /// The index of the largest value of `row`, the lowest among exact ties.
 #[inline]
-pub fn argmax_first(row: &[f32]) -> usize {
+pub fn argmax_first<T: Value>(row: &[T]) -> usize {
     let mut best = 0;
     for (a, v) in row.iter().enumerate().skip(1) {
         if *v > row[best] {
@@ -232,7 +339,7 @@ pub fn argmax_first(row: &[f32]) -> usize {
 /// The index of the largest value of `row`, exact ties broken uniformly at random (the RNG is
 /// drawn only when there is a tie).
 #[inline]
-pub fn argmax_random(row: &[f32], rng: &mut impl Rng) -> usize {
+pub fn argmax_random<T: Value>(row: &[T], rng: &mut impl Rng) -> usize {
     let best = row_max(row);
     let ties = row.iter().filter(|v| **v == best).count();
     let mut pick = if ties > 1 {

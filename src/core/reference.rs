@@ -1,5 +1,6 @@
-//! The reference planner: A* with the same moves, giving the optimal length every result is
-//! reported against, and a connectivity check run before any learning.
+//! The generic reference: the `pathfinding` crate's A* with the same moves and costs, kept as a
+//! cross-check of the tuned one ([`crate::core::astar`], which every figure is measured
+//! against), and the connectivity check run before any learning.
 
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
@@ -11,7 +12,10 @@ pub fn reachable(grid: &Grid, start: CellId, goal: CellId) -> bool {
     grid.connected(start, goal)
 }
 
-/// A shortest path in moves (every move costs 1, as every move earns the same step reward), or
+/// Fixed-point scale of the generic A*'s integer costs (it needs an `Ord` cost).
+const SCALE: f64 = 1e6;
+
+/// A cheapest path (costs in fixed point, so ties within 1e-6 of a cell may go either way), or
 /// `None` when there is none.
 pub fn astar(grid: &Grid, start: CellId, goal: CellId) -> Option<Path> {
     if grid.is_blocked(start) || grid.is_blocked(goal) {
@@ -22,18 +26,23 @@ pub fn astar(grid: &Grid, start: CellId, goal: CellId) -> Option<Path> {
     let heuristic = |c: &CellId| {
         let p = grid.coord(*c);
         let (dx, dy) = ((p.x - g.x).unsigned_abs(), (p.y - g.y).unsigned_abs());
-        if eight {
-            dx.max(dy)
+        let d = if eight {
+            dx.max(dy) as f64 + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy) as f64
         } else {
-            dx + dy
-        }
+            (dx + dy) as f64
+        };
+        (d * SCALE).floor() as u64
     };
-    let (cells, _cost) = pathfinding::directed::astar::astar(
-        &start,
-        |c| grid.neighbours(*c).map(|n| (n, 1u64)).collect::<Vec<_>>(),
-        heuristic,
-        |c| *c == goal,
-    )?;
+    let successors = |c: &CellId| {
+        (0..grid.connectivity().action_count())
+            .filter_map(|a| {
+                let n = grid.can_move(*c, a)?;
+                Some((n, (grid.move_cost(a, n) * SCALE).round() as u64))
+            })
+            .collect::<Vec<_>>()
+    };
+    let (cells, _cost) =
+        pathfinding::directed::astar::astar(&start, successors, heuristic, |c| *c == goal)?;
     Some(Path::new(cells))
 }
 
@@ -53,11 +62,16 @@ mod tests {
     }
 
     #[test]
-    fn astar_counts_moves_for_both_connectivities() {
-        for (conn, expected) in [(Connectivity::Four, 8), (Connectivity::Eight, 4)] {
+    fn astar_counts_moves_and_costs_for_both_connectivities() {
+        for (conn, moves, cost) in [
+            (Connectivity::Four, 8, 8.0),
+            (Connectivity::Eight, 4, 4.0 * std::f64::consts::SQRT_2),
+        ] {
             let g = Grid::from_blocked(5, 5, vec![false; 25], conn).unwrap();
             let goal = g.cell(Coord::new(4, 4)).unwrap();
-            assert_eq!(astar(&g, CellId(0), goal).unwrap().moves(), expected);
+            let p = astar(&g, CellId(0), goal).unwrap();
+            assert_eq!(p.moves(), moves);
+            assert!((p.cost(&g) - cost).abs() < 1e-12);
         }
     }
 }

@@ -17,17 +17,36 @@
 //! optimistic table (the `obstacle_free` prior) values only move towards the true ones, and repeated
 //! episodes converge to an optimal path.
 //!
+//! # The adaptive update (`window_update: adaptive`, the default)
+//!
+//! The Dijkstra backup costs a second search over the window. Real-Time Adaptive A* (Koenig and
+//! Likhachev, 2006) learns as much in one pass: when the best-first test stops at cell `t` with
+//! key `f(t)`, every tested cell `s` gets the state value `f(t) - g(s)` (`g` the reward gathered
+//! from the root, so in cost terms `h(s) = C(t) - g(s)`), which is admissible and consistent and
+//! never below what the prior said. The values go into the table's state-value layer
+//! ([`QTable::set_state_value`]): rows not written yet read `r(s, a) + V(s')` through them, so the
+//! pass writes one number per tested cell instead of a row. When the window reaches the goal
+//! (`f(t)` is then the optimal return), the cells on the found path get their exact values and
+//! the TQL steps that follow walk it: one episode is an A* search whose closed cells became
+//! values, and its path is optimal. Needs `gamma` 1 and a table with a prior; otherwise the
+//! Dijkstra backup runs.
+//!
 //! # Interpretations
 //!
 //! - **Discounting.** The best-first order and the backup use discounted returns, so any `gamma`
 //!   works; the Dijkstra pass is exact when a backup never raises a value above its source's
 //!   (always with `gamma` 1 and negative step rewards, the profile this is measured with).
 //! - **Episodes start afresh.** The first step of each episode rolls out a new window.
-//! - **Memory.** Five dense per-cell arrays (14 bytes a cell) reused by every window: nothing is
+//! - **Heuristic.** The best-first order reads each cell's value in one lookup
+//!   ([`QTable::state_value`]: a written row's best, a kept state value, or the prior's `V0`),
+//!   not the best of its row, which costs a row of lookups per cell.
+//! - **Precision.** Rewards and values are `f64`: octile costs summed over thousands of moves.
+//! - **Memory.** Five dense per-cell arrays (22 bytes a cell) reused by every window: nothing is
 //!   allocated per step or per window once the heap has grown.
 
 use crate::core::cell::CellId;
 use crate::core::env::Env;
+use crate::core::params::WindowUpdate;
 use crate::core::qtable::QTable;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -47,8 +66,8 @@ enum Mark {
 /// A heap entry, largest key first; ties prefer deeper cells, then lower indices.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
-    key: f32,
-    reward: f32,
+    key: f64,
+    reward: f64,
     depth: u32,
     cell: u32,
 }
@@ -81,11 +100,12 @@ const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
 pub struct Lookahead {
     limit: usize,
     gamma: f64,
+    update: WindowUpdate,
     window: u32,
     stamp: Vec<u32>,
     mark: Vec<Mark>,
-    reward: Vec<f32>,
-    value: Vec<f32>,
+    reward: Vec<f64>,
+    value: Vec<f64>,
     /// The action that reached each seen cell on its best route from the window's root.
     parent: Vec<u8>,
     heap: BinaryHeap<Entry>,
@@ -103,10 +123,11 @@ pub struct Lookahead {
 
 impl Lookahead {
     /// Windows of up to `limit` cells (at least 1) on a grid of `cells` cells.
-    pub fn new(limit: u32, gamma: f64, cells: usize) -> Self {
+    pub fn new(limit: u32, gamma: f64, update: WindowUpdate, cells: usize) -> Self {
         Lookahead {
             limit: limit.max(1) as usize,
             gamma,
+            update,
             window: 0,
             stamp: vec![0; cells],
             mark: vec![Mark::Seen; cells],
@@ -125,9 +146,10 @@ impl Lookahead {
 
     /// Takes up a new learning run with `limit` and `gamma`, keeping the arrays (their stamps stay
     /// valid: windows keep counting) and clearing the counts.
-    pub fn restart(&mut self, limit: u32, gamma: f64) {
+    pub fn restart(&mut self, limit: u32, gamma: f64, update: WindowUpdate) {
         self.limit = limit.max(1) as usize;
         self.gamma = gamma;
+        self.update = update;
         self.powers.truncate(1);
         self.windows = 0;
         self.tested = 0;
@@ -140,7 +162,7 @@ impl Lookahead {
     }
 
     /// Bytes held per cell by the dense arrays.
-    pub const BYTES_PER_CELL: usize = 4 + 1 + 4 + 4 + 1;
+    pub const BYTES_PER_CELL: usize = 4 + 1 + 8 + 8 + 1;
 
     /// Forgets the current window, so the next [`Lookahead::before_step`] rolls out a new one.
     pub fn new_episode(&mut self) {
@@ -199,13 +221,41 @@ impl Lookahead {
         }
     }
 
+    /// The best-first order's estimate of `c`'s value, in one read.
+    #[inline]
+    fn estimate(env: &Env<'_>, q: &QTable, c: CellId) -> f64 {
+        if c == env.goal {
+            0.0
+        } else {
+            q.state_value(c)
+        }
+    }
+
     /// Tests cells best-first from `root`, then backs formula 2 up over them to its fixed point.
     pub fn roll_out(&mut self, env: &Env<'_>, q: &mut QTable, root: CellId) {
         self.next_window();
         self.windows += 1;
         self.expand(env, q, root);
         self.trace_route(env, root);
-        self.back_up(env, q);
+        if !(self.update == WindowUpdate::Adaptive && self.gamma == 1.0 && self.adapt(q)) {
+            self.back_up(env, q);
+        }
+    }
+
+    /// The adaptive update (module docs): each tested cell's state value becomes the stopping
+    /// key less the reward gathered to it. Returns false when the table keeps no state values.
+    fn adapt(&mut self, q: &mut QTable) -> bool {
+        if !q.has_prior() {
+            return false;
+        }
+        let Some(top) = self.heap.peek() else {
+            return true;
+        };
+        let f = top.key;
+        for &c in &self.inside {
+            q.set_state_value(c, f - self.reward[c.index()]);
+        }
+        true
     }
 
     /// The route from `root` to the cell the search would test next (the goal when it was found).
@@ -245,7 +295,7 @@ impl Lookahead {
         self.mark[r] = Mark::Seen;
         self.reward[r] = 0.0;
         self.heap.push(Entry {
-            key: Self::bootstrap(env, q, root) as f32,
+            key: Self::estimate(env, q, root),
             reward: 0.0,
             depth: 0,
             cell: root.0,
@@ -271,7 +321,7 @@ impl Lookahead {
                     continue;
                 }
                 let n = t.next.index();
-                let reward = (top.reward as f64 + discount * t.reward) as f32;
+                let reward = top.reward + discount * t.reward;
                 let fresh = self.stamp[n] != w;
                 if !fresh && (self.mark[n] != Mark::Seen || reward <= self.reward[n]) {
                     continue;
@@ -281,7 +331,7 @@ impl Lookahead {
                 self.reward[n] = reward;
                 self.parent[n] = a as u8;
                 self.heap.push(Entry {
-                    key: (reward as f64 + ahead * Self::bootstrap(env, q, t.next)) as f32,
+                    key: reward + ahead * Self::estimate(env, q, t.next),
                     reward,
                     depth,
                     cell: t.next.0,
@@ -295,7 +345,7 @@ impl Lookahead {
     #[inline]
     fn successor_value(&self, env: &Env<'_>, q: &QTable, n: CellId) -> f64 {
         match self.here(n) {
-            Some(Mark::Final | Mark::Tested) => self.value[n.index()] as f64,
+            Some(Mark::Final | Mark::Tested) => self.value[n.index()],
             _ => Self::bootstrap(env, q, n),
         }
     }
@@ -315,7 +365,7 @@ impl Lookahead {
                 let boot = if t.terminal { 0.0 } else { q.max(t.next) };
                 best = best.max(t.reward + gamma * boot);
             }
-            let v = best as f32;
+            let v = best;
             self.value[p.index()] = v;
             if best > f64::NEG_INFINITY {
                 self.heap.push(Entry {
@@ -343,7 +393,7 @@ impl Lookahead {
                 if back.next != p {
                     continue;
                 }
-                let v = (back.reward + gamma * e.key as f64) as f32;
+                let v = back.reward + gamma * e.key;
                 let j = t.next.index();
                 if v > self.value[j] {
                     self.value[j] = v;
@@ -360,13 +410,13 @@ impl Lookahead {
         for k in 0..self.inside.len() {
             let p = self.inside[k];
             let vp = self.value[p.index()];
-            if vp == f32::NEG_INFINITY {
+            if vp == f64::NEG_INFINITY {
                 continue;
             }
             for a in 0..env.actions() {
                 let t = env.step(p, a);
                 let value = if t.bumped {
-                    t.reward + gamma * vp as f64
+                    t.reward + gamma * vp
                 } else if t.terminal {
                     t.reward
                 } else {
@@ -401,7 +451,7 @@ mod tests {
         let env = Env::new(&g, goal, &LearningParams::default());
         let mut q = QTable::new(15, 4);
         write_obstacle_free(&env, &mut q, 1.0, -300.0);
-        let mut la = Lookahead::new(1000, 1.0, 15);
+        let mut la = Lookahead::new(1000, 1.0, WindowUpdate::Dijkstra, 15);
         la.roll_out(&env, &mut q, CellId(0));
         // From (0,0): 2 down, 4 right, 2 up = 8 moves; entering the goal earns 100, 7 steps -1.
         assert_eq!(q.max(CellId(0)), 93.0);
@@ -416,7 +466,7 @@ mod tests {
         let env = Env::new(&g, CellId(9), &LearningParams::default());
         let mut q = QTable::new(10, 4);
         write_obstacle_free(&env, &mut q, 1.0, -300.0);
-        let mut la = Lookahead::new(3, 1.0, 10);
+        let mut la = Lookahead::new(3, 1.0, WindowUpdate::Dijkstra, 10);
         la.roll_out(&env, &mut q, CellId(0));
         assert_eq!(la.tested, 3);
         assert!(la.contains(CellId(2)) && !la.contains(CellId(3)));

@@ -40,13 +40,13 @@ impl Selection {
     }
 }
 
-fn boltzmann(row: &[f32], temperature: f64, rng: &mut impl Rng) -> usize {
+fn boltzmann(row: &[f64], temperature: f64, rng: &mut impl Rng) -> usize {
     // Shift by the maximum so exp() cannot overflow at low temperature.
-    let best = row.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
+    let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut weights = [0.0f64; 8];
     let mut total = 0.0;
     for (w, v) in weights.iter_mut().zip(row) {
-        *w = ((*v as f64 - best) / temperature).exp();
+        *w = ((*v - best) / temperature).exp();
         total += *w;
     }
     let mut pick = rng.random::<f64>() * total;
@@ -151,7 +151,7 @@ mod tests {
     #[test]
     fn boltzmann_prefers_higher_values_at_low_temperature() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let row = [0.0f32, 5.0, 0.0, 0.0];
+        let row = [0.0f64, 5.0, 0.0, 0.0];
         let picks = (0..1000)
             .filter(|_| boltzmann(&row, 0.5, &mut rng) == 1)
             .count();
