@@ -75,3 +75,32 @@ pub fn load_scen(path: &Path) -> Result<Vec<movingai::ScenQuery>, LoadError> {
         source,
     })
 }
+
+/// Writes `map` as a map_server map in `mode: raw` (each pixel the cell's value 0..=100, 255 for
+/// unknown, top row first) to `yaml_path` and a PGM beside it with the same stem.
+pub fn write_raw_map(map: &OccupancyMap, yaml_path: &Path) -> Result<(), LoadError> {
+    let io_err = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| LoadError::Io { path, source }
+    };
+    let stem = yaml_path
+        .file_stem()
+        .map_or_else(|| "costmap".into(), |s| s.to_string_lossy().into_owned());
+    let image_name = format!("{stem}.pgm");
+    let image_path = yaml_path.with_file_name(&image_name);
+    let mut pgm = format!("P5\n{} {}\n255\n", map.width, map.height).into_bytes();
+    let w = map.width as usize;
+    for row in (0..map.height as usize).rev() {
+        pgm.extend(
+            map.data[row * w..(row + 1) * w]
+                .iter()
+                .map(|&v| if v < 0 { 255 } else { v as u8 }),
+        );
+    }
+    std::fs::write(&image_path, pgm).map_err(io_err(&image_path))?;
+    let yaml = format!(
+        "image: {image_name}\nmode: raw\nresolution: {}\norigin: [{}, {}, {}]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n",
+        map.resolution, map.origin[0], map.origin[1], map.origin[2]
+    );
+    std::fs::write(yaml_path, yaml).map_err(io_err(yaml_path))
+}

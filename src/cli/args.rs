@@ -23,6 +23,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Reproduce the paper's experiments: learning curves, or episodes over random goals.
     Experiment(ExperimentArgs),
+    /// Inflate a map_server map as Nav2's global costmap and write it as a `mode: raw` map.
+    Costmap(CostmapArgs),
     /// Replay a rosbag2 bag (MCAP or sqlite3) offline through the node's planning code.
     #[cfg(feature = "ros")]
     Replay(ReplayArgs),
@@ -36,6 +38,7 @@ impl Command {
             Command::MapInfo(a) => a.json,
             Command::Bench(a) => a.json,
             Command::Experiment(a) => a.json,
+            Command::Costmap(a) => a.json,
             #[cfg(feature = "ros")]
             Command::Replay(a) => a.json,
         }
@@ -123,6 +126,31 @@ pub struct MapInfoArgs {
     #[arg(long)]
     pub map: PathBuf,
     /// Occupancy at or above which a cell counts as occupied.
+    #[arg(long, default_value_t = 65)]
+    pub occupied_threshold: i16,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `costmap` (defaults: nav2_bringup's global costmap).
+#[derive(Debug, Args)]
+pub struct CostmapArgs {
+    /// The map_server YAML (or Moving AI map) to inflate.
+    pub map: PathBuf,
+    /// Where to write the costmap's YAML (its PGM goes beside it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Robot radius in metres: cells this close to an obstacle are inscribed (99).
+    #[arg(long, default_value_t = 0.22)]
+    pub robot_radius: f64,
+    /// How far from obstacles costs reach, in metres.
+    #[arg(long, default_value_t = 0.7)]
+    pub inflation_radius: f64,
+    /// Exponential fall-off of the cost with distance (per metre).
+    #[arg(long, default_value_t = 3.0)]
+    pub cost_scaling_factor: f64,
+    /// Occupancy at or above which a map cell is an obstacle (lethal).
     #[arg(long, default_value_t = 65)]
     pub occupied_threshold: i16,
     /// Print JSON on stdout.

@@ -32,6 +32,7 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, queries.len().max(1));
+    let clearance = grid.has_costs().then(|| Clearance::new(&grid, &queries));
     let mut report = Map::new();
     let mut astar_ms = Vec::new();
     let mut generic_ms = Vec::new();
@@ -67,6 +68,14 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
         }
         let mut s = summarize(&runs, failures.len(), grid.len());
         s["failures"] = json!(failures);
+        if let Some(c) = &clearance {
+            let learned: Vec<f64> = runs
+                .iter()
+                .filter_map(|m| m.learning.path.as_ref().map(|p| c.mean_along(p)))
+                .collect();
+            s["mean_clearance_cells"] = json!(mean(&learned));
+            s["uniform_cost_mean_clearance_cells"] = json!(mean(&c.uniform));
+        }
         table.push_str(&format!(
             "{:<12} {:>6.2} {:>5.2} {:>8.2} {:>11.3} {:>10.3} {:>13} {:>13.2} {:>13.2} {:>12.1} {:>12.1} {:>13.1}\n",
             method.name(),
@@ -137,10 +146,24 @@ fn measure_all(
     let next = AtomicUsize::new(0);
     let results: Vec<Mutex<Option<Result<Measured, CliError>>>> =
         queries.iter().map(|_| Mutex::new(None)).collect();
+    // Untimed warm-up: the first query on a map allocates each searcher's per-cell memory (the
+    // learner's scratch kept with the grid, the A*'s scratch), as a planner server does once
+    // when a map arrives; the timed queries then measure planning alone, for both alike.
+    if let Some(q) = queries.first() {
+        let _ = measure(
+            grid,
+            *q,
+            settings,
+            &mut crate::core::astar::Scratch::default(),
+        );
+    }
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 let mut scratch = crate::core::astar::Scratch::default();
+                if let Some(q) = queries.first() {
+                    let _ = measure(grid, *q, settings, &mut scratch);
+                }
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(q) = queries.get(i) else { break };
@@ -227,6 +250,87 @@ pub fn random_reachable_queries(
         }
     }
     Ok(out)
+}
+
+/// How far paths keep from obstacles: each cell's octile distance (in cells) to the nearest
+/// blocked cell or the map's edge, and the mean along the cheapest path of each query when every
+/// free cell costs the same (what the costs are measured against).
+struct Clearance {
+    distance: Vec<f64>,
+    uniform: Vec<f64>,
+}
+
+impl Clearance {
+    fn new(grid: &Grid, queries: &[Query]) -> Self {
+        use crate::core::cell::CellId;
+        let moves = grid.moves();
+        let mut distance = vec![f64::INFINITY; grid.len()];
+        let mut heap = std::collections::BinaryHeap::new();
+        for i in 0..grid.len() {
+            let c = CellId(i as u32);
+            let at = grid.coord(c);
+            let edge = at.x == 0
+                || at.y == 0
+                || at.x + 1 == grid.width() as i64
+                || at.y + 1 == grid.height() as i64;
+            if grid.is_blocked(c) {
+                distance[i] = 0.0;
+                heap.push((std::cmp::Reverse(0u64), i as u32));
+            } else if edge {
+                distance[i] = 1.0;
+                heap.push((std::cmp::Reverse(1_000_000u64), i as u32));
+            }
+        }
+        while let Some((std::cmp::Reverse(d), i)) = heap.pop() {
+            let d = d as f64 / 1e6;
+            if d > distance[i as usize] {
+                continue;
+            }
+            for (a, &(dx, dy)) in grid.connectivity().offsets().iter().enumerate() {
+                let Some(n) = grid.target(CellId(i), a) else {
+                    continue;
+                };
+                let step = if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
+                let nd = d + step;
+                if nd < distance[n.index()] {
+                    distance[n.index()] = nd;
+                    heap.push((std::cmp::Reverse((nd * 1e6) as u64), n.0));
+                }
+            }
+        }
+        let _ = moves;
+        let flat = grid.with_costs(&vec![0; grid.len()], 0.0).ok();
+        let mut scratch = crate::core::astar::Scratch::default();
+        let mut out = Clearance {
+            distance,
+            uniform: Vec::new(),
+        };
+        if let Some(flat) = flat {
+            for q in queries {
+                let (Some(s), Some(g)) = (flat.cell(q.start), flat.cell(q.goal)) else {
+                    continue;
+                };
+                if let Some(found) = crate::core::astar::search(&flat, s, g, &mut scratch) {
+                    let m = out.mean_along(&found.path);
+                    out.uniform.push(m);
+                }
+            }
+        }
+        out
+    }
+
+    fn mean_along(&self, path: &crate::core::path::Path) -> f64 {
+        let cells = path.cells();
+        cells.iter().map(|c| self.distance[c.index()]).sum::<f64>() / cells.len().max(1) as f64
+    }
+}
+
+fn mean(values: &[f64]) -> Option<f64> {
+    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
 }
 
 /// The `p` quantile (nearest rank) of `values`.

@@ -2,6 +2,7 @@
 
 mod args;
 mod bench;
+mod costmap;
 mod error;
 mod experiment;
 mod map_info;
@@ -32,6 +33,7 @@ pub fn main() -> i32 {
         Command::MapInfo(a) => map_info::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Experiment(a) => experiment::run(&a),
+        Command::Costmap(a) => costmap::run(&a),
         #[cfg(feature = "ros")]
         Command::Replay(a) => replay::run(&a),
     };

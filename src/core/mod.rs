@@ -4,6 +4,7 @@
 pub mod actions;
 pub mod astar;
 pub mod cell;
+pub mod costmap;
 pub mod env;
 pub mod episodes;
 pub mod grid;

@@ -152,8 +152,15 @@ impl ObstacleFreePrior {
     /// `V0` of `cell`.
     #[inline]
     pub fn v0_cell(&self, cell: CellId) -> f64 {
-        let i = cell.0 as i64;
-        self.v0(Coord::new(i % self.width, i / self.width))
+        self.v0(self.coord(cell))
+    }
+
+    /// The coordinates of `cell` (one 32-bit division: this runs for every row read).
+    #[inline]
+    pub fn coord(&self, cell: CellId) -> Coord {
+        let w = self.width as u32;
+        let y = cell.0 / w;
+        Coord::new((cell.0 - y * w) as i64, y as i64)
     }
 
     #[inline]
@@ -175,19 +182,17 @@ impl ObstacleFreePrior {
     pub fn value_with(
         &self,
         cell: CellId,
+        at: Coord,
         action: usize,
         own: Option<f64>,
-        value: impl Fn(CellId) -> f64,
+        value: impl Fn(CellId, Coord) -> f64,
     ) -> f64 {
+        let (dx, dy) = crate::core::actions::Connectivity::Eight.offsets()[action];
+        let to = Coord::new(at.x + dx, at.y + dy);
         match self.moves.get(cell, action) {
-            OFF_MAP => self.reward_edge + self.gamma * own.unwrap_or_else(|| value(cell)),
-            REFUSED if own.is_some() => {
-                self.reward_obstacle + self.gamma * own.unwrap_or_default()
-            }
+            OFF_MAP => self.reward_edge + self.gamma * own.unwrap_or_else(|| value(cell, at)),
+            REFUSED if own.is_some() => self.reward_obstacle + self.gamma * own.unwrap_or_default(),
             REFUSED => {
-                let (x, y) = (cell.0 as i64 % self.width, cell.0 as i64 / self.width);
-                let (dx, dy) = crate::core::actions::Connectivity::Eight.offsets()[action];
-                let to = Coord::new(x + dx, y + dy);
                 // Formula 5: the map refuses a move the obstacle-free task allows.
                 let free_value = if to == self.goal {
                     self.reward_goal + self.reward_step * (MOVE_LENGTH[action] - 1.0)
@@ -201,7 +206,7 @@ impl ObstacleFreePrior {
             }
             n => {
                 self.reward_step * MOVE_LENGTH[action] * self.factor(n)
-                    + self.gamma * value(CellId(n))
+                    + self.gamma * value(CellId(n), to)
             }
         }
     }
@@ -209,7 +214,7 @@ impl ObstacleFreePrior {
     /// `Q0(cell, action)`.
     #[inline]
     pub fn value(&self, cell: CellId, action: usize) -> f64 {
-        self.value_with(cell, action, None, |c| self.v0_cell(c))
+        self.value_with(cell, self.coord(cell), action, None, |_, at| self.v0(at))
     }
 
     /// Fills `out` with the prior row of `cell`.

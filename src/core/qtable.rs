@@ -1,6 +1,6 @@
 //! The Q-table: one row of action values per cell.
 
-use super::cell::CellId;
+use super::cell::{CellId, Coord};
 use super::prior::ObstacleFreePrior;
 use rand::Rng;
 use std::sync::Arc;
@@ -33,6 +33,10 @@ pub struct QTable {
     pages: Vec<Option<Box<[f64]>>>,
     /// Tables with a prior: pages of state values (NaN where none was set).
     values: Vec<Option<Box<[f64]>>>,
+    /// Tables with a prior: the largest value of unwritten rows, as computed at `epoch`.
+    memo: Vec<Option<Box<[(f64, u32)]>>>,
+    /// Bumped whenever a state value changes (which changes unwritten rows); starts at 1.
+    epoch: u32,
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
@@ -62,6 +66,8 @@ impl QTable {
             best: vec![0.0; cells],
             pages: Vec::new(),
             values: Vec::new(),
+            memo: Vec::new(),
+            epoch: 1,
             prior: None,
             written: Vec::new(),
         }
@@ -77,6 +83,8 @@ impl QTable {
             best: Vec::new(),
             pages: vec![None; pages],
             values: vec![None; pages],
+            memo: vec![None; pages],
+            epoch: 1,
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
         }
@@ -103,10 +111,12 @@ impl QTable {
         let row_page = PAGE_CELLS * self.actions * f64s;
         let value_page = PAGE_CELLS * f64s;
         let slot = std::mem::size_of::<Option<Box<[f64]>>>();
+        let memo_page = PAGE_CELLS * std::mem::size_of::<(f64, u32)>();
         (self.dense.len() + self.best.len()) * std::mem::size_of::<f32>()
             + self.pages.iter().flatten().count() * row_page
             + self.values.iter().flatten().count() * value_page
-            + (self.pages.len() + self.values.len()) * slot
+            + self.memo.iter().flatten().count() * memo_page
+            + (self.pages.len() + self.values.len() + self.memo.len()) * slot
             + self.written.len() * 8
     }
 
@@ -147,21 +157,21 @@ impl QTable {
         (!v.is_nan()).then_some(v)
     }
 
-    /// The value an unwritten row's move into `cell` bootstraps from: a kept state value, else
-    /// the prior's `V0`; 0 at the terminal goal.
+    /// The value an unwritten row's move into `cell` (at `at`) bootstraps from: a kept state
+    /// value, else the prior's `V0`; 0 at the terminal goal.
     #[inline]
-    fn successor_estimate(&self, prior: &ObstacleFreePrior, cell: CellId) -> f64 {
+    fn successor_estimate(&self, prior: &ObstacleFreePrior, cell: CellId, at: Coord) -> f64 {
         if cell == prior.goal() {
             return 0.0;
         }
-        self.kept_value(cell).unwrap_or_else(|| prior.v0_cell(cell))
+        self.kept_value(cell).unwrap_or_else(|| prior.v0(at))
     }
 
-    /// The unwritten row's value of `action` from `cell`.
+    /// The unwritten row's value of `action` from `cell` (at `at`).
     #[inline]
-    fn lazy(&self, prior: &ObstacleFreePrior, cell: CellId, action: usize) -> f64 {
-        prior.value_with(cell, action, self.kept_value(cell), |c| {
-            self.successor_estimate(prior, c)
+    fn lazy(&self, prior: &ObstacleFreePrior, cell: CellId, at: Coord, action: usize) -> f64 {
+        prior.value_with(cell, at, action, self.kept_value(cell), |c, to| {
+            self.successor_estimate(prior, c, to)
         })
     }
 
@@ -172,7 +182,7 @@ impl QTable {
             return self.dense[cell.index() * self.actions + action] as f64;
         }
         match self.pending(cell) {
-            Some(p) => self.lazy(p, cell, action),
+            Some(p) => self.lazy(p, cell, p.coord(cell), action),
             None => self.stored(cell).map_or(0.0, |row| row[action]),
         }
     }
@@ -206,7 +216,33 @@ impl QTable {
         let page = self.values[i / PAGE_CELLS]
             .get_or_insert_with(|| vec![f64::NAN; PAGE_CELLS].into_boxed_slice());
         page[i % PAGE_CELLS] = value;
+        self.epoch = self.epoch.wrapping_add(1).max(1);
         true
+    }
+
+    /// [`QTable::max`], remembering the largest value of an unwritten row until a state value
+    /// changes: TQL's tests read the best value of each neighbour's row, and neighbouring cells
+    /// share most neighbours, so a walk would otherwise compute each row several times.
+    #[inline]
+    pub fn max_remembered(&mut self, cell: CellId) -> f64 {
+        if self.pending(cell).is_none() {
+            return self.max(cell);
+        }
+        let i = cell.index();
+        let epoch = self.epoch;
+        if let Some(&(v, e)) = self.memo[i / PAGE_CELLS]
+            .as_deref()
+            .map(|page| &page[i % PAGE_CELLS])
+        {
+            if e == epoch {
+                return v;
+            }
+        }
+        let v = row_max(&self.row(cell));
+        let page = self.memo[i / PAGE_CELLS]
+            .get_or_insert_with(|| vec![(0.0, 0); PAGE_CELLS].into_boxed_slice());
+        page[i % PAGE_CELLS] = (v, epoch);
+        v
     }
 
     /// The best estimate of `cell`'s value in one read where possible: a written row's largest
@@ -250,8 +286,11 @@ impl QTable {
         }
         match self.pending(cell) {
             Some(p) => {
+                let at = p.coord(cell);
+                let own = self.kept_value(cell);
                 for a in 0..self.actions {
-                    row.values[a] = self.lazy(p, cell, a);
+                    row.values[a] =
+                        p.value_with(cell, at, a, own, |c, to| self.successor_estimate(p, c, to));
                 }
             }
             None => {

@@ -104,7 +104,7 @@ impl TqlRule {
         let v = match self.bootstrap {
             Bootstrap::Printed => q.get(s, k),
             Bootstrap::Successor if chosen.terminal => 0.0,
-            Bootstrap::Successor => q.max(chosen.next),
+            Bootstrap::Successor => q.max_remembered(chosen.next),
         };
         let old = q.get(s, k);
         q.set(s, k, self.blend(old, chosen.reward, v));
@@ -177,7 +177,7 @@ impl TqlRule {
             let bootstrap = match self.bootstrap {
                 Bootstrap::Printed => old,
                 Bootstrap::Successor if t.terminal => 0.0,
-                Bootstrap::Successor => q.max(t.next),
+                Bootstrap::Successor => q.max_remembered(t.next),
             };
             q.set(s, a, self.blend(old, t.reward, bootstrap));
             *slot = Some(t);
