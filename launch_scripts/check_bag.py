@@ -40,27 +40,34 @@ def free(grid, c, a):
 
 
 def astar(grid, start, goal, a):
-    """Moves of a shortest path (unit cost per move, as the planner counts), None if none."""
+    """Moves of a cheapest path (octile lengths when 8-connected, never cutting a corner, as the
+    planner moves on a map without costs), None if none. Octile costs a + b*sqrt(2) with other
+    counts never tie, so the cheapest paths all have the same number of moves."""
     if not (free(grid, start, a) and free(grid, goal, a)):
         return None
     steps = [(1, 0), (-1, 0), (0, 1), (0, -1)]
     if a.connectivity == 8:
         steps += [(1, 1), (1, -1), (-1, 1), (-1, -1)]
-    h = (lambda c: max(abs(c[0] - goal[0]), abs(c[1] - goal[1]))) if a.connectivity == 8 else \
-        (lambda c: abs(c[0] - goal[0]) + abs(c[1] - goal[1]))
-    best = {start: 0}
-    todo = [(h(start), 0, start)]
+
+    def h(c):
+        dx, dy = abs(c[0] - goal[0]), abs(c[1] - goal[1])
+        return max(dx, dy) + (math.sqrt(2) - 1) * min(dx, dy) if a.connectivity == 8 else dx + dy
+    best = {start: 0.0}
+    todo = [(h(start), 0.0, 0, start)]
     while todo:
-        _, g, c = heapq.heappop(todo)
+        _, g, moves, c = heapq.heappop(todo)
         if c == goal:
-            return g
+            return moves
         if g > best.get(c, math.inf):
             continue
         for dx, dy in steps:
             n = (c[0] + dx, c[1] + dy)
-            if free(grid, n, a) and g + 1 < best.get(n, math.inf):
-                best[n] = g + 1
-                heapq.heappush(todo, (g + 1 + h(n), g + 1, n))
+            if dx and dy and not (free(grid, (c[0] + dx, c[1]), a) and free(grid, (c[0], c[1] + dy), a)):
+                continue
+            step = math.sqrt(2) if dx and dy else 1.0
+            if free(grid, n, a) and g + step < best.get(n, math.inf) - 1e-9:
+                best[n] = g + step
+                heapq.heappush(todo, (g + step + h(n), g + step, moves + 1, n))
     return None
 
 
@@ -186,7 +193,7 @@ def print_error(a, message):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("bag")
-    ap.add_argument("--connectivity", type=int, choices=[4, 8], default=4)
+    ap.add_argument("--connectivity", type=int, choices=[4, 8], default=8)
     ap.add_argument("--occupied-threshold", type=int, default=65)
     ap.add_argument("--allow-unknown", action="store_true")
     ap.add_argument("--require-optimal", action="store_true")

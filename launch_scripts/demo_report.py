@@ -50,7 +50,7 @@ def offline(cli, map_yaml, config, start, goal):
 
 
 def path_check(grid, cells, starts, goal):
-    """Why `cells` is not a valid 4-connected path through free cells from one of `starts` (where
+    """Why `cells` is not a valid 8-connected path (no corner cutting) through free cells from one of `starts` (where
     the robot was around the request) to goal; None if it is."""
     if not cells or None in cells:
         return "path leaves the map"
@@ -61,8 +61,11 @@ def path_check(grid, cells, starts, goal):
     if not any(math.dist(cells[0], s) <= slack for s in starts) or cells[-1] != goal:
         return f"path runs {cells[0]} -> {cells[-1]}, not from near {starts[0]} -> {goal}"
     for a, b in zip(cells, cells[1:]):
-        if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        if (dx, dy) == (0, 0) or max(abs(dx), abs(dy)) != 1:
             return f"move {a} -> {b} is not to a neighbour"
+        if dx and dy and not (is_free(grid, a[0] + dx, a[1]) and is_free(grid, a[0], a[1] + dy)):
+            return f"move {a} -> {b} cuts a corner"
     for c in cells:
         if not is_free(grid, *c):
             return f"cell {c} is not free"

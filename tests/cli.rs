@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{cli, cli_json, grid, map_path};
+use common::{cli, cli_json, default_grid, map_path};
 use tql_planner::core::cell::{CellId, Coord};
 use tql_planner::core::path::Path;
 
@@ -25,7 +25,11 @@ fn plan_json_has_every_documented_key_and_a_valid_path() {
         "goal",
         "path",
         "path_length",
+        "path_cost",
+        "path_distance",
         "optimal_length",
+        "optimal_cost",
+        "optimal",
         "converged",
         "converged_at_episode",
         "episodes",
@@ -37,7 +41,7 @@ fn plan_json_has_every_documented_key_and_a_valid_path() {
     }
     assert_eq!(v["status"], "ok");
     assert_eq!(v["method"], "tql_rwkt");
-    let g = grid("random-32-32-10.map");
+    let g = default_grid("random-32-32-10.map");
     let cells: Vec<CellId> = v["path"]
         .as_array()
         .unwrap()
@@ -51,7 +55,9 @@ fn plan_json_has_every_documented_key_and_a_valid_path() {
     let goal = *cells.last().unwrap();
     Path::new(cells.clone()).validate(&g, start, goal).unwrap();
     assert_eq!(v["path_length"].as_u64().unwrap() as usize, cells.len() - 1);
-    assert!(v["path_length"].as_u64() >= v["optimal_length"].as_u64());
+    let cost = Path::new(cells.clone()).cost(&g);
+    assert!((v["path_cost"].as_f64().unwrap() - cost).abs() < 1e-9);
+    assert!(cost >= v["optimal_cost"].as_f64().unwrap() - 1e-9);
     assert_eq!(
         v["episode_lengths"].as_array().unwrap().len() as u64,
         v["episodes"].as_u64().unwrap()

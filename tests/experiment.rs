@@ -41,7 +41,8 @@ fn learning_curves_have_one_row_per_method_run_and_episode() {
     // The paper's four methods and the planner's defaults beside them.
     assert_eq!(rows.len(), 5 * 2 * 30);
     let optimal = v["optimal_length"].as_u64().unwrap();
-    assert_eq!(optimal, 38);
+    // Moves of the cheapest path under the default octile moves (38 when 4-connected).
+    assert_eq!(optimal, 23);
     // An episode that reaches the goal takes at least the optimal number of moves.
     assert!(rows.iter().all(|r| r[3].parse::<u64>().unwrap() >= optimal));
     for m in ["q_boltzmann", "q_egreedy", "tql", "tql_rwkt", "default"] {
@@ -117,16 +118,21 @@ fn bench_reports_every_method_against_astar() {
         let r = &v[m];
         assert_eq!(r["queries"], 4, "{m}");
         for q in r["per_query"].as_array().unwrap() {
-            assert!(q["path_length"].as_u64().unwrap() >= q["optimal_length"].as_u64().unwrap());
+            let (cost, optimal) = (
+                q["path_cost"].as_f64().unwrap(),
+                q["optimal_cost"].as_f64().unwrap(),
+            );
+            assert!(cost >= optimal - 1e-9, "{m}: {cost} < {optimal}");
         }
-        assert!(r["mean_length_ratio"].as_f64().unwrap() >= 1.0);
-        assert!(r["max_length_ratio"].as_f64() >= r["mean_length_ratio"].as_f64());
+        assert!(r["mean_cost_ratio"].as_f64().unwrap() >= 1.0 - 1e-12);
+        assert!(r["max_cost_ratio"].as_f64() >= r["mean_cost_ratio"].as_f64());
         assert!(r["p95_learn_ms"].as_f64() >= r["median_learn_ms"].as_f64());
-        // Pages of the table are allocated as learning writes them: never more than the dense
-        // 16 bytes a cell (4 actions of f32) plus the page index and written-row bits.
+        // Pages of the table are allocated as learning writes them: never more than 8 actions of
+        // f64, a state value (8) and a remembered row best (16) a cell, plus the three page
+        // indices and the written-row bits (a zero table: 8 f32 and the row best, 36).
         let bytes = r["q_table_bytes_per_cell"].as_f64().unwrap();
         assert!(
-            bytes > 0.0 && bytes <= 16.0 + 0.0625 + 0.125,
+            bytes > 0.0 && bytes <= 64.0 + 8.0 + 16.0 + 3.0 * 16.0 / 256.0 + 0.125,
             "{m}: {bytes}"
         );
     }

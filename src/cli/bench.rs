@@ -263,10 +263,9 @@ struct Clearance {
 impl Clearance {
     fn new(grid: &Grid, queries: &[Query]) -> Self {
         use crate::core::cell::CellId;
-        let moves = grid.moves();
         let mut distance = vec![f64::INFINITY; grid.len()];
         let mut heap = std::collections::BinaryHeap::new();
-        for i in 0..grid.len() {
+        for (i, slot) in distance.iter_mut().enumerate() {
             let c = CellId(i as u32);
             let at = grid.coord(c);
             let edge = at.x == 0
@@ -274,10 +273,10 @@ impl Clearance {
                 || at.x + 1 == grid.width() as i64
                 || at.y + 1 == grid.height() as i64;
             if grid.is_blocked(c) {
-                distance[i] = 0.0;
+                *slot = 0.0;
                 heap.push((std::cmp::Reverse(0u64), i as u32));
             } else if edge {
-                distance[i] = 1.0;
+                *slot = 1.0;
                 heap.push((std::cmp::Reverse(1_000_000u64), i as u32));
             }
         }
@@ -302,7 +301,6 @@ impl Clearance {
                 }
             }
         }
-        let _ = moves;
         let flat = grid.with_costs(&vec![0; grid.len()], 0.0).ok();
         let mut scratch = crate::core::astar::Scratch::default();
         let mut out = Clearance {

@@ -186,7 +186,7 @@ mod tests {
         assert_eq!(translate(0), 0);
         assert_eq!(translate(1), 1);
         assert_eq!(translate(252), 98);
-        assert_eq!(translate(128), 1 + (97 * 127) / 251);
+        assert_eq!(translate(128), 50); // 1 + 97 * 127 / 251 = 1 + 49
         assert_eq!(translate(253), 99);
         assert_eq!(translate(254), 100);
         assert_eq!(translate(255), -1);

@@ -34,13 +34,16 @@ pub struct QTable {
     /// Tables with a prior: pages of state values (NaN where none was set).
     values: Vec<Option<Box<[f64]>>>,
     /// Tables with a prior: the largest value of unwritten rows, as computed at `epoch`.
-    memo: Vec<Option<Box<[(f64, u32)]>>>,
+    memo: Vec<Option<Box<[Remembered]>>>,
     /// Bumped whenever a state value changes (which changes unwritten rows); starts at 1.
     epoch: u32,
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
 }
+
+/// A remembered row best and the epoch it was computed at.
+type Remembered = (f64, u32);
 
 /// One row of action values, by value (a prior row is computed, not stored).
 #[derive(Clone, Copy, Debug, PartialEq)]

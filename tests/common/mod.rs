@@ -25,6 +25,13 @@ pub fn grid(name: &str) -> Grid {
         .expect("bundled map makes a grid")
 }
 
+/// A bundled map's grid as the command line builds it by default (octile moves, costs).
+pub fn default_grid(name: &str) -> Grid {
+    load(name)
+        .to_grid(&tql_planner::settings::Settings::default().grid)
+        .expect("bundled map makes a grid")
+}
+
 /// Runs the `tql_planner` binary.
 pub fn cli(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tql_planner"))

@@ -220,20 +220,28 @@ def centre(msg, cx, cy):
 
 
 def shortest(msg, start, goal):
-    """Fewest 4-connected moves from start to goal over cells below 65, or None."""
+    """Moves of a cheapest path from start to goal over cells below 65, or None: 8-connected
+    with octile lengths and no corner cutting, the node's default moves. (Octile costs with other
+    move counts never tie, so every cheapest path has this many moves.)"""
+    import heapq
     w, h = msg.info.width, msg.info.height
     free = lambda c: 0 <= c[0] < w and 0 <= c[1] < h and 0 <= msg.data[c[1] * w + c[0]] < 65
-    dist = {start: 0}
-    queue = deque([start])
-    while queue:
-        c = queue.popleft()
+    best = {start: 0.0}
+    todo = [(0.0, 0, start)]
+    while todo:
+        g, moves, c = heapq.heappop(todo)
         if c == goal:
-            return dist[c]
-        for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            return moves
+        if g > best.get(c, math.inf):
+            continue
+        for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
             n = (c[0] + dx, c[1] + dy)
-            if free(n) and n not in dist:
-                dist[n] = dist[c] + 1
-                queue.append(n)
+            if dx and dy and not (free((c[0] + dx, c[1])) and free((c[0], c[1] + dy))):
+                continue
+            step = math.sqrt(2) if dx and dy else 1.0
+            if free(n) and g + step < best.get(n, math.inf) - 1e-9:
+                best[n] = g + step
+                heapq.heappush(todo, (g + step, moves + 1, n))
     return None
 
 
@@ -242,14 +250,19 @@ def path_cells(map_msg, path_msg):
 
 
 def assert_valid_path(map_msg, path_msg, start, goal):
-    """Contiguous, in bounds, free, loop-free, from start to goal, one pose per cell centre."""
+    """Contiguous (8-connected, no corner cut), in bounds, free, loop-free, from start to goal, one
+    pose per cell centre."""
     cells = path_cells(map_msg, path_msg)
     assert cells, "empty path"
     assert cells[0] == start and cells[-1] == goal, (cells[0], cells[-1], start, goal)
     w, h = map_msg.info.width, map_msg.info.height
     assert len(set(cells)) == len(cells), "the path revisits a cell"
     for (ax, ay), (bx, by) in zip(cells, cells[1:]):
-        assert abs(ax - bx) + abs(ay - by) == 1, f"gap between {(ax, ay)} and {(bx, by)}"
+        dx, dy = bx - ax, by - ay
+        assert (dx, dy) != (0, 0) and max(abs(dx), abs(dy)) == 1, f"gap between {(ax, ay)} and {(bx, by)}"
+        if dx and dy:
+            assert map_msg.data[ay * w + bx] < 65 and map_msg.data[by * w + ax] < 65, \
+                f"{(ax, ay)} -> {(bx, by)} cuts a corner"
     for (x, y), pose in zip(cells, path_msg.poses):
         assert 0 <= x < w and 0 <= y < h
         assert map_msg.data[y * w + x] < 65, f"cell {(x, y)} is an obstacle"
