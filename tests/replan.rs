@@ -121,7 +121,7 @@ fn with_bounded_dijkstra_windows_a_replan_tests_fewer_cells_than_from_scratch() 
     // The previous scaled default (windows of 4096 cells, the Dijkstra backup) converges in one
     // or two episodes either way; what the kept table saves is the deep tentative tests: cells
     // tested in all windows. (Under today's default, windows to the goal with the adaptive
-    // update, the kept table does not pay on this map: 4458 cells warm against 567 cold over
+    // update, the kept table does not pay on this map: 640 cells warm against 567 cold over
     // the same 20 replans; making it pay is the next piece of work.)
     let params = LearningParams {
         lookahead: 4096,

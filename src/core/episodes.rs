@@ -154,6 +154,15 @@ impl<'g> Learner<'g> {
         if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
             return None;
         }
+        let mut q = q;
+        if q.has_prior() {
+            let env = Env::new(grid, goal, &params);
+            q.rebind_prior(prior::ObstacleFreePrior::new(
+                &env,
+                params.gamma,
+                params.r_b,
+            ));
+        }
         Some(Learner {
             grid,
             start,

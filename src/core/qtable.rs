@@ -223,6 +223,30 @@ impl QTable {
         true
     }
 
+    /// Reads `prior` from now on (a table with a prior; returns whether it took it). A table kept
+    /// for a replan after the map changed takes the new map's prior: the prior's rows read the
+    /// map's moves and costs, and the old map's would let unwritten rows move through new walls.
+    pub fn rebind_prior(&mut self, prior: ObstacleFreePrior) -> bool {
+        if self.prior.is_none() {
+            return false;
+        }
+        self.prior = Some(Arc::new(prior));
+        self.epoch = self.epoch.wrapping_add(1).max(1);
+        true
+    }
+
+    /// Lets `cell`'s row read through the prior and the state values again (a table with a
+    /// prior): the deep tests' adaptive update does this for every cell it gives a value, so a
+    /// row written on an earlier visit (or on an earlier map) does not outlive what the search
+    /// has just learned of its successors.
+    #[inline]
+    pub fn forget_row(&mut self, cell: CellId) {
+        if self.prior.is_some() {
+            let i = cell.index();
+            self.written[i / 64] &= !(1 << (i % 64));
+        }
+    }
+
     /// [`QTable::max`], remembering the largest value of an unwritten row until a state value
     /// changes: TQL's tests read the best value of each neighbour's row, and neighbouring cells
     /// share most neighbours, so a walk would otherwise compute each row several times.

@@ -94,7 +94,8 @@ def test_get_plan_replies_larger_than_a_datagram_reach_a_default_fast_dds_client
     # A long path: its reply (about 90 bytes a pose) is sent as DATA_FRAG, whose inline QoS must
     # carry the request's identity intact for rmw_fastrtps to accept it.
     from conftest import moving_ai_msg
-    node = start_node()
+    # 4-connected moves make the corner-to-corner path long enough (62 moves; 8-connected: 37).
+    node = start_node("--ros-args", "-p", "connectivity:=4")
     m = moving_ai_msg("random-32-32-10.map")
     pub = peer.publisher(OccupancyGrid, "/map", LATCHED)
     assert peer.spin_until(lambda: pub.get_subscription_count() > 0, 10)

@@ -39,7 +39,8 @@ def test_a_late_joining_node_gets_the_latched_map_and_plans_the_shortest_path(pe
     plan = plan_once(peer, node, m)
     start, goal = cell_of(m, *START), cell_of(m, *GOAL)
     cells = assert_valid_path(m, plan, start, goal)
-    assert len(cells) - 1 == shortest(m, start, goal) == 23
+    # 16 octile moves (23 when 4-connected).
+    assert len(cells) - 1 == shortest(m, start, goal) == 16
 
 
 def test_a_map_published_after_the_node_started_is_used(peer, start_node):

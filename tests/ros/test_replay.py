@@ -2,6 +2,7 @@
 rosbags, MCAP and sqlite3) replayed offline by `tql_planner replay` and over DDS into the
 running node by launch_scripts/replay.sh, and checked by launch_scripts/check_bag.py."""
 import json
+import math
 import os
 import pathlib
 import shutil
@@ -44,12 +45,14 @@ def test_offline_replay_plans_every_goal_and_the_transfer_replan_the_same_on_eve
         assert p["path_length"] == p["optimal_length"] == len(p["cells"]) - 1, p["message"]
         assert len(p["path"]) == len(p["cells"])
         for a, b in zip(p["cells"], p["cells"][1:]):
-            assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
+            assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1  # 8-connected moves
     # The replan is caused by the map at 3.5 s, keeps the held goal and start, and goes around.
     held, replan = plans[1], plans[2]
     assert replan["goal_time_ns"] == replan["map_time_ns"] == 1_700_000_003_500_000_000
     assert (replan["start"], replan["goal"]) == (held["start"], held["goal"])
-    assert replan["path_length"] > held["path_length"]
+    # Around the wall costs more (octile length; the number of moves may stay the same).
+    length = lambda cells: sum(math.dist(a, b) for a, b in zip(cells, cells[1:]))
+    assert length(replan["cells"]) > length(held["cells"]) + 1e-9
     assert "replan after 22 new obstacle cells" in replan["message"]
     assert "in an obstacle" in plans[4]["message"] and plans[4]["cells"] == []
     # Starts come from TF at each goal's time: G2 from where the robot stood at 3.0 s (G1).

@@ -28,7 +28,9 @@
 //! pass writes one number per tested cell instead of a row. When the window reaches the goal
 //! (`f(t)` is then the optimal return), the cells on the found path get their exact values and
 //! the TQL steps that follow walk it: one episode is an A* search whose closed cells became
-//! values, and its path is optimal. Needs `gamma` 1 and a table with a prior; otherwise the
+//! values, and its path is optimal. Rows written on earlier visits of the tested cells are let
+//! go ([`QTable::forget_row`]): they read through the new values, as the Dijkstra backup
+//! rewrites the rows of its window. Needs `gamma` 1 and a table with a prior; otherwise the
 //! Dijkstra backup runs.
 //!
 //! # Interpretations
@@ -254,6 +256,7 @@ impl Lookahead {
         let f = top.key;
         for &c in &self.inside {
             q.set_state_value(c, f - self.reward[c.index()]);
+            q.forget_row(c);
         }
         true
     }
