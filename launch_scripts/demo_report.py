@@ -137,6 +137,7 @@ def main():
         row = dict(goal=g["goal"], arrived=bool(g["result"] and g["result"]["arrived"]),
                    planning_ms=first and round(first["planning_ms"], 3), episodes=st.get("episode"),
                    path_length=st.get("path_length"), optimal_length=st.get("optimal_length"),
+                   path_cost_m=metres(st.get("path_cost"), base), optimal_cost_m=metres(st.get("optimal_cost"), base),
                    cells_tested=st.get("cells_tested"), replanned=replan is not None,
                    replan_episodes=None, cold_episodes=None, plans=len(g["plans"]),
                    driven_m=None)
@@ -175,14 +176,19 @@ def main():
     return 0 if summary["all_arrived"] and not problems else 1
 
 
+def metres(cost, grid):
+    """A cost in cells (octile lengths times cost factors) in metres, None when unknown."""
+    return None if cost is None or cost < 0 else round(cost * grid["resolution"], 3)
+
+
 def print_table(rows):
-    head = ["goal", "x, y", "arrived", "plan ms", "episodes", "length", "A*", "replanned",
+    head = ["goal", "x, y", "arrived", "plan ms", "episodes", "moves", "cost m", "A* cost m", "replanned",
             "replan ep.", "cold ep.", "tested replan/cold"]
     lines = []
     for i, r in enumerate(rows, 1):
         fmt = lambda v: "-" if v is None else str(v)
         lines.append([str(i), f"{r['goal'][0]:.2f}, {r['goal'][1]:.2f}", "yes" if r["arrived"] else "NO",
-                      fmt(r["planning_ms"]), fmt(r["episodes"]), fmt(r["path_length"]), fmt(r["optimal_length"]),
+                      fmt(r["planning_ms"]), fmt(r["episodes"]), fmt(r["path_length"]), fmt(r["path_cost_m"]), fmt(r["optimal_cost_m"]),
                       "yes" if r["replanned"] else "no", fmt(r["replan_episodes"]), fmt(r["cold_episodes"]),
                       f"{r['replan_cells_tested']}/{r['cold_cells_tested']}" if r["replanned"] else "-"])
     widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]

@@ -136,7 +136,8 @@ class Navigator:
                     stamp = s.stamp.sec + s.stamp.nanosec * 1e-9
                     if s.message.startswith("compute_path_to_pose") and stamp >= sent - 0.05:
                         return dict(state=s.state, episode=s.episode, path_length=s.path_length,
-                                    optimal_length=s.optimal_length, converged=s.converged,
+                                    optimal_length=s.optimal_length, path_cost=s.path_cost,
+                                    optimal_cost=s.optimal_cost, converged=s.converged,
                                     replan_episodes=s.replan_episodes, cells_tested=s.cells_tested,
                                     message=s.message)
             time.sleep(0.005)

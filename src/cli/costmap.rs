@@ -9,16 +9,7 @@ use serde_json::{json, Value};
 
 /// Makes the costmap and writes it.
 pub fn run(args: &CostmapArgs) -> Result<(Value, String), CliError> {
-    if !(1..=100).contains(&args.occupied_threshold) {
-        return Err(CliError::new(
-            "invalid_parameters",
-            format!(
-                "--occupied-threshold must be in 1..=100, got {}",
-                args.occupied_threshold
-            ),
-            4,
-        ));
-    }
+    super::setup::check_occupied_threshold(args.occupied_threshold)?;
     let map = io::load_map(&args.map)?;
     let inflation = Inflation {
         robot_radius: args.robot_radius,

@@ -7,16 +7,7 @@ use serde_json::{json, Value};
 
 /// Reads the map and reports its size, resolution, origin and cell counts.
 pub fn run(args: &MapInfoArgs) -> Result<(Value, String), CliError> {
-    if !(1..=100).contains(&args.occupied_threshold) {
-        return Err(CliError::new(
-            "invalid_parameters",
-            format!(
-                "--occupied-threshold must be in 1..=100, got {}",
-                args.occupied_threshold
-            ),
-            4,
-        ));
-    }
+    super::setup::check_occupied_threshold(args.occupied_threshold)?;
     let map = io::load_map(&args.map)?;
     let c = map.counts(args.occupied_threshold);
     let value = json!({

@@ -109,3 +109,15 @@ impl Monitor for Deadline {
         self.0.is_some_and(|d| Instant::now() >= d)
     }
 }
+
+/// Checks an `--occupied-threshold` flag (1..=100).
+pub fn check_occupied_threshold(value: i16) -> Result<(), CliError> {
+    if (1..=100).contains(&value) {
+        return Ok(());
+    }
+    Err(CliError::new(
+        "invalid_parameters",
+        format!("--occupied-threshold must be in 1..=100, got {value}"),
+        4,
+    ))
+}

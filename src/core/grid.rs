@@ -197,7 +197,11 @@ impl Grid {
             .iter()
             .map(|&v| is_obstacle(v, params.occupied_threshold, params.allow_unknown))
             .collect();
-        let costed = m > 0.0 && data.iter().any(|&v| v > 0);
+        // Costs matter only where a free cell has a value above 0 (a trinary map has none).
+        let costed = m > 0.0
+            && data.iter().any(|&v| {
+                v > 0 && !is_obstacle(v, params.occupied_threshold, params.allow_unknown)
+            });
         let mut cost_factor = UNIFORM;
         if costed {
             for (v, f) in cost_factor.iter_mut().enumerate() {

@@ -36,6 +36,10 @@ pub struct JobOutput {
     pub learn_ms: f64,
     /// A* length of the same query, when there is a path.
     pub optimal_length: Option<usize>,
+    /// A* cost of the same query, when there is a path.
+    pub optimal_cost: Option<f64>,
+    /// Cost of the learned path, when there is one.
+    pub path_cost: Option<f64>,
 }
 
 struct JobMonitor<'a> {
@@ -88,14 +92,20 @@ pub fn run(
         ),
     };
     let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let optimal_length = resolve(&input.grid, input.query)
+    let optimal = resolve(&input.grid, input.query)
         .ok()
-        .and_then(|(a, b)| reference::astar(&input.grid, a, b))
-        .map(|p| p.moves());
+        .and_then(|(a, b)| reference::astar(&input.grid, a, b));
+    let path_cost = result
+        .as_ref()
+        .ok()
+        .and_then(|p| p.learning.path.as_ref())
+        .map(|p| p.cost(&input.grid));
     JobOutput {
         result,
         learn_ms,
-        optimal_length,
+        optimal_length: optimal.as_ref().map(|p| p.moves()),
+        optimal_cost: optimal.map(|p| p.cost(&input.grid)),
+        path_cost,
     }
 }
 

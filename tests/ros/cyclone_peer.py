@@ -69,6 +69,8 @@ class PlannerStatus(IdlStruct, typename="tql_planner::msg::dds_::PlannerStatus_"
     episode_steps: uint64
     path_length: int32
     optimal_length: int32
+    path_cost: float64
+    optimal_cost: float64
     converged: bool
     replan_episodes: uint32
     cells_tested: uint64

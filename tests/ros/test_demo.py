@@ -27,6 +27,7 @@ def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain
     assert summary["problems"] == []
     for g in goals:
         assert g["path_length"] == g["optimal_length"] > 0, g
+        assert g["path_cost_m"] == g["optimal_cost_m"] > 0, g  # cost-optimal, in metres
     replanned = [g for g in goals if g["replanned"]]
     assert len(replanned) == 1 and summary["obstacle"]["cells"], goals
     r = replanned[0]

@@ -73,6 +73,7 @@ def test_markers_and_status_describe_the_learning(peer, start_node, domain):
         done = status.wait_for(lambda s: s.state == SUCCEEDED)
         start, goal = cell_of(m, *START), cell_of(m, *GOAL)
         assert done.path_length == len(plan.poses) - 1
+        assert done.optimal_cost > 0 and abs(done.path_cost - done.optimal_cost) < 1e-6
         assert done.optimal_length == shortest(m, start, goal)
         assert done.converged and done.episode >= 1
     finally:

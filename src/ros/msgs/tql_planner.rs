@@ -20,6 +20,10 @@ pub struct PlannerStatus {
     pub path_length: i32,
     /// A* moves for the same query, -1 when unknown.
     pub optimal_length: i32,
+    /// Cost of the current path in cells (move lengths times cost factors), -1 when none.
+    pub path_cost: f64,
+    /// The reference A*'s cost for the same query, -1 when unknown.
+    pub optimal_cost: f64,
     /// Whether learning converged.
     pub converged: bool,
     /// Episodes the last replan after a map change took, 0 if none.
@@ -51,6 +55,8 @@ impl PlannerStatus {
         ("episode_steps", "uint64"),
         ("path_length", "int32"),
         ("optimal_length", "int32"),
+        ("path_cost", "float64"),
+        ("optimal_cost", "float64"),
         ("converged", "bool"),
         ("replan_episodes", "uint32"),
         ("cells_tested", "uint64"),

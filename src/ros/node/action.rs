@@ -415,14 +415,18 @@ impl NodeState {
                     Ok(JobOutput {
                         result: Ok(plan),
                         optimal_length,
+                        optimal_cost,
+                        path_cost,
                         learn_ms,
                     }),
                 ) => match &plan.learning.path {
                     Some(p) => {
                         let l = &plan.learning;
                         let message = format!(
-                            "compute_path_to_pose: {} moves (A*: {}), {} after {} episodes, {learn_ms:.1} ms",
+                            "compute_path_to_pose: cost {} in {} moves (A*: {} in {}), {} after {} episodes, {learn_ms:.1} ms",
+                            path_cost.map_or("?".into(), |c| format!("{c:.3}")),
                             p.moves(),
+                            optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
                             optimal_length.map_or("?".into(), |o| o.to_string()),
                             if l.converged() {
                                 "converged"
@@ -437,6 +441,8 @@ impl NodeState {
                         status.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
                         status.path_length = p.moves() as i32;
                         status.optimal_length = optimal_length.map_or(-1, |o| o as i32);
+                        status.path_cost = path_cost.unwrap_or(-1.0);
+                        status.optimal_cost = optimal_cost.unwrap_or(-1.0);
                         status.converged = l.converged();
                         status.cells_tested = l.lookahead_tested;
                         let markers =

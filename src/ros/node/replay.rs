@@ -49,6 +49,10 @@ pub struct PlanEntry {
     pub path_length: Option<u32>,
     /// A* moves for the same query.
     pub optimal_length: Option<u32>,
+    /// Cost of the path in cells (move lengths times cost factors).
+    pub path_cost: Option<f64>,
+    /// The reference A*'s cost for the same query.
+    pub optimal_cost: Option<f64>,
     /// Episodes learned.
     pub episodes: u32,
     /// Whether a map update caused this plan.
@@ -340,6 +344,8 @@ fn entry(
         path: points,
         path_length: if succeeded { len(st.path_length) } else { None },
         optimal_length: len(st.optimal_length),
+        path_cost: (succeeded && st.path_cost >= 0.0).then_some(st.path_cost),
+        optimal_cost: (st.optimal_cost >= 0.0).then_some(st.optimal_cost),
         episodes: st.episode,
         replan,
         message: st.message.clone(),

@@ -318,6 +318,8 @@ impl NodeState {
             episode_steps: 0,
             path_length: self.plan.as_ref().map_or(-1, |p| p.path.len() as i32 - 1),
             optimal_length: -1,
+            path_cost: -1.0,
+            optimal_cost: -1.0,
             converged: false,
             replan_episodes: self.last_replan_episodes,
             cells_tested: 0,
@@ -801,8 +803,10 @@ impl NodeState {
             }
         };
         let mut message = format!(
-            "{what}: {} moves (A*: {}), {} after {} episodes",
+            "{what}: cost {} in {} moves (A*: {} in {}), {} after {} episodes",
+            out.path_cost.map_or("?".into(), |c| format!("{c:.3}")),
             path.moves(),
+            out.optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
             out.optimal_length.map_or("?".into(), |o| o.to_string()),
             if l.converged() {
                 "converged"
@@ -820,6 +824,8 @@ impl NodeState {
         st.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
         st.path_length = path.moves() as i32;
         st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
+        st.path_cost = out.path_cost.unwrap_or(-1.0);
+        st.optimal_cost = out.optimal_cost.unwrap_or(-1.0);
         st.converged = l.converged();
         st.cells_tested = l.lookahead_tested;
         pubs.status(st).await;
