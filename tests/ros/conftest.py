@@ -21,7 +21,10 @@ NODE_BIN = ROOT / "target" / "release" / "tql_planner_node"
 CLI_BIN = ROOT / "target" / "release" / "tql_planner"
 MAPS = ROOT / "config" / "maps"
 
-_domains = itertools.count(20 + (os.getpid() % 40) * 5)
+# Each test its own DDS domain, from a per-run offset (runs side by side do not share domains),
+# wrapped into 20..=231: ROS 2 domains stop at 232, and an offset near the top once ran the
+# suite's last tests out of range.
+_domains = (20 + (i % 212) for i in itertools.count((os.getpid() % 40) * 5))
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)

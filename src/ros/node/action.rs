@@ -423,11 +423,11 @@ impl NodeState {
                     Some(p) => {
                         let l = &plan.learning;
                         let message = format!(
-                            "compute_path_to_pose: cost {} in {} moves (A*: {} in {}), {} after {} episodes, {learn_ms:.1} ms",
-                            path_cost.map_or("?".into(), |c| format!("{c:.3}")),
+                            "compute_path_to_pose: {} moves (A*: {}), cost {} (A*: {}), {} after {} episodes, {learn_ms:.1} ms",
                             p.moves(),
-                            optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
                             optimal_length.map_or("?".into(), |o| o.to_string()),
+                            path_cost.map_or("?".into(), |c| format!("{c:.3}")),
+                            optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
                             if l.converged() {
                                 "converged"
                             } else {

@@ -803,11 +803,11 @@ impl NodeState {
             }
         };
         let mut message = format!(
-            "{what}: cost {} in {} moves (A*: {} in {}), {} after {} episodes",
-            out.path_cost.map_or("?".into(), |c| format!("{c:.3}")),
+            "{what}: {} moves (A*: {}), cost {} (A*: {}), {} after {} episodes",
             path.moves(),
-            out.optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
             out.optimal_length.map_or("?".into(), |o| o.to_string()),
+            out.path_cost.map_or("?".into(), |c| format!("{c:.3}")),
+            out.optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
             if l.converged() {
                 "converged"
             } else {
