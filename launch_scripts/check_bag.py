@@ -153,6 +153,9 @@ def judge(path, a, maps, goals, inits, plans, tf):
             if (dx, dy) == (0, 0) or max(dx, dy) > 1 or (a.connectivity == 4 and dx + dy > 1):
                 r["problems"].append(f"move {i} {p} -> {q} is not to a {a.connectivity}-neighbour")
                 break
+            if dx and dy and not (free(grid, (q[0], p[1]), a) and free(grid, (p[0], q[1]), a)):
+                r["problems"].append(f"move {i} {p} -> {q} cuts a corner")
+                break
         # A recorder gets each topic over its own connection: the node's plan can be logged a
         # moment before the goal it answers.
         earlier = [(gt, g) for gt, g in goals if gt <= t + GOAL_SLACK_NS]

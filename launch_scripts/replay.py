@@ -45,6 +45,9 @@ def main():
     ap.add_argument("--wait-for", default="/goal_pose",
                     help="wait (10 s at most) for a subscriber on this topic before playing")
     ap.add_argument("--linger", type=float, default=2.0, help="s to stay up after the last message")
+    ap.add_argument("--recorder-topics", default="",
+                    help="comma-separated topics a node named 'recorder' records: play only once it "
+                         "subscribes to each of them the bag holds (10 s at most, else exit 3 naming them)")
     a = ap.parse_args()
     if not a.rate > 0:
         ap.error("--rate must be positive")
@@ -77,6 +80,15 @@ def main():
             count, since = n, time.time()
         elif waited.get_subscription_count() > 0 and time.time() - since >= 1.0:
             break
+    recorded = {t if t.startswith("/") else "/" + t for t in a.recorder_topics.split(",") if t}
+    missing = sorted(t for t in pubs if t in recorded)
+    deadline = time.time() + 10.0
+    while missing and time.time() < deadline and not stop.is_set():
+        rclpy.spin_once(node, timeout_sec=0.05)
+        missing = [t for t in missing
+                   if not any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(t))]
+    if missing:
+        sys.exit(f"replay.py: the recorder never subscribed to {', '.join(missing)}; nothing played")
     time.sleep(0.3)  # let the other side match our writers too
 
     def publish_clock(bag_ns):

@@ -38,11 +38,12 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'cleanup; exit 130' INT TERM
+INPUTS=(map goal_pose initialpose tf tf_static)
 if [ -n "$RECORD" ]; then
-  "$PY" recorder.py "$RECORD" --storage "$STORAGE" plan planner_status q_value_markers \
-    map goal_pose initialpose tf tf_static &
+  "$PY" recorder.py "$RECORD" --storage "$STORAGE" plan planner_status q_value_markers "${INPUTS[@]}" &
   rec=$!
-  sleep 1.5  # the recorder's subscriptions match before anything is played
+  # The player starts only once the recorder subscribes to every input topic it plays.
+  PLAY+=(--recorder-topics "$(IFS=,; echo "${INPUTS[*]}")")
 fi
 status=0
 "$PY" replay.py "$BAG" "${PLAY[@]}" || status=$?
