@@ -146,20 +146,13 @@ fn measure_all(
     let next = AtomicUsize::new(0);
     let results: Vec<Mutex<Option<Result<Measured, CliError>>>> =
         queries.iter().map(|_| Mutex::new(None)).collect();
-    // Untimed warm-up: the first query on a map allocates each searcher's per-cell memory (the
-    // learner's scratch kept with the grid, the A*'s scratch), as a planner server does once
-    // when a map arrives; the timed queries then measure planning alone, for both alike.
-    if let Some(q) = queries.first() {
-        let _ = measure(
-            grid,
-            *q,
-            settings,
-            &mut crate::core::astar::Scratch::default(),
-        );
-    }
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
+                // Untimed warm-up: the first query on a map allocates each searcher's per-cell
+                // memory (the learner's scratch kept with the grid, this thread's A* scratch),
+                // as a planner server does once when a map arrives; the timed queries then
+                // measure planning alone, for both alike.
                 let mut scratch = crate::core::astar::Scratch::default();
                 if let Some(q) = queries.first() {
                     let _ = measure(grid, *q, settings, &mut scratch);

@@ -25,6 +25,9 @@ const OFFSETS: [(i64, i64); 8] = [
     (1, -1),
 ];
 
+/// The action back along each action (the opposite offset), in action order.
+pub const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
+
 impl Connectivity {
     /// Number of actions per state.
     pub fn action_count(self) -> usize {

@@ -8,6 +8,7 @@
 //! entered cell's cost factor. The heuristic is the octile (4-connected: Manhattan) distance,
 //! admissible since every factor is at least 1; ties in `f` go to the larger `g`.
 
+use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
@@ -87,9 +88,6 @@ impl Scratch {
         self.heap.clear();
     }
 }
-
-/// The offsets of the actions, to walk parents back.
-const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
 
 /// A cheapest path from `start` to `goal`, or `None` when there is none (or either is blocked).
 pub fn search(grid: &Grid, start: CellId, goal: CellId, scratch: &mut Scratch) -> Option<Found> {

@@ -149,12 +149,11 @@ impl<'g> Learner<'g> {
         start: CellId,
         goal: CellId,
         params: LearningParams,
-        q: QTable,
+        mut q: QTable,
     ) -> Option<Self> {
         if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
             return None;
         }
-        let mut q = q;
         if q.has_prior() {
             let env = Env::new(grid, goal, &params);
             q.rebind_prior(prior::ObstacleFreePrior::new(

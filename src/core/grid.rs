@@ -202,12 +202,7 @@ impl Grid {
             && data.iter().any(|&v| {
                 v > 0 && !is_obstacle(v, params.occupied_threshold, params.allow_unknown)
             });
-        let mut cost_factor = UNIFORM;
-        if costed {
-            for (v, f) in cost_factor.iter_mut().enumerate() {
-                *f = 1.0 + m * v as f64 / 100.0;
-            }
-        }
+        let cost_factor = if costed { factors(m) } else { UNIFORM };
         let mut grid = Grid {
             width,
             height,
@@ -361,9 +356,7 @@ impl Grid {
             ..self.clone()
         };
         if multiplier > 0.0 && values.iter().any(|&v| v > 0) {
-            for (v, f) in g.cost_factor.iter_mut().enumerate() {
-                *f = 1.0 + multiplier * v as f64 / 100.0;
-            }
+            g.cost_factor = factors(multiplier);
             g.cost_value = values.into();
         } else {
             g.cost_factor = UNIFORM;
@@ -493,6 +486,11 @@ impl Grid {
             }
         }
     }
+}
+
+/// `1 + multiplier * v / 100` for each value `v` in 0..=100.
+fn factors(multiplier: f64) -> [f64; 101] {
+    std::array::from_fn(|v| 1.0 + multiplier * v as f64 / 100.0)
 }
 
 /// Whether an occupancy value is an obstacle under the given threshold.

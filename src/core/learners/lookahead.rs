@@ -46,6 +46,7 @@
 //! - **Memory.** Five dense per-cell arrays (22 bytes a cell) reused by every window: nothing is
 //!   allocated per step or per window once the heap has grown.
 
+use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::env::Env;
 use crate::core::params::WindowUpdate;
@@ -93,9 +94,6 @@ impl Ord for Entry {
             .then(other.cell.cmp(&self.cell))
     }
 }
-
-/// The move back along action `a`, in [`crate::core::actions::Connectivity`]'s action order.
-const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
 
 /// Reusable state of the rolling windows of one learning run.
 #[derive(Clone, Debug)]

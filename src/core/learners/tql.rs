@@ -92,9 +92,10 @@ impl TqlRule {
         let tests = self.test_all(env, q, s);
         // Tables with a prior (the only ones here) hold f64 sums taken in different orders:
         // the route's move counts as best within the residual tolerance of the best.
-        let tolerance = crate::core::episodes::RESIDUAL_TOLERANCE * q.max(s).abs().max(1.0);
+        let best = q.max(s);
+        let tolerance = crate::core::episodes::RESIDUAL_TOLERANCE * best.abs().max(1.0);
         let k = match prefer {
-            Some(a) if q.get(s, a) >= q.max(s) - tolerance => a,
+            Some(a) if q.get(s, a) >= best - tolerance => a,
             _ if self.random_ties => q.argmax_random(s, rng),
             _ => q.argmax_first(s),
         };
