@@ -19,10 +19,12 @@ import time
 
 import rclpy
 import rclpy.executors
+from rclpy.duration import Duration
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 
-from ros_common import LATCHED, Tf2d, cell_of, centre_of, clear_cells, grid_of, reachable, set_yaw
+from ros_common import (LATCHED, Tf2d, cell_of, centre_of, clear_cells, grid_of, reachable, set_yaw,
+                        writer_matched)
 
 
 def pose_stamped(node, frame, x, y, yaw=0.0):
@@ -36,11 +38,18 @@ def pose_stamped(node, frame, x, y, yaw=0.0):
 
 def wait_matched(node, pub, timeout=10.0):
     deadline = time.time() + timeout
-    while pub.get_subscription_count() == 0 and time.time() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    if pub.get_subscription_count() == 0:
-        sys.exit(f"no subscriber on {pub.topic_name}: is the node running?")
-    rclpy.spin_once(node, timeout_sec=0.5)  # let the other side match this writer too
+    while not writer_matched(node, pub) and time.time() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    if not writer_matched(node, pub):
+        sys.exit(f"no subscriber matched on {pub.topic_name} within {timeout:.0f} s: is the node running?")
+
+
+def publish_acked(pub, msg, timeout=5.0):
+    """Publishes `msg` and waits until every matched reader has acknowledged it, so that the
+    initial pose is in before the goal that follows it."""
+    pub.publish(msg)
+    if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+        sys.exit(f"the node did not acknowledge {pub.topic_name} within {timeout:.0f} s")
 
 
 def one_goal(node, a):
@@ -54,8 +63,7 @@ def one_goal(node, a):
         p.header.frame_id = a.frame
         p.pose.pose.position.x, p.pose.pose.position.y = a.start
         p.pose.pose.orientation.w = 1.0
-        init.publish(p)
-        rclpy.spin_once(node, timeout_sec=0.5)
+        publish_acked(init, p)
     goal = node.create_publisher(PoseStamped, f"{ns}/goal_pose", 10)
     wait_matched(node, goal)
     seen = len(plans)

@@ -37,6 +37,19 @@ def qos_of(connection):
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def unmatched(node, pubs, recorded):
+    """The played topics the recorder records where it is not yet listed, or where our writer has
+    not matched every reader the graph lists."""
+    left = []
+    for topic, pub in sorted(pubs.items()):
+        if topic not in recorded:
+            continue
+        readers = node.get_subscriptions_info_by_topic(topic)
+        if not any(i.node_name == "recorder" for i in readers) or pub.get_subscription_count() < len(readers):
+            left.append(topic)
+    return left
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("bag")
@@ -80,16 +93,17 @@ def main():
             count, since = n, time.time()
         elif waited.get_subscription_count() > 0 and time.time() - since >= 1.0:
             break
+    # A volatile sample is delivered only to readers our writer has matched, and the graph may list
+    # a reader before the writer has matched it: wait until the recorder is listed on every topic it
+    # records and each of our writers has matched every reader listed on its topic.
     recorded = {t if t.startswith("/") else "/" + t for t in a.recorder_topics.split(",") if t}
-    missing = sorted(t for t in pubs if t in recorded)
     deadline = time.time() + 10.0
+    missing = unmatched(node, pubs, recorded)
     while missing and time.time() < deadline and not stop.is_set():
         rclpy.spin_once(node, timeout_sec=0.05)
-        missing = [t for t in missing
-                   if not any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(t))]
+        missing = unmatched(node, pubs, recorded)
     if missing:
-        sys.exit(f"replay.py: the recorder never subscribed to {', '.join(missing)}; nothing played")
-    time.sleep(0.3)  # let the other side match our writers too
+        sys.exit(f"replay.py: the recorder never matched the player on {', '.join(missing)}; nothing played")
 
     def publish_clock(bag_ns):
         m = Clock()

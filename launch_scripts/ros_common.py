@@ -208,3 +208,11 @@ def message_class(msgtype):
     """The generated Python class of a ROS type name such as nav_msgs/msg/Path."""
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def writer_matched(node, pub):
+    """True once `pub` has matched every reader the graph lists on its topic (at least one): the
+    graph can list a reader before the writer has matched it, and a volatile sample written in
+    between never reaches that reader."""
+    listed = len(node.get_subscriptions_info_by_topic(pub.topic_name))
+    return pub.get_subscription_count() >= max(1, listed)

@@ -109,7 +109,7 @@ class Peer:
         a sample written just after discovery can be lost while the other side has not matched
         the writer yet."""
         pub = pub or self.publisher(msg_type, topic)
-        assert self.spin_until(lambda: pub.get_subscription_count() > 0, 10), f"nobody subscribed to {topic}"
+        assert self.spin_until(lambda: self.matched(pub), 10), f"no subscriber matched on {topic}"
         for _ in range(tries):
             mark = node.mark()
             pub.publish(msg)
@@ -118,6 +118,11 @@ class Peer:
             except AssertionError:
                 self.spin_for(0.2)
         raise AssertionError(f"the node never acknowledged {topic}")
+
+    def matched(self, pub):
+        """`pub` has matched every reader the graph lists on its topic, and at least one."""
+        listed = len(self.node.get_subscriptions_info_by_topic(pub.topic_name))
+        return pub.get_subscription_count() >= max(1, listed)
 
     def collect(self, msg_type, topic, qos=RELIABLE):
         box = []

@@ -43,9 +43,14 @@ def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain
 
 
 def assert_nothing_left(group):
-    """No process of the demo's process group (the node and every part) is still running."""
-    time.sleep(0.5)
-    left = subprocess.run(["pgrep", "-a", "-g", str(group)], capture_output=True, text=True)
+    """No process of the demo's process group (the node and every part) is still running, within
+    5 s of the demo's exit (a part may still be closing)."""
+    deadline = time.time() + 5.0
+    while True:
+        left = subprocess.run(["pgrep", "-a", "-g", str(group)], capture_output=True, text=True)
+        if not left.stdout.strip() or time.time() > deadline:
+            break
+        time.sleep(0.1)
     assert left.stdout.strip() == "", left.stdout
 
 
