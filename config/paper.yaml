@@ -30,6 +30,7 @@ tql_planner:
     reverse_backups: false
     convergence: stable_path
     random_ties: true
+    replan_repair: false
     # The paper's grid: 4-connected unit moves, every free cell costs the same.
     connectivity: 4
     cost_travel_multiplier: 0.0

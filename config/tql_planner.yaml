@@ -35,6 +35,10 @@ tql_planner:
     reverse_backups: false
     convergence: bellman_residual
     random_ties: true
+    # A replan after a map change repairs the kept table and reuses the kept path's unchanged
+    # tail (README "Replanning"); a change of more than this share of the cells starts afresh.
+    replan_repair: true
+    replan_fallback_share: 0.05
     time_budget_s: 10.0
     seed: 1
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free

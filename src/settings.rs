@@ -112,6 +112,8 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("reverse_backups", ParamType::Bool),
     ("convergence", ParamType::String),
     ("random_ties", ParamType::Bool),
+    ("replan_repair", ParamType::Bool),
+    ("replan_fallback_share", ParamType::Double),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -153,6 +155,8 @@ impl Settings {
             "reverse_backups" => Bool(l.reverse_backups),
             "convergence" => String(l.convergence.name().into()),
             "random_ties" => Bool(l.random_ties),
+            "replan_repair" => Bool(l.replan_repair),
+            "replan_fallback_share" => Double(l.replan_fallback_share),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -270,6 +274,8 @@ impl Settings {
             }
             "reverse_backups" => l.reverse_backups = boolean()?,
             "random_ties" => l.random_ties = boolean()?,
+            "replan_repair" => l.replan_repair = boolean()?,
+            "replan_fallback_share" => l.replan_fallback_share = double()?,
             "convergence" => {
                 l.convergence =
                     Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?

@@ -7,11 +7,11 @@ mod common;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use tql_planner::core::cell::{CellId, Coord};
+use tql_planner::core::change::MapChange;
 use tql_planner::core::episodes::{Learning, Unmonitored};
 use tql_planner::core::grid::Grid;
 use tql_planner::core::params::LearningParams;
-use tql_planner::core::planner::{plan, replan, resolve, Query};
-use tql_planner::core::transfer::penalize_moves_into;
+use tql_planner::core::planner::{plan, replan, resolve, Kept, Query};
 use tql_planner::settings::Settings;
 
 /// Blocks the path cell a third of the way along, so the way must change; returns the new grid
@@ -66,8 +66,11 @@ fn compare(params: &LearningParams, work: fn(&Learning) -> u64) -> Comparison {
         if obstacles.is_empty() {
             continue;
         }
-        let mut kept = first.q_table.clone();
-        penalize_moves_into(&new_grid, &mut kept, &obstacles, params.r_b);
+        let kept = Kept {
+            q_table: first.q_table.clone(),
+            change: MapChange::between(&grid, &new_grid).unwrap(),
+            previous: None,
+        };
         let warm = replan(
             &new_grid,
             q,

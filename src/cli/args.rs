@@ -177,6 +177,14 @@ pub struct BenchArgs {
     /// machine's cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Measure replanning instead: each query learned, the robot moved 0.1, 0.3 and 0.6 of the
+    /// way, the map changed ahead of it, then the kept table's replan against a fresh learner
+    /// and a fresh tuned A* on the changed map (one thread; `--methods` and `--jobs` ignored).
+    #[arg(long)]
+    pub replan: bool,
+    /// With --replan: comma-separated changes among appear, cost, remove (default: all three).
+    #[arg(long, requires = "replan")]
+    pub changes: Option<String>,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -44,7 +44,7 @@ impl Measured {
 }
 
 /// Times `f` over repeats until at least a millisecond has passed; the mean and the last result.
-fn timed<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+pub(super) fn timed<T>(mut f: impl FnMut() -> T) -> (f64, T) {
     let t = Instant::now();
     let mut repeats = 1u32;
     let mut out = f();

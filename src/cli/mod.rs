@@ -5,11 +5,13 @@ mod bench;
 mod costmap;
 mod error;
 mod experiment;
+mod map_changes;
 mod map_info;
 mod measure;
 mod plan;
 mod plots;
 mod progress;
+mod replan_bench;
 #[cfg(feature = "ros")]
 mod replay;
 mod setup;

@@ -17,6 +17,7 @@
 //! converged.
 
 use crate::core::cell::CellId;
+use crate::core::change::MapChange;
 use crate::core::env::Env;
 use crate::core::grid::Grid;
 use crate::core::learners::lookahead::Lookahead;
@@ -27,7 +28,8 @@ use crate::core::params::{Convergence, LearningParams, Method, ValuePrior};
 use crate::core::path::Path;
 use crate::core::prior;
 use crate::core::qtable::QTable;
-use crate::core::transfer::{RollingWindows, SourceTasks};
+use crate::core::repair::{self, Repair};
+use crate::core::transfer::{penalize_moves_into, RollingWindows, SourceTasks};
 use rand::Rng;
 
 /// Progress of learning, after one episode.
@@ -117,6 +119,9 @@ pub struct Learner<'g> {
     params: LearningParams,
     q: QTable,
     warm: bool,
+    /// A kept path's exact tail ([`crate::core::repair`]): an episode that ends on one of its
+    /// cells is spliced onto the rest of it.
+    tail: Vec<CellId>,
 }
 
 impl<'g> Learner<'g> {
@@ -139,6 +144,7 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: false,
+            tail: Vec::new(),
         }
     }
 
@@ -169,7 +175,54 @@ impl<'g> Learner<'g> {
             params,
             q,
             warm: true,
+            tail: Vec::new(),
         })
+    }
+
+    /// [`Learner::warm`] after `change`, with the table repaired for it
+    /// ([`crate::core::repair`]); `previous` is the converged path of the last plan, if any.
+    /// Formula 5 is applied to the moves into the change's new obstacles first. Returns `None`
+    /// when `q` does not fit the grid.
+    pub fn repaired(
+        grid: &'g Grid,
+        start: CellId,
+        goal: CellId,
+        params: LearningParams,
+        mut q: QTable,
+        change: &MapChange,
+        previous: Option<&Path>,
+    ) -> Option<(Self, Repair)> {
+        if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
+            return None;
+        }
+        penalize_moves_into(grid, &mut q, change.new_obstacles(), params.r_b);
+        let mut learner = Learner::warm(grid, start, goal, params, q)?;
+        let repair = repair::repair(
+            grid,
+            goal,
+            &learner.params,
+            &mut learner.q,
+            change,
+            previous,
+        );
+        learner.tail = repair.tail.clone();
+        Some((learner, repair))
+    }
+
+    /// `path` continued along the reused tail when it ends on one of its cells before the goal.
+    fn splice(&self, path: Path) -> Path {
+        let cells = path.cells();
+        match cells.last() {
+            Some(&last) if last != self.goal => match self.tail.iter().position(|&c| c == last) {
+                Some(k) => {
+                    let mut all = cells.to_vec();
+                    all.extend_from_slice(&self.tail[k + 1..]);
+                    Path::new(all)
+                }
+                None => path,
+            },
+            _ => path,
+        }
     }
 
     /// The Q-table as learned so far.
@@ -314,6 +367,12 @@ impl<'g> Learner<'g> {
             (None, _) => best.clone(),
         };
         out.best_path = best;
+        if !self.tail.is_empty() {
+            out.path = out.path.take().map(|p| self.splice(p));
+            out.best_path = out.best_path.take().map(|p| self.splice(p));
+            // The marks hold for this map only; the next replan marks its own tail.
+            self.q.clear_exact();
+        }
         if let Some(la) = &runner.lookahead {
             out.lookahead_windows = la.windows;
             out.lookahead_tested = la.tested;

@@ -402,6 +402,29 @@ impl Grid {
         *slot = Some(Box::new(scratch));
     }
 
+    /// Takes over the scratch memory `other` holds (a map update of the same size: the next
+    /// learning run here then allocates nothing map-sized either).
+    pub fn adopt_scratch(&self, other: &Grid) {
+        if self.len() != other.len() || std::ptr::eq(self, other) {
+            return;
+        }
+        let taken = other
+            .derived
+            .scratch
+            .0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        if let Some(t) = taken {
+            *self
+                .derived
+                .scratch
+                .0
+                .lock()
+                .unwrap_or_else(|e| e.into_inner()) = Some(t);
+        }
+    }
+
     /// Every move's outcome, built on first use and kept until a cell changes.
     pub fn moves(&self) -> &MoveTable {
         self.derived.moves.get_or_init(|| MoveTable::build(self))

@@ -4,6 +4,7 @@
 pub mod actions;
 pub mod astar;
 pub mod cell;
+pub mod change;
 pub mod costmap;
 pub mod env;
 pub mod episodes;
@@ -17,4 +18,5 @@ pub mod planner;
 pub mod prior;
 pub mod qtable;
 pub mod reference;
+pub mod repair;
 pub mod transfer;

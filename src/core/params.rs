@@ -241,6 +241,12 @@ pub struct LearningParams {
     /// Whether TQL breaks exact ties at random (the paper's reading) or by the lowest action, so
     /// that the robot walks the path the greedy read-out (and the convergence test) looks at.
     pub random_ties: bool,
+    /// Extension: a replan after a map change repairs the kept table (lifts values where costs
+    /// fell) and reuses the kept path's unchanged tail ([`crate::core::repair`]).
+    pub replan_repair: bool,
+    /// Extension: a replan whose change touches more than this share of the map's cells starts
+    /// afresh instead, in [0, 1].
+    pub replan_fallback_share: f64,
 }
 
 impl Default for LearningParams {
@@ -284,6 +290,8 @@ impl Default for LearningParams {
             reverse_backups: false,
             convergence: Convergence::StablePath,
             random_ties: true,
+            replan_repair: false,
+            replan_fallback_share: DEFAULT_FALLBACK_SHARE,
         }
     }
 }
@@ -309,10 +317,14 @@ impl LearningParams {
             window_update: WindowUpdate::Adaptive,
             reverse_backups: false,
             convergence: Convergence::BellmanResidual,
+            replan_repair: true,
             ..LearningParams::default()
         }
     }
 }
+
+/// The share of changed cells past which a replan starts afresh (`replan_fallback_share`).
+pub const DEFAULT_FALLBACK_SHARE: f64 = 0.05;
 
 /// The scaled profile's `lookahead`: as many cells as the largest map the node accepts by
 /// default, so a window grows until it reaches the goal.
@@ -351,6 +363,9 @@ pub enum ParamError {
     /// A named choice (`value_prior`, `convergence`) got a name it does not know.
     #[error("unknown {0} '{1}'")]
     UnknownName(&'static str, String),
+    /// `replan_fallback_share` outside [0, 1].
+    #[error("replan_fallback_share must be in [0, 1], got {0}")]
+    FallbackShare(f64),
 }
 
 impl LearningParams {
@@ -370,6 +385,9 @@ impl LearningParams {
         ];
         if let Some((name, _)) = finite.iter().find(|(_, v)| !v.is_finite()) {
             return Err(ParamError::NotFinite(name));
+        }
+        if !(0.0..=1.0).contains(&self.replan_fallback_share) {
+            return Err(ParamError::FallbackShare(self.replan_fallback_share));
         }
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
             return Err(ParamError::Alpha(self.alpha));

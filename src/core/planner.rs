@@ -1,11 +1,14 @@
 //! The planner's front door: checks a query against the grid, then learns it.
 
 use crate::core::cell::{CellId, Coord};
+use crate::core::change::MapChange;
 use crate::core::episodes::{Learner, Learning, Monitor};
 use crate::core::grid::Grid;
 use crate::core::params::{LearningParams, ParamError};
+use crate::core::path::Path;
 use crate::core::qtable::QTable;
 use crate::core::reference;
+use crate::core::repair::{self, Repair};
 use rand::Rng;
 
 /// A start and a goal cell.
@@ -96,6 +99,19 @@ pub struct Plan {
     pub learning: Learning,
     /// The Q-table it ended with.
     pub q_table: QTable,
+    /// For a replan: how the kept table was repaired, or that it fell back to a fresh plan.
+    pub repair: Option<Repair>,
+}
+
+/// What a replan keeps from the last plan to the same goal on a grid of the same shape.
+#[derive(Clone, Debug)]
+pub struct Kept {
+    /// The Q-table that plan ended with.
+    pub q_table: QTable,
+    /// The cells that changed since (empty: the same map).
+    pub change: MapChange,
+    /// That plan's path, when it converged (the scaled learner's values are then exact along it).
+    pub previous: Option<Path>,
 }
 
 /// Checks `params` and `query`, then learns a path.
@@ -112,22 +128,47 @@ pub fn plan(
     finish(learner.run(rng, monitor), learner.into_q_table())
 }
 
-/// Re-learns `query` from a Q-table kept from an earlier run on a grid of the same shape.
+/// Re-learns `query` from what was kept of the last plan to its goal: formula 5 on the moves
+/// into new obstacles, the repair of [`crate::core::repair`] (lifted values where costs fell, the
+/// unchanged tail of the previous path reused), then learning from the robot's cell. A change
+/// past `replan_fallback_share` of the map, or a table that does not fit the grid, plans afresh
+/// (`repair.fell_back`).
 pub fn replan(
     grid: &Grid,
     query: Query,
     params: &LearningParams,
-    q_table: QTable,
+    kept: Kept,
     rng: &mut impl Rng,
     monitor: &mut dyn Monitor,
 ) -> Result<Plan, PlanError> {
     params.validate()?;
     let (start, goal) = resolve(grid, query)?;
-    let mut learner = match Learner::warm(grid, start, goal, params.clone(), q_table) {
-        Some(l) => l,
-        None => Learner::new(grid, start, goal, params.clone()),
+    let warm = (!repair::falls_back(grid, &kept.change, params))
+        .then(|| {
+            Learner::repaired(
+                grid,
+                start,
+                goal,
+                params.clone(),
+                kept.q_table,
+                &kept.change,
+                kept.previous.as_ref(),
+            )
+        })
+        .flatten();
+    let (mut learner, repair) = match warm {
+        Some(w) => w,
+        None => (
+            Learner::new(grid, start, goal, params.clone()),
+            Repair {
+                fell_back: true,
+                ..Repair::default()
+            },
+        ),
     };
-    finish(learner.run(rng, monitor), learner.into_q_table())
+    let mut plan = finish(learner.run(rng, monitor), learner.into_q_table())?;
+    plan.repair = Some(repair);
+    Ok(plan)
 }
 
 fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
@@ -136,5 +177,9 @@ fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
             episodes: learning.episodes,
         });
     }
-    Ok(Plan { learning, q_table })
+    Ok(Plan {
+        learning,
+        q_table,
+        repair: None,
+    })
 }

@@ -40,6 +40,10 @@ pub struct QTable {
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
+    /// One bit per cell, allocated by the first [`QTable::mark_exact`]: the cell's value is its
+    /// exact return on the current map and its greedy moves lead to the goal with it (a kept
+    /// path's tail after a map change, [`crate::core::repair`]).
+    exact: Vec<u64>,
 }
 
 /// A remembered row best and the epoch it was computed at.
@@ -73,6 +77,7 @@ impl QTable {
             epoch: 1,
             prior: None,
             written: Vec::new(),
+            exact: Vec::new(),
         }
     }
 
@@ -90,6 +95,7 @@ impl QTable {
             epoch: 1,
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
+            exact: Vec::new(),
         }
     }
 
@@ -245,6 +251,73 @@ impl QTable {
             let i = cell.index();
             self.written[i / 64] &= !(1 << (i % 64));
         }
+    }
+
+    /// Marks `cell`'s value exact (see the `exact` field); tables with a prior only.
+    pub fn mark_exact(&mut self, cell: CellId) {
+        if self.prior.is_none() {
+            return;
+        }
+        if self.exact.is_empty() {
+            self.exact = vec![0; self.cells.div_ceil(64)];
+        }
+        let i = cell.index();
+        self.exact[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Whether `cell`'s value was marked exact.
+    #[inline]
+    pub fn is_exact(&self, cell: CellId) -> bool {
+        let i = cell.index();
+        self.exact
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+    }
+
+    /// Drops every exact mark (values stay).
+    pub fn clear_exact(&mut self) {
+        self.exact.clear();
+    }
+
+    /// Calls `raise(cell, kept)` for every kept state value and keeps what it returns, if
+    /// higher; returns the cells whose value rose. A replan after costs fell lifts the kept
+    /// values that are no longer optimistic this way ([`crate::core::repair`]).
+    pub fn raise_state_values(&mut self, mut raise: impl FnMut(CellId, f64) -> f64) -> Vec<CellId> {
+        let mut raised = Vec::new();
+        for (p, page) in self.values.iter_mut().enumerate() {
+            let Some(page) = page.as_deref_mut() else {
+                continue;
+            };
+            for (k, v) in page.iter_mut().enumerate() {
+                if v.is_nan() {
+                    continue;
+                }
+                let cell = CellId((p * PAGE_CELLS + k) as u32);
+                let up = raise(cell, *v);
+                if up > *v {
+                    *v = up;
+                    raised.push(cell);
+                }
+            }
+        }
+        if !raised.is_empty() {
+            self.epoch = self.epoch.wrapping_add(1).max(1);
+        }
+        raised
+    }
+
+    /// The cells whose rows hold their own values (tables with a prior), in index order.
+    pub fn written_cells(&self) -> impl Iterator<Item = CellId> + '_ {
+        let words = self
+            .written
+            .iter()
+            .enumerate()
+            .filter(|(_, bits)| **bits != 0);
+        words.flat_map(|(w, &bits)| {
+            (0..64)
+                .filter(move |b| bits >> b & 1 == 1)
+                .map(move |b| CellId((w * 64 + b) as u32))
+        })
     }
 
     /// [`QTable::max`], remembering the largest value of an unwritten row until a state value

@@ -1,12 +1,11 @@
 //! Planning jobs as the node runs them, off the DDS executor: one learning run with
 //! cancellation (preemption, shutdown), a wall-time budget and progress reports.
 
+use crate::core::astar;
 use crate::core::cell::Coord;
 use crate::core::episodes::{EpisodeReport, Monitor};
 use crate::core::grid::Grid;
-use crate::core::planner::{plan, replan, resolve, Plan, PlanError, Query};
-use crate::core::qtable::QTable;
-use crate::core::reference;
+use crate::core::planner::{plan, replan, resolve, Kept, Plan, PlanError, Query};
 use crate::settings::Settings;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -23,8 +22,9 @@ pub struct JobInput {
     pub query: Query,
     /// Settings at the time the job was made.
     pub settings: Settings,
-    /// A Q-table kept from the previous plan on this grid, for a replan after a map change.
-    pub warm: Option<QTable>,
+    /// What was kept of the previous plan to this goal, for a replan (after a map change, or
+    /// from another start on the same map).
+    pub warm: Option<Kept>,
 }
 
 /// What a job produced.
@@ -40,6 +40,8 @@ pub struct JobOutput {
     pub optimal_cost: Option<f64>,
     /// Cost of the learned path, when there is one.
     pub path_cost: Option<f64>,
+    /// Cells the reference A* expanded on the same query from scratch: what a fresh plan costs.
+    pub astar_expanded: Option<u64>,
 }
 
 struct JobMonitor<'a> {
@@ -92,9 +94,11 @@ pub fn run(
         ),
     };
     let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let optimal = resolve(&input.grid, input.query)
-        .ok()
-        .and_then(|(a, b)| reference::astar(&input.grid, a, b));
+    // The tuned reference A*: optimal length and cost, and its expansions as the fresh estimate.
+    let optimal = resolve(&input.grid, input.query).ok().and_then(|(a, b)| {
+        let mut scratch = astar::Scratch::default();
+        astar::search(&input.grid, a, b, &mut scratch)
+    });
     let path_cost = result
         .as_ref()
         .ok()
@@ -103,9 +107,10 @@ pub fn run(
     JobOutput {
         result,
         learn_ms,
-        optimal_length: optimal.as_ref().map(|p| p.moves()),
-        optimal_cost: optimal.map(|p| p.cost(&input.grid)),
+        optimal_length: optimal.as_ref().map(|f| f.path.moves()),
+        optimal_cost: optimal.as_ref().map(|f| f.cost),
         path_cost,
+        astar_expanded: optimal.map(|f| f.expanded as u64),
     }
 }
 

@@ -74,6 +74,9 @@ class PlannerStatus(IdlStruct, typename="tql_planner::msg::dds_::PlannerStatus_"
     converged: bool
     replan_episodes: uint32
     cells_tested: uint64
+    is_replan: bool
+    fell_back: bool
+    astar_expanded: uint64
     message: str
 
 

@@ -308,7 +308,9 @@ impl Lookahead {
                 self.heap.pop();
                 continue;
             }
-            if c == env.goal || self.inside.len() >= self.limit {
+            // A cell marked exact (a kept path's tail after a map change) ends the search as
+            // the goal does: its key is the optimal return through it (path reuse).
+            if c == env.goal || self.inside.len() >= self.limit || q.is_exact(c) {
                 break;
             }
             self.heap.pop();

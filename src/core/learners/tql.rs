@@ -219,6 +219,14 @@ pub fn run_episode(
                 cancelled: true,
             };
         }
+        if q.is_exact(s) {
+            // A kept path's exact tail (crate::core::repair): the rest of the way is known.
+            return EpisodeTrace {
+                steps,
+                reached: true,
+                cancelled: false,
+            };
+        }
         let prefer = before_step(q, s);
         let t = rule.step_preferring(env, q, s, rng, prefer);
         steps += 1;

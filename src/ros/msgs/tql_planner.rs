@@ -30,6 +30,12 @@ pub struct PlannerStatus {
     pub replan_episodes: u32,
     /// Cells the deep tentative tests (lookahead) expanded in this plan.
     pub cells_tested: u64,
+    /// The plan learned from a kept Q-table (after a map change, or from a new start).
+    pub is_replan: bool,
+    /// A replan whose change was too large was planned afresh instead.
+    pub fell_back: bool,
+    /// Cells the reference A* expanded on the same query from scratch.
+    pub astar_expanded: u64,
     /// What happened, for a person.
     pub message: String,
 }
@@ -60,6 +66,9 @@ impl PlannerStatus {
         ("converged", "bool"),
         ("replan_episodes", "uint32"),
         ("cells_tested", "uint64"),
+        ("is_replan", "bool"),
+        ("fell_back", "bool"),
+        ("astar_expanded", "uint64"),
         ("message", "string"),
     ];
 

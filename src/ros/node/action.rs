@@ -15,12 +15,13 @@
 
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
-use crate::core::cell::{CellId, Coord};
+use crate::core::cell::Coord;
+use crate::core::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::params::Method;
-use crate::core::planner::PlanError;
+use crate::core::path::Path as CellPath;
+use crate::core::planner::{Kept, PlanError};
 use crate::core::qtable::QTable;
-use crate::core::transfer::penalize_moves_into;
 use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
@@ -79,6 +80,8 @@ pub(super) struct Learned {
     grid: Arc<Grid>,
     goal: Coord,
     q_table: QTable,
+    /// The path, when it converged (a replan may reuse it).
+    path: Option<CellPath>,
 }
 
 /// The action server and its helpers.
@@ -174,39 +177,41 @@ impl PathAction {
         }
     }
 
-    /// The kept Q-table for `input`'s goal, with formula 5 applied for new obstacles, and a word
-    /// on it for the log; `None` when learning must start afresh.
-    /// The flag is true when there were new obstacles (a replan after a map change).
-    fn warm_table(&self, input: &JobInput, r_b: f64) -> Option<(QTable, String, bool)> {
+    /// What was kept of the last goal for `input`'s goal (the planner applies formula 5 and the
+    /// repair for the change since), and a word on it for the log; `None` when learning must
+    /// start afresh. The flag is true when the map changed (a replan after a map change).
+    fn warm_table(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
         let l = self.learned.as_ref()?;
         let (old, new) = (&l.grid, &input.grid);
-        if l.goal != input.query.goal
-            || (old.width(), old.height(), old.connectivity())
-                != (new.width(), new.height(), new.connectivity())
-        {
+        if l.goal != input.query.goal {
             return None;
         }
-        if Arc::ptr_eq(old, new) {
-            return Some((l.q_table.clone(), "same goal and map".into(), false));
-        }
-        let mut new_obstacles = Vec::new();
-        for c in (0..new.len() as u32).map(CellId) {
-            match (old.is_blocked(c), new.is_blocked(c)) {
-                (true, false) => return None, // freed cells: the kept values may undervalue them
-                (false, true) => new_obstacles.push(c),
-                _ => {}
-            }
-        }
-        let mut q = l.q_table.clone();
-        penalize_moves_into(new, &mut q, &new_obstacles, r_b);
-        Some((
-            q,
+        let change = if Arc::ptr_eq(old, new) {
+            MapChange::default()
+        } else {
+            MapChange::between(old, new).ok()?
+        };
+        let why = if change.is_empty() {
+            "same goal and map".to_string()
+        } else if change.lowered().is_empty() {
             format!(
                 "{} new obstacle cells, formula 5 applied",
-                new_obstacles.len()
-            ),
-            !new_obstacles.is_empty(),
-        ))
+                change.new_obstacles().len()
+            )
+        } else {
+            format!(
+                "{} new obstacle cells, formula 5 applied, {} cells cheaper",
+                change.new_obstacles().len(),
+                change.lowered().len()
+            )
+        };
+        let changed = !change.is_empty();
+        let kept = Kept {
+            q_table: l.q_table.clone(),
+            change,
+            previous: l.path.clone(),
+        };
+        Some((kept, why, changed))
     }
 
     /// Stops the running goal's learning (shutdown).
@@ -364,14 +369,13 @@ impl NodeState {
         let Some(map) = &self.map else { return };
         let frame = map.frame.clone();
         let mut input = input;
-        let r_b = input.settings.learning.r_b;
         let mut replan = false;
-        if let Some((q, why, new_obstacles)) = action.warm_table(&input, r_b) {
+        if let Some((kept, why, changed)) = action.warm_table(&input) {
             self.log.info(&format!(
                 "compute_path_to_pose: learning from the kept Q-table ({why})"
             ));
-            input.warm = Some(q);
-            replan = new_obstacles;
+            input.warm = Some(kept);
+            replan = changed;
         }
         let mut status = self.status(PlannerStatus::SUCCEEDED, "");
         status.method = input.settings.learning.method.name().to_string();
@@ -410,50 +414,44 @@ impl NodeState {
                     GoalEndStatus::Canceled,
                     failed(Res::NONE, "canceled", header),
                 ),
-                (
-                    _,
-                    Ok(JobOutput {
-                        result: Ok(plan),
-                        optimal_length,
-                        optimal_cost,
-                        path_cost,
-                        learn_ms,
-                    }),
-                ) => match &plan.learning.path {
+                (_, Ok(out @ JobOutput { result: Ok(_), .. })) => match out
+                    .result
+                    .as_ref()
+                    .ok()
+                    .and_then(|plan| plan.learning.path.clone())
+                {
                     Some(p) => {
-                        let l = &plan.learning;
-                        let message = format!(
-                            "compute_path_to_pose: {} moves (A*: {}), cost {} (A*: {}), {} after {} episodes, {learn_ms:.1} ms",
-                            p.moves(),
-                            optimal_length.map_or("?".into(), |o| o.to_string()),
-                            path_cost.map_or("?".into(), |c| format!("{c:.3}")),
-                            optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
-                            if l.converged() {
-                                "converged"
-                            } else {
-                                "not converged"
-                            },
-                            l.episodes,
-                        );
-                        log.info(&message);
-                        status.message = message;
-                        status.episode = l.episodes;
-                        status.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
-                        status.path_length = p.moves() as i32;
-                        status.optimal_length = optimal_length.map_or(-1, |o| o as i32);
-                        status.path_cost = path_cost.unwrap_or(-1.0);
-                        status.optimal_cost = optimal_cost.unwrap_or(-1.0);
-                        status.converged = l.converged();
-                        status.cells_tested = l.lookahead_tested;
-                        let markers =
-                            convert::q_markers(&frame, &grid, &plan.q_table, caps, header.clone());
-                        learned = Some(Box::new(Learned {
-                            grid: Arc::clone(&grid),
-                            goal: goal_cell,
-                            q_table: plan.q_table,
-                        }));
+                        let mut markers = None;
+                        if let Ok(plan) = &out.result {
+                            let reference = super::report::Reference::of(&out);
+                            let mut message = super::report::plan_line(
+                                "compute_path_to_pose",
+                                plan,
+                                &p,
+                                &reference,
+                            );
+                            message.push_str(&format!(", {:.1} ms", out.learn_ms));
+                            log.info(&message);
+                            status.message = message;
+                            super::report::fill(&mut status, plan, &p, &reference);
+                            markers = Some(convert::q_markers(
+                                &frame,
+                                &grid,
+                                &plan.q_table,
+                                caps,
+                                header.clone(),
+                            ));
+                        }
+                        if let Ok(plan) = out.result {
+                            learned = Some(Box::new(Learned {
+                                grid: Arc::clone(&grid),
+                                goal: goal_cell,
+                                path: plan.learning.converged().then(|| p.clone()),
+                                q_table: plan.q_table,
+                            }));
+                        }
                         let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
-                        report = Some((Some(path.clone()), Some(markers)));
+                        report = Some((Some(path.clone()), markers));
                         (
                             GoalEndStatus::Succeeded,
                             Res {

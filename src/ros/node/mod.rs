@@ -27,6 +27,7 @@ use tokio::sync::mpsc;
 
 mod action;
 pub mod replay;
+mod report;
 mod state;
 
 use state::{DdsPublishers, Logger, NodeState, Publishers};

@@ -1,12 +1,14 @@
 //! The node's state and its handlers: what each message, request and finished job does.
 
 use crate::core::cell::{CellId, Coord};
+use crate::core::change::MapChange;
 use crate::core::episodes::EpisodeReport;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
+use crate::core::path::Path as CellPath;
+use crate::core::planner::Kept;
 use crate::core::planner::Query;
 use crate::core::qtable::QTable;
-use crate::core::transfer::penalize_moves_into;
 use crate::ros::args::LogLevel;
 use crate::ros::convert::{self, MapFrame, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
@@ -70,13 +72,18 @@ pub(super) struct PlanState {
     pub(super) goal_yaw: f64,
     pub(super) q_table: QTable,
     pub(super) path: Vec<CellId>,
+    /// Whether the path converged: its values are then exact along it, and a replan may reuse it.
+    pub(super) converged: bool,
 }
 
 /// What a running job is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum JobKind {
     Goal,
-    Replan { new_obstacles: usize },
+    Replan {
+        new_obstacles: usize,
+        changed: usize,
+    },
 }
 
 pub(super) struct ActiveJob {
@@ -323,6 +330,9 @@ impl NodeState {
             converged: false,
             replan_episodes: self.last_replan_episodes,
             cells_tested: 0,
+            is_replan: false,
+            fell_back: false,
+            astar_expanded: 0,
             message: message.to_string(),
         }
     }
@@ -427,7 +437,7 @@ impl NodeState {
         query: Query,
         goal_yaw: f64,
         kind: JobKind,
-        warm: Option<QTable>,
+        warm: Option<Kept>,
     ) -> Option<Publishers> {
         let map = self.map.as_ref()?;
         if let Some(old) = self.active.take() {
@@ -591,13 +601,11 @@ impl NodeState {
         {
             return; // an unchanged map changes nothing
         }
-        let new_obstacles: Vec<CellId> = match (&self.map, same_geometry) {
-            (Some(old), true) => (0..grid.len() as u32)
-                .map(CellId)
-                .filter(|c| grid.is_blocked(*c) && !old.grid.is_blocked(*c))
-                .collect(),
-            _ => Vec::new(),
+        let change = match (&self.map, same_geometry) {
+            (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
+            _ => None,
         };
+        let new_obstacles = change.as_ref().map_or(0, |c| c.new_obstacles().len());
         self.log.info(&format!(
             "map {}x{} at {:.4} m/cell ({} free cells){}",
             frame.width,
@@ -605,7 +613,10 @@ impl NodeState {
             frame.resolution,
             grid.free_count(),
             if same_geometry {
-                format!(", {} new obstacle cells", new_obstacles.len())
+                format!(
+                    ", {new_obstacles} new obstacle cells, {} cells changed",
+                    change.as_ref().map_or(0, MapChange::len)
+                )
             } else {
                 String::new()
             }
@@ -652,26 +663,35 @@ impl NodeState {
             }
             return;
         }
-        let Some(plan) = &self.plan else { return };
-        let near_path = |c: &CellId| {
-            let p = grid.coord(*c);
-            plan.path.iter().any(|q| {
-                let q = grid.coord(*q);
-                (q.x - p.x).abs() <= 1 && (q.y - p.y).abs() <= 1
-            })
+        let (Some(plan), Some(change)) = (&self.plan, change) else {
+            return;
         };
-        if !new_obstacles.iter().any(near_path) {
+        // A plan stays optimal when nothing on it got dearer and nothing got cheaper.
+        let on_path = plan
+            .path
+            .windows(2)
+            .any(|m| change.touches_move(&grid, m[0], m[1]));
+        if !on_path && change.lowered().is_empty() {
             return;
         }
-        // The design's key feature: keep the Q-table, apply formula 5 to the moves into the new
-        // obstacles, and re-learn from there.
-        let mut q = plan.q_table.clone();
-        let r_b = self.params().settings.learning.r_b;
-        penalize_moves_into(&grid, &mut q, &new_obstacles, r_b);
-        let (query, yaw) = (plan.query, plan.goal_yaw);
+        // The design's key feature: keep the Q-table (formula 5 on the moves into the new
+        // obstacles, the repair of core::repair) and re-learn from where the robot is.
+        let kept = Kept {
+            q_table: plan.q_table.clone(),
+            previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
+            change,
+        };
+        let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
+        let start = self
+            .robot_start()
+            .ok()
+            .and_then(|(x, y)| self.map.as_ref()?.frame.cell_of(x, y))
+            .filter(|c| grid.cell(*c).is_some_and(|id| !grid.is_blocked(id)))
+            .unwrap_or(plan.query.start);
+        let query = Query { start, goal };
+        let changed = kept.change.len();
         self.log.info(&format!(
-            "{} new obstacle cells on or near the path: replanning with the kept Q-table",
-            new_obstacles.len()
+            "{new_obstacles} new obstacle cells, {changed} cells changed on or near the path: replanning with the kept Q-table"
         ));
         match crate::core::planner::resolve(&grid, query) {
             Ok(_) => {
@@ -679,9 +699,10 @@ impl NodeState {
                     query,
                     yaw,
                     JobKind::Replan {
-                        new_obstacles: new_obstacles.len(),
+                        new_obstacles,
+                        changed,
                     },
-                    Some(q),
+                    Some(kept),
                 );
                 let st = self.status(PlannerStatus::LEARNING, "replanning after a map change");
                 pubs.status(st).await;
@@ -758,6 +779,7 @@ impl NodeState {
     }
 
     pub(super) async fn finish(&mut self, pubs: &Publishers, job: ActiveJob, out: JobOutput) {
+        let reference = super::report::Reference::of(&out);
         let plan = match out.result {
             Ok(p) => p,
             Err(e) => {
@@ -789,45 +811,33 @@ impl NodeState {
         if let JobKind::Replan { .. } = job.kind {
             self.last_replan_episodes = plan.learning.episodes;
         }
-        self.plan = Some(PlanState {
-            query: job.query,
-            goal_yaw: job.goal_yaw,
-            q_table: plan.q_table,
-            path: path.cells().to_vec(),
-        });
-        let l = &plan.learning;
         let what = match job.kind {
             JobKind::Goal => "plan".to_string(),
-            JobKind::Replan { new_obstacles } => {
-                format!("replan after {new_obstacles} new obstacle cells")
+            JobKind::Replan {
+                new_obstacles,
+                changed,
+            } => {
+                if new_obstacles > 0 {
+                    format!("replan after {new_obstacles} new obstacle cells")
+                } else {
+                    format!("replan after {changed} changed cells")
+                }
             }
         };
-        let mut message = format!(
-            "{what}: {} moves (A*: {}), cost {} (A*: {}), {} after {} episodes",
-            path.moves(),
-            out.optimal_length.map_or("?".into(), |o| o.to_string()),
-            out.path_cost.map_or("?".into(), |c| format!("{c:.3}")),
-            out.optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
-            if l.converged() {
-                "converged"
-            } else {
-                "not converged"
-            },
-            l.episodes,
-        );
+        let mut message = super::report::plan_line(&what, &plan, &path, &reference);
         if self.report_times {
             message.push_str(&format!(", {:.1} ms", out.learn_ms));
         }
         self.log.info(&message);
         let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
-        st.episode = l.episodes;
-        st.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
-        st.path_length = path.moves() as i32;
-        st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
-        st.path_cost = out.path_cost.unwrap_or(-1.0);
-        st.optimal_cost = out.optimal_cost.unwrap_or(-1.0);
-        st.converged = l.converged();
-        st.cells_tested = l.lookahead_tested;
+        super::report::fill(&mut st, &plan, &path, &reference);
+        self.plan = Some(PlanState {
+            query: job.query,
+            goal_yaw: job.goal_yaw,
+            converged: plan.learning.converged(),
+            q_table: plan.q_table,
+            path: path.cells().to_vec(),
+        });
         pubs.status(st).await;
     }
 

@@ -1,0 +1,280 @@
+//! `tql_planner bench --replan`: for each query, learn it, move the robot part of the way along
+//! the path, change the map ahead of it ([`super::map_changes`]), and replan three ways on the
+//! changed map: with the kept Q-table (the transfer), with a fresh learner, and with the tuned
+//! A* from scratch. Times are taken on one thread, one after the other, for the same query.
+
+use super::args::BenchArgs;
+use super::bench::percentile;
+use super::error::CliError;
+use super::map_changes::{change_ahead, ChangeKind};
+use super::setup::Deadline;
+use crate::core::astar;
+use crate::core::change::MapChange;
+use crate::core::episodes::Unmonitored;
+use crate::core::grid::Grid;
+use crate::core::planner::{self, Kept, Query};
+use crate::settings::Settings;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde_json::{json, Value};
+use std::time::Instant;
+
+/// Fractions of the path the robot has driven when the map changes.
+const FRACTIONS: [f64; 3] = [0.1, 0.3, 0.6];
+
+/// One replan, measured three ways.
+#[derive(Clone, Debug)]
+struct Replan {
+    transfer_ms: f64,
+    fresh_learner_ms: f64,
+    astar_ms: f64,
+    /// Comparing the grids and preparing the new one (the map intake, the same for all three).
+    intake_ms: f64,
+    transfer_tested: u64,
+    fresh_tested: u64,
+    astar_expanded: usize,
+    transfer_episodes: u32,
+    fresh_episodes: u32,
+    converged: bool,
+    optimal: bool,
+    fell_back: bool,
+    reused_cells: usize,
+    changed_cells: usize,
+}
+
+/// Runs the replanning benchmark over `queries` and reports a table and JSON.
+pub fn run(
+    args: &BenchArgs,
+    settings: &Settings,
+    grid: &Grid,
+    queries: &[Query],
+) -> Result<(Value, String), CliError> {
+    let kinds = parse_kinds(args.changes.as_deref())?;
+    grid.prepare();
+    let mut scratch = astar::Scratch::default();
+    let mut by_kind: Vec<(ChangeKind, Vec<Replan>, usize)> =
+        kinds.iter().map(|&k| (k, Vec::new(), 0)).collect();
+    let learning = &settings.learning;
+    // Untimed warm-up: per-cell memory allocated once, as when a map arrives.
+    if let Some(&q) = queries.first() {
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        let _ = planner::plan(grid, q, learning, &mut rng, &mut Unmonitored);
+    }
+    for (qi, &query) in queries.iter().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        let mut deadline = Deadline::after(settings.time_budget_s);
+        let Ok(first) = planner::plan(grid, query, learning, &mut rng, &mut deadline) else {
+            for entry in by_kind.iter_mut() {
+                entry.2 += FRACTIONS.len();
+            }
+            continue;
+        };
+        let Some(path) = first.learning.path.clone() else {
+            continue;
+        };
+        let previous = first.learning.converged().then(|| path.clone());
+        for (fi, &f) in FRACTIONS.iter().enumerate() {
+            let at = (f * (path.cells().len() - 1) as f64).floor() as usize;
+            for (ki, entry) in by_kind.iter_mut().enumerate() {
+                let kind = entry.0;
+                let mut change_rng = ChaCha8Rng::seed_from_u64(
+                    settings.seed ^ ((qi * 16 + fi * 4 + ki) as u64) << 20,
+                );
+                let multiplier = settings.grid.cost_travel_multiplier;
+                let Some(changed) =
+                    change_ahead(grid, path.cells(), at, kind, multiplier, &mut change_rng)
+                else {
+                    entry.2 += 1;
+                    continue;
+                };
+                let t0 = Instant::now();
+                let change = MapChange::between(grid, &changed)
+                    .map_err(|e| CliError::new("internal", e.to_string(), 1))?;
+                changed.prepare();
+                let intake_ms = t0.elapsed().as_secs_f64() * 1e3;
+                changed.adopt_scratch(grid);
+                let robot = grid.coord(path.cells()[at]);
+                let q = Query {
+                    start: robot,
+                    goal: query.goal,
+                };
+                let kept = Kept {
+                    q_table: first.q_table.clone(),
+                    change: change.clone(),
+                    previous: previous.clone(),
+                };
+                let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+                let mut deadline = Deadline::after(settings.time_budget_s);
+                let t0 = Instant::now();
+                let transfer =
+                    planner::replan(&changed, q, learning, kept, &mut rng, &mut deadline);
+                let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
+                if std::env::var_os("TQL_DEBUG_REPEAT").is_some() {
+                    let mut times = vec![transfer_ms];
+                    for _ in 0..5 {
+                        let kept = Kept {
+                            q_table: first.q_table.clone(),
+                            change: change.clone(),
+                            previous: previous.clone(),
+                        };
+                        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+                        let t0 = Instant::now();
+                        let _ = planner::replan(
+                            &changed,
+                            q,
+                            learning,
+                            kept,
+                            &mut rng,
+                            &mut Unmonitored,
+                        );
+                        times.push(t0.elapsed().as_secs_f64() * 1e3);
+                    }
+                    eprintln!(
+                        "{} {:?}",
+                        kind.name(),
+                        times
+                            .iter()
+                            .map(|t| (t * 1000.0).round() / 1000.0)
+                            .collect::<Vec<_>>()
+                    );
+                }
+                let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+                let mut deadline = Deadline::after(settings.time_budget_s);
+                let t0 = Instant::now();
+                let fresh = planner::plan(&changed, q, learning, &mut rng, &mut deadline);
+                let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
+                let (s, g) = planner::resolve(&changed, q)?;
+                let (astar_ms, found) =
+                    super::measure::timed(|| astar::search(&changed, s, g, &mut scratch));
+                grid.adopt_scratch(&changed);
+                let (Ok(transfer), Some(found)) = (transfer, found) else {
+                    entry.2 += 1;
+                    continue;
+                };
+                let cost = transfer.learning.path.as_ref().map(|p| p.cost(&changed));
+                let optimal =
+                    cost.is_some_and(|c| (c - found.cost).abs() <= 1e-6 * found.cost.max(1.0));
+                let repair = transfer.repair.clone().unwrap_or_default();
+                if std::env::var_os("TQL_DEBUG_REPEAT").is_some()
+                    && transfer.learning.converged()
+                    && !optimal
+                {
+                    eprintln!("NONOPT {} q{} f{} cost {:?} best {} raised {} forgotten {} tail {} episodes {} start {:?} path_len {} best_len {}", kind.name(), qi, f, cost, found.cost, repair.values_raised, repair.rows_forgotten, repair.tail.len(), transfer.learning.episodes, robot, transfer.learning.path.as_ref().map_or(0, |p| p.moves()), found.path.moves());
+                }
+                let fresh = fresh.ok();
+                entry.1.push(Replan {
+                    transfer_ms,
+                    fresh_learner_ms,
+                    astar_ms,
+                    intake_ms,
+                    transfer_tested: transfer.learning.lookahead_tested,
+                    fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
+                    astar_expanded: found.expanded,
+                    transfer_episodes: transfer.learning.episodes,
+                    fresh_episodes: fresh.as_ref().map_or(0, |p| p.learning.episodes),
+                    converged: transfer.learning.converged(),
+                    optimal,
+                    fell_back: repair.fell_back,
+                    reused_cells: repair.tail.len(),
+                    changed_cells: change.len(),
+                });
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    let mut table = String::from(
+        "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n",
+    );
+    for (kind, runs, skipped) in &by_kind {
+        let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
+        let over_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
+        let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
+        let share = |f: fn(&Replan) -> bool| {
+            if runs.is_empty() {
+                0.0
+            } else {
+                runs.iter().filter(|r| f(r)).count() as f64 / runs.len() as f64
+            }
+        };
+        let converged: Vec<&Replan> = runs.iter().filter(|r| r.converged).collect();
+        let optimal_share = if converged.is_empty() {
+            0.0
+        } else {
+            converged.iter().filter(|r| r.optimal).count() as f64 / converged.len() as f64
+        };
+        let med = |f: fn(&Replan) -> f64| percentile(&ratio(f), 0.5);
+        let row = json!({
+            "map": args.learn.map.display().to_string(),
+            "change": kind.name(),
+            "replans": runs.len(),
+            "skipped": skipped,
+            "converged_share": share(|r| r.converged),
+            "optimal_share": optimal_share,
+            "fallbacks": runs.iter().filter(|r| r.fell_back).count(),
+            "median_over_fresh_astar": percentile(&over_astar, 0.5),
+            "p95_over_fresh_astar": percentile(&over_astar, 0.95),
+            "median_over_fresh_learner": percentile(&over_learner, 0.5),
+            "p95_over_fresh_learner": percentile(&over_learner, 0.95),
+            "median_transfer_ms": med(|r| r.transfer_ms),
+            "median_fresh_learner_ms": med(|r| r.fresh_learner_ms),
+            "median_astar_ms": med(|r| r.astar_ms),
+            "median_intake_ms": med(|r| r.intake_ms),
+            "median_transfer_cells_tested": med(|r| r.transfer_tested as f64),
+            "median_fresh_learner_cells_tested": med(|r| r.fresh_tested as f64),
+            "median_astar_expanded": med(|r| r.astar_expanded as f64),
+            "median_transfer_episodes": med(|r| r.transfer_episodes as f64),
+            "median_fresh_learner_episodes": med(|r| r.fresh_episodes as f64),
+            "transfer_episodes": runs.iter().map(|r| r.transfer_episodes as u64).sum::<u64>(),
+            "fresh_learner_episodes": runs.iter().map(|r| r.fresh_episodes as u64).sum::<u64>(),
+            "median_reused_cells": med(|r| r.reused_cells as f64),
+            "median_changed_cells": med(|r| r.changed_cells as f64),
+        });
+        let f = |k: &str| row[k].as_f64().unwrap_or(f64::NAN);
+        table.push_str(&format!(
+            "{:<8} {:>7} {:>8} {:>5.2} {:>8.2} {:>10} {:>12.3} {:>12.3} {:>14.3} {:>7.2} {:>9.2} {:>8.0}/{:<8.0} {:>6.0} ({:.0})\n",
+            kind.name(),
+            runs.len(),
+            skipped,
+            f("converged_share"),
+            f("optimal_share"),
+            row["fallbacks"],
+            f("median_over_fresh_astar"),
+            f("p95_over_fresh_astar"),
+            f("median_over_fresh_learner"),
+            f("median_transfer_ms"),
+            f("median_astar_ms"),
+            f("median_transfer_cells_tested"),
+            f("median_astar_expanded"),
+            f("transfer_episodes"),
+            f("fresh_learner_episodes"),
+        ));
+        rows.push(row);
+    }
+    let report = json!({
+        "rows": rows,
+        "map": args.learn.map.display().to_string(),
+        "queries": queries.len(),
+        "fractions": FRACTIONS,
+        "seed": settings.seed,
+        "method": settings.learning.method.name(),
+        "replan_repair": settings.learning.replan_repair,
+    });
+    Ok((report, table))
+}
+
+fn parse_kinds(list: Option<&str>) -> Result<Vec<ChangeKind>, CliError> {
+    match list {
+        None => Ok(ChangeKind::ALL.to_vec()),
+        Some(l) => l
+            .split(',')
+            .map(|n| {
+                ChangeKind::from_name(n.trim()).ok_or_else(|| {
+                    CliError::usage(format!(
+                        "--changes: unknown change '{}' (expected appear, cost or remove)",
+                        n.trim()
+                    ))
+                })
+            })
+            .collect(),
+    }
+}

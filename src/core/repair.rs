@@ -1,0 +1,213 @@
+//! Repairing a kept Q-table after the map changed, so that a replan reuses what is still true and
+//! stays optimal (`replan_repair`, on in the scaled profile).
+//!
+//! The scaled learner's values are optimistic (an upper bound of each cell's true return) and
+//! consistent; its converged path's cells carry their exact returns. A map change affects them
+//! as follows:
+//!
+//! - **Costs rose** (new obstacles, dearer cells): every kept value stays optimistic and
+//!   consistent, so nothing needs lifting. The kept path's cells after its last changed move
+//!   still have their exact returns (their way to the goal costs what it did, and nothing got
+//!   cheaper), so they are marked exact: the replan's search stops where it reaches one of them
+//!   (path reuse, as in Multipath Adaptive A*), its episode ends there, and the plan is the
+//!   walked part spliced onto the kept tail.
+//! - **Costs fell** (removed obstacles, cheaper cells): a kept value may now be too low. A path
+//!   through a lowered cell (or past one, on a diagonal it no longer blocks) costs at least the
+//!   octile distance to the lowered cells' bounding box grown by a cell, plus the box's octile
+//!   distance to the goal; each kept value is lifted to that bound
+//!   where it was below, and rows written from the old values are let go
+//!   ([`QTable::forget_row`]), which restores optimism and consistency (the largest of two
+//!   consistent value functions is consistent). Tail cells whose values or rows this touched are
+//!   not marked exact.
+//! - **Large changes**: when more than `replan_fallback_share` of the map's cells changed, the
+//!   table is dropped and the replan is a fresh plan ([`Repair::fell_back`]).
+//!
+//! Formula 5 is applied before the repair, as without it: `r_b` on every move into a new obstacle.
+//!
+//! # Interpretations
+//!
+//! - **When it applies.** Undiscounted tables with the obstacle-free prior (the scaled profile);
+//!   the bounds are returns of `gamma` 1. The path is reused only when the previous plan
+//!   converged on the Bellman residual (its values are then exact along it) and ends at the goal.
+//!   Otherwise the kept table is used as it is, with formula 5 (the paper's replan).
+
+use crate::core::cell::{CellId, Coord};
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+use crate::core::params::LearningParams;
+use crate::core::path::Path;
+use crate::core::qtable::QTable;
+
+/// Side of the tiles the lowered cells are grouped in, one bounding box per tile.
+const LOWERED_TILE: i64 = 32;
+
+/// What a repair did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Repair {
+    /// The change was too large (or the table unusable): the replan starts afresh.
+    pub fell_back: bool,
+    /// Kept values lifted because costs fell.
+    pub values_raised: usize,
+    /// Written rows let go.
+    pub rows_forgotten: usize,
+    /// The kept path's exact tail the replan may end on (its first cell on), empty when none.
+    pub tail: Vec<CellId>,
+}
+
+/// Whether `change` is past the fallback size for `grid` under `params`.
+pub fn falls_back(grid: &Grid, change: &MapChange, params: &LearningParams) -> bool {
+    change.len() as f64 > params.replan_fallback_share * grid.len() as f64
+}
+
+/// Repairs `q` (already bound to `grid`'s prior, formula 5 applied) for a replan to `goal` after
+/// `change`; `previous` is the converged path of the last plan, if any.
+pub fn repair(
+    grid: &Grid,
+    goal: CellId,
+    params: &LearningParams,
+    q: &mut QTable,
+    change: &MapChange,
+    previous: Option<&Path>,
+) -> Repair {
+    let mut out = Repair::default();
+    q.clear_exact();
+    let applies = params.replan_repair
+        && q.has_prior()
+        && params.gamma == 1.0
+        && params.reward_step < 0.0
+        && q.cells() == grid.len();
+    if !applies {
+        return out;
+    }
+    let eight = grid.connectivity().action_count() == 8;
+    let goal_at = grid.coord(goal);
+    // Grown by a cell: a lowered cell also opens the diagonals past it (corner cutting), whose
+    // ends are its neighbours, so every path a lowered cell shortens passes a grown box.
+    let boxes: Vec<(Coord, Coord)> = change
+        .lowered_boxes(grid, LOWERED_TILE)
+        .into_iter()
+        .map(|(lo, hi)| {
+            (
+                Coord::new(lo.x - 1, lo.y - 1),
+                Coord::new(hi.x + 1, hi.y + 1),
+            )
+        })
+        .collect();
+    let (r, reward_goal) = (params.reward_step, params.reward_goal);
+    // The value of the cheapest path through a lowered cell: a lower bound of its cost is the
+    // distance to a box plus the box's distance to the goal.
+    let bound = |at: Coord| -> f64 {
+        if boxes.is_empty() {
+            return f64::NEG_INFINITY;
+        }
+        let d = boxes
+            .iter()
+            .map(|&(lo, hi)| {
+                distance_to_box(at, lo, hi, eight) + distance_to_box(goal_at, lo, hi, eight)
+            })
+            .fold(f64::INFINITY, f64::min);
+        // Never above the obstacle-free value: the box's two nearest points may differ, so the
+        // box bound alone can beat the straight line, and values above the prior's would not
+        // be consistent with the cells that still read it.
+        let direct = distance_to_box(at, goal_at, goal_at, eight);
+        reward_goal - r + r * d.max(direct)
+    };
+    let mut disturbed: Vec<CellId> = Vec::new();
+    if !boxes.is_empty() {
+        let raised = q.raise_state_values(|c, v| if c == goal { v } else { bound(grid.coord(c)) });
+        out.values_raised = raised.len();
+        // Rows that read a lifted value, or an old move into a lowered cell, or whose entries
+        // fall below the bound through some successor, read through the values again.
+        let mut forget: Vec<CellId> = Vec::new();
+        for &c in raised.iter().chain(change.lowered()) {
+            forget.push(c);
+            for a in 0..grid.connectivity().action_count() {
+                if let Some(n) = grid.target(c, a) {
+                    forget.push(n);
+                }
+            }
+        }
+        let env = crate::core::env::Env::new(grid, goal, params);
+        for c in q.written_cells().collect::<Vec<_>>() {
+            let low = (0..env.actions()).any(|a| {
+                let t = env.step(c, a);
+                if t.bumped {
+                    return false;
+                }
+                let floor = if t.terminal {
+                    t.reward
+                } else {
+                    t.reward + bound(grid.coord(t.next))
+                };
+                q.get(c, a) < floor
+            });
+            if low {
+                forget.push(c);
+            }
+        }
+        forget.sort_unstable();
+        forget.dedup();
+        for &c in &forget {
+            q.forget_row(c);
+        }
+        out.rows_forgotten = forget.len();
+        disturbed = raised;
+        disturbed.extend(forget);
+        disturbed.sort_unstable();
+        disturbed.dedup();
+    }
+    let Some(previous) = previous else {
+        return out;
+    };
+    let cells = previous.cells();
+    if cells.last() != Some(&goal) {
+        return out;
+    }
+    // The tail begins after the last move the change touched and the last disturbed cell.
+    let mut first = 0;
+    for i in (0..cells.len()).rev() {
+        let c = cells[i];
+        let moved = i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1]);
+        // A cell whose value came from a row rather than a kept value was not lifted above:
+        // its value is exact only if no path through a lowered cell may beat it.
+        let beaten = c != goal && bound(grid.coord(c)) > q.state_value(c);
+        if moved || beaten || disturbed.binary_search(&c).is_ok() || grid.is_blocked(c) {
+            first = i + 1;
+            break;
+        }
+    }
+    if first + 1 >= cells.len() {
+        return out; // nothing but the goal is left to reuse
+    }
+    for &c in &cells[first..cells.len() - 1] {
+        q.mark_exact(c);
+    }
+    out.tail = cells[first..].to_vec();
+    out
+}
+
+/// Octile (8-connected) or Manhattan distance from `at` to the nearest cell of the box.
+fn distance_to_box(at: Coord, lo: Coord, hi: Coord, eight: bool) -> f64 {
+    let dx = (lo.x - at.x).max(at.x - hi.x).max(0) as f64;
+    let dy = (lo.y - at.y).max(at.y - hi.y).max(0) as f64;
+    if eight {
+        dx.max(dy) - dx.min(dy) + std::f64::consts::SQRT_2 * dx.min(dy)
+    } else {
+        dx + dy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_distance_to_a_box_is_zero_inside_and_octile_outside() {
+        let (lo, hi) = (Coord::new(2, 2), Coord::new(4, 3));
+        assert_eq!(distance_to_box(Coord::new(3, 3), lo, hi, true), 0.0);
+        assert_eq!(distance_to_box(Coord::new(0, 3), lo, hi, true), 2.0);
+        let d = distance_to_box(Coord::new(0, 0), lo, hi, true);
+        assert!((d - 2.0 * std::f64::consts::SQRT_2).abs() < 1e-12);
+        assert_eq!(distance_to_box(Coord::new(0, 0), lo, hi, false), 4.0);
+    }
+}

@@ -1,0 +1,75 @@
+//! What a finished plan says on `planner_status` and in the log, the same for a `goal_pose`
+//! plan, a replan after a map change and a `compute_path_to_pose` goal.
+
+use crate::core::path::Path;
+use crate::core::planner::Plan;
+use crate::ros::jobs::JobOutput;
+use crate::ros::msgs::tql_planner::PlannerStatus;
+
+/// A job's reference figures, taken before its plan is moved out.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Reference {
+    optimal_length: Option<usize>,
+    optimal_cost: Option<f64>,
+    path_cost: Option<f64>,
+    astar_expanded: Option<u64>,
+}
+
+impl Reference {
+    pub(super) fn of(out: &JobOutput) -> Self {
+        Reference {
+            optimal_length: out.optimal_length,
+            optimal_cost: out.optimal_cost,
+            path_cost: out.path_cost,
+            astar_expanded: out.astar_expanded,
+        }
+    }
+}
+
+/// The log line of a finished plan: `{what}: N moves (A*: M), cost C (A*: C*), converged after
+/// E episodes`, and for a replan what it reused or that it fell back.
+pub(super) fn plan_line(what: &str, plan: &Plan, path: &Path, out: &Reference) -> String {
+    let l = &plan.learning;
+    let mut line = format!(
+        "{what}: {} moves (A*: {}), cost {} (A*: {}), {} after {} episodes",
+        path.moves(),
+        out.optimal_length.map_or("?".into(), |o| o.to_string()),
+        out.path_cost.map_or("?".into(), |c| format!("{c:.3}")),
+        out.optimal_cost.map_or("?".into(), |c| format!("{c:.3}")),
+        if l.converged() {
+            "converged"
+        } else {
+            "not converged"
+        },
+        l.episodes,
+    );
+    if let Some(r) = &plan.repair {
+        if r.fell_back {
+            line.push_str(", the change was too large: planned afresh");
+        } else {
+            line.push_str(&format!(
+                ", {} cells tested (a fresh A*: {}), {} kept cells reused",
+                l.lookahead_tested,
+                out.astar_expanded.map_or("?".into(), |e| e.to_string()),
+                r.tail.len()
+            ));
+        }
+    }
+    line
+}
+
+/// Fills `st` with a finished plan's figures.
+pub(super) fn fill(st: &mut PlannerStatus, plan: &Plan, path: &Path, out: &Reference) {
+    let l = &plan.learning;
+    st.episode = l.episodes;
+    st.episode_steps = l.episode_lengths.last().copied().unwrap_or(0);
+    st.path_length = path.moves() as i32;
+    st.optimal_length = out.optimal_length.map_or(-1, |o| o as i32);
+    st.path_cost = out.path_cost.unwrap_or(-1.0);
+    st.optimal_cost = out.optimal_cost.unwrap_or(-1.0);
+    st.converged = l.converged();
+    st.cells_tested = l.lookahead_tested;
+    st.is_replan = plan.repair.is_some();
+    st.fell_back = plan.repair.as_ref().is_some_and(|r| r.fell_back);
+    st.astar_expanded = out.astar_expanded.unwrap_or(0);
+}

@@ -1,0 +1,123 @@
+//! Replans with the kept Q-table after the map changed (obstacles appear or go, costs rise or
+//! fall): under the default profile every converged replan costs what the tuned A* finds on the
+//! changed map, from the robot's cell part of the way along the previous path.
+
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use tql_planner::core::actions::Connectivity;
+use tql_planner::core::astar;
+use tql_planner::core::cell::{CellId, Coord};
+use tql_planner::core::change::MapChange;
+use tql_planner::core::episodes::Unmonitored;
+use tql_planner::core::grid::Grid;
+use tql_planner::core::planner::{plan, replan, resolve, Kept, Query};
+use tql_planner::settings::Settings;
+
+/// Width, height, blocked mask, cost values, start, goal, where along the path the robot is,
+/// the cells the change flips or re-costs (index, new cost), and the seed.
+#[derive(Clone, Debug)]
+struct Case {
+    width: u32,
+    height: u32,
+    blocked: Vec<bool>,
+    costs: Vec<u8>,
+    start: u32,
+    goal: u32,
+    along: f64,
+    flips: Vec<u32>,
+    recosts: Vec<(u32, u8)>,
+    seed: u64,
+}
+
+fn cases() -> impl Strategy<Value = Case> {
+    (6u32..40, 6u32..40).prop_flat_map(|(w, h)| {
+        let n = (w * h) as usize;
+        (
+            prop::collection::vec(prop::bool::weighted(0.3), n),
+            prop::collection::vec(prop_oneof![3 => Just(0u8), 1 => 1u8..90], n),
+            0..n as u32,
+            0..n as u32,
+            0.0f64..0.9,
+            prop::collection::vec(0..n as u32, 0..8),
+            prop::collection::vec((0..n as u32, 0u8..90), 0..8),
+            any::<u64>(),
+        )
+            .prop_map(
+                move |(blocked, costs, start, goal, along, flips, recosts, seed)| Case {
+                    width: w,
+                    height: h,
+                    blocked,
+                    costs,
+                    start,
+                    goal,
+                    along,
+                    flips,
+                    recosts,
+                    seed,
+                },
+            )
+    })
+}
+
+fn grid_of(w: u32, h: u32, blocked: Vec<bool>, costs: &[u8]) -> Grid {
+    Grid::from_blocked(w, h, blocked, Connectivity::Eight)
+        .unwrap()
+        .with_costs(costs, 2.0)
+        .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// Pins: a converged replan after any change is optimal on the changed map.
+    #[test]
+    fn a_converged_replan_after_any_change_costs_the_optimum(case in cases()) {
+        let Case { width, height, mut blocked, mut costs, start, goal, along, flips, recosts, seed } = case;
+        blocked[start as usize] = false;
+        blocked[goal as usize] = false;
+        let grid = grid_of(width, height, blocked.clone(), &costs);
+        let at = |i: u32| grid.coord(CellId(i));
+        let query = Query { start: at(start), goal: at(goal) };
+        prop_assume!(start != goal && resolve(&grid, query).is_ok());
+        let params = Settings::default().learning;
+        let first = plan(&grid, query, &params, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored).unwrap();
+        prop_assume!(first.learning.converged());
+        let path = first.learning.path.clone().unwrap();
+        let robot = path.cells()[(along * (path.cells().len() - 1) as f64) as usize];
+        for &f in &flips {
+            if CellId(f) != robot && f != goal {
+                blocked[f as usize] = !blocked[f as usize];
+            }
+        }
+        // Clear a 3x3 block around the first flip: an obstacle removed, as in `bench --replan`.
+        if let Some(&f) = flips.first() {
+            let c = grid.coord(CellId(f));
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(id) = grid.cell(Coord::new(c.x + dx, c.y + dy)) {
+                        blocked[id.index()] = false;
+                    }
+                }
+            }
+        }
+        for &(c, v) in &recosts {
+            costs[c as usize] = v;
+        }
+        let changed = grid_of(width, height, blocked, &costs);
+        let q = Query { start: grid.coord(robot), goal: query.goal };
+        let Ok((s, g)) = resolve(&changed, q) else { return Ok(()); };
+        let change = MapChange::between(&grid, &changed).unwrap();
+        let kept = Kept { q_table: first.q_table.clone(), change, previous: Some(path) };
+        let again = replan(&changed, q, &params, kept, &mut ChaCha8Rng::seed_from_u64(seed + 1), &mut Unmonitored).unwrap();
+        let best = astar::search(&changed, s, g, &mut astar::Scratch::default()).unwrap();
+        let p = again.learning.path.as_ref().unwrap();
+        p.validate(&changed, s, g).unwrap();
+        if again.learning.converged() {
+            let cost = p.cost(&changed);
+            prop_assert!((cost - best.cost).abs() <= 1e-6 * best.cost.max(1.0),
+                "replan cost {} against the optimum {} (repair {:?}), path {:?}", cost, best.cost, again.repair,
+                p.cells().iter().map(|c| changed.coord(*c)).collect::<Vec<Coord>>());
+        }
+    }
+}
