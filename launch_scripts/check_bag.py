@@ -3,7 +3,8 @@
 their time (the last */map before them): every pose on a free cell of the map, every move to a
 neighbour (4- or 8-connected), the last cell on the goal of the last */goal_pose (logged up to
 0.2 s after the plan, as a recorder may log the answer before the question), the first
-cell on the robot's cell at that goal's time (TF map -> base_link, else the last */initialpose),
+cell on the robot's cell at that goal's time, or at the map's time when the map in force came
+after the goal (a replan from where the robot is; TF map -> base_link, else the last */initialpose),
 and the length against A* on the same map. Works on any bag holding maps and plans; checks
 that need goals or TF are reported as not checked when the bag has none.
 
@@ -136,6 +137,7 @@ def judge(path, a, maps, goals, inits, plans, tf):
             r["problems"].append("empty path")
             continue
         in_force = [g for mt, g in maps if mt <= t]
+        map_time = max((mt for mt, _ in maps if mt <= t), default=None)
         if not in_force:
             r["problems"].append("no map before this plan")
             continue
@@ -164,10 +166,12 @@ def judge(path, a, maps, goals, inits, plans, tf):
             want = cell_of(grid, g.pose.position.x, g.pose.position.y)
             if want != cells[-1]:
                 r["problems"].append(f"ends at {cells[-1]}, the goal is {want}")
-            robot = tf.lookup(g.header.frame_id or "map", "base_link", gt)
+            # A map after the goal means a replan, from where the robot was when the map came.
+            at = max(gt, map_time) if map_time is not None else gt
+            robot = tf.lookup(g.header.frame_id or "map", "base_link", at)
             source = "TF"
             if robot is None:
-                prior = [(it, ip) for it, ip in inits if it <= gt]
+                prior = [(it, ip) for it, ip in inits if it <= at]
                 robot = (prior[-1][1].pose.pose.position.x, prior[-1][1].pose.pose.position.y) if prior else None
                 source = "initialpose"
             if robot is None:

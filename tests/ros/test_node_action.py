@@ -225,7 +225,8 @@ def test_asking_again_for_the_same_goal_learns_from_the_kept_table_with_formula_
     assert (6, 9) not in cells and (6, 10) not in cells and cells != first
     assert len(cells) - 1 == shortest(blocked, START, GOAL)
     node.wait_for(r"kept Q-table \(2 new obstacle cells, formula 5 applied\)", 5, since=mark)
-    # Cells freed since: the kept values could undervalue them, so learning starts afresh.
+    # Cells freed since: the kept values could undervalue them, so the planner lifts them
+    # (core::repair) and the replan is still the shortest path.
     mark = node.mark()
     pub.publish(M)
     node.wait_for(r"map 12x12", 10, since=mark)
@@ -233,4 +234,4 @@ def test_asking_again_for_the_same_goal_learns_from_the_kept_table_with_formula_
     r = a.result(a.send())
     assert r.status == 4
     assert len(assert_valid_path(M, r.result.path, START, GOAL)) - 1 == shortest(M, START, GOAL)
-    assert not any("kept Q-table" in l for l in list(node.lines)[mark:])
+    node.wait_for(r"kept Q-table \(0 new obstacle cells, formula 5 applied, 2 cells cheaper\)", 5, since=mark)

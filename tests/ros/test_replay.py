@@ -46,13 +46,16 @@ def test_offline_replay_plans_every_goal_and_the_transfer_replan_the_same_on_eve
         assert len(p["path"]) == len(p["cells"])
         for a, b in zip(p["cells"], p["cells"][1:]):
             assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1  # 8-connected moves
-    # The replan is caused by the map at 3.5 s, keeps the held goal and start, and goes around.
+    # The replan is caused by the map at 3.5 s, keeps the held goal, starts from where the
+    # robot is then (TF at 3.5 s: on its way from G1), and goes around.
     held, replan = plans[1], plans[2]
     assert replan["goal_time_ns"] == replan["map_time_ns"] == 1_700_000_003_500_000_000
-    assert (replan["start"], replan["goal"]) == (held["start"], held["goal"])
+    assert replan["goal"] == held["goal"] and replan["start"] != held["start"]
+    assert replan["cells"][0] in held["cells"]  # the robot drove along the held plan
     # Around the wall costs more (octile length; the number of moves may stay the same).
     length = lambda cells: sum(math.dist(a, b) for a, b in zip(cells, cells[1:]))
-    assert length(replan["cells"]) > length(held["cells"]) + 1e-9
+    rest = held["cells"][held["cells"].index(replan["cells"][0]):]
+    assert length(replan["cells"]) > length(rest) + 1e-9
     assert "replan after 22 new obstacle cells" in replan["message"]
     assert "in an obstacle" in plans[4]["message"] and plans[4]["cells"] == []
     # Starts come from TF at each goal's time: G2 from where the robot stood at 3.0 s (G1).
