@@ -13,6 +13,7 @@ Exits 0 when every goal was reached on valid paths and every path after the obst
 import argparse
 import json
 import math
+import re
 import pathlib
 import subprocess
 import sys
@@ -139,7 +140,7 @@ def main():
                    path_length=st.get("path_length"), optimal_length=st.get("optimal_length"),
                    path_cost_m=metres(st.get("path_cost"), base), optimal_cost_m=metres(st.get("optimal_cost"), base),
                    cells_tested=st.get("cells_tested"), replanned=replan is not None,
-                   replan_episodes=None, cold_episodes=None, plans=len(g["plans"]),
+                   replan_episodes=None, cold_episodes=None, replan_ms=None, fresh_ms=None, plans=len(g["plans"]),
                    driven_m=None)
         traj = (g["result"] or {}).get("trajectory") or []
         row["driven_m"] = round(sum(math.dist(p[:2], q[:2]) for p, q in zip(traj, traj[1:])), 3)
@@ -152,7 +153,9 @@ def main():
             cold = offline(a.cli, out / "injected_map.yaml", a.config, start, gcell)
             if cold.get("status") != "ok":
                 problems.append(f"goal {i}: the fresh learner on the changed map failed: {cold.get('error')}")
-            row.update(replan_episodes=rs.get("episode"), replan_cells_tested=rs.get("cells_tested"),
+            took = re.search(r", ([0-9.]+) ms$", rs.get("message", ""))
+            row.update(replan_ms=took and float(took.group(1)), fresh_ms=cold.get("learn_ms") and round(cold["learn_ms"], 1),
+                       replan_episodes=rs.get("episode"), replan_cells_tested=rs.get("cells_tested"),
                        replan_path_length=rs.get("path_length"), replan_optimal_length=rs.get("optimal_length"),
                        cold_episodes=cold.get("episodes"), cold_cells_tested=cold.get("lookahead_tested"),
                        cold_path_length=cold.get("path_length"))
@@ -183,13 +186,14 @@ def metres(cost, grid):
 
 def print_table(rows):
     head = ["goal", "x, y", "arrived", "plan ms", "episodes", "moves", "cost m", "A* cost m", "replanned",
-            "replan ep.", "cold ep.", "tested replan/cold"]
+            "replan ms", "fresh ms", "replan ep.", "cold ep.", "tested replan/cold"]
     lines = []
     for i, r in enumerate(rows, 1):
         fmt = lambda v: "-" if v is None else str(v)
         lines.append([str(i), f"{r['goal'][0]:.2f}, {r['goal'][1]:.2f}", "yes" if r["arrived"] else "NO",
                       fmt(r["planning_ms"]), fmt(r["episodes"]), fmt(r["path_length"]), fmt(r["path_cost_m"]), fmt(r["optimal_cost_m"]),
-                      "yes" if r["replanned"] else "no", fmt(r["replan_episodes"]), fmt(r["cold_episodes"]),
+                      "yes" if r["replanned"] else "no", fmt(r["replan_ms"]), fmt(r["fresh_ms"]),
+                      fmt(r["replan_episodes"]), fmt(r["cold_episodes"]),
                       f"{r['replan_cells_tested']}/{r['cold_cells_tested']}" if r["replanned"] else "-"])
     widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))

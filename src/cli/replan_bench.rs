@@ -27,7 +27,10 @@ const FRACTIONS: [f64; 3] = [0.1, 0.3, 0.6];
 struct Replan {
     transfer_ms: f64,
     fresh_learner_ms: f64,
+    /// The tuned A* repeated to a millisecond (warm caches), as the plain bench times it.
     astar_ms: f64,
+    /// The tuned A* once, right after the map intake as the transfer runs.
+    astar_once_ms: f64,
     /// Comparing the grids and preparing the new one (the map intake, the same for all three).
     intake_ms: f64,
     transfer_tested: u64,
@@ -109,42 +112,19 @@ pub fn run(
                 let transfer =
                     planner::replan(&changed, q, learning, kept, &mut rng, &mut deadline);
                 let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
-                if std::env::var_os("TQL_DEBUG_REPEAT").is_some() {
-                    let mut times = vec![transfer_ms];
-                    for _ in 0..5 {
-                        let kept = Kept {
-                            q_table: first.q_table.clone(),
-                            change: change.clone(),
-                            previous: previous.clone(),
-                        };
-                        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
-                        let t0 = Instant::now();
-                        let _ = planner::replan(
-                            &changed,
-                            q,
-                            learning,
-                            kept,
-                            &mut rng,
-                            &mut Unmonitored,
-                        );
-                        times.push(t0.elapsed().as_secs_f64() * 1e3);
-                    }
-                    eprintln!(
-                        "{} {:?}",
-                        kind.name(),
-                        times
-                            .iter()
-                            .map(|t| (t * 1000.0).round() / 1000.0)
-                            .collect::<Vec<_>>()
-                    );
-                }
+                // The fresh A* once, under the same conditions as the transfer (right after the
+                // map intake, nothing repeated), then the fresh learner, then A* repeated to a
+                // millisecond (warm caches), which the plain bench reports.
+                let (s, g) = planner::resolve(&changed, q)?;
+                let t0 = Instant::now();
+                let found = astar::search(&changed, s, g, &mut scratch);
+                let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
                 let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
                 let mut deadline = Deadline::after(settings.time_budget_s);
                 let t0 = Instant::now();
                 let fresh = planner::plan(&changed, q, learning, &mut rng, &mut deadline);
                 let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
-                let (s, g) = planner::resolve(&changed, q)?;
-                let (astar_ms, found) =
+                let (astar_ms, _) =
                     super::measure::timed(|| astar::search(&changed, s, g, &mut scratch));
                 grid.adopt_scratch(&changed);
                 let (Ok(transfer), Some(found)) = (transfer, found) else {
@@ -155,17 +135,12 @@ pub fn run(
                 let optimal =
                     cost.is_some_and(|c| (c - found.cost).abs() <= 1e-6 * found.cost.max(1.0));
                 let repair = transfer.repair.clone().unwrap_or_default();
-                if std::env::var_os("TQL_DEBUG_REPEAT").is_some()
-                    && transfer.learning.converged()
-                    && !optimal
-                {
-                    eprintln!("NONOPT {} q{} f{} cost {:?} best {} raised {} forgotten {} tail {} episodes {} start {:?} path_len {} best_len {}", kind.name(), qi, f, cost, found.cost, repair.values_raised, repair.rows_forgotten, repair.tail.len(), transfer.learning.episodes, robot, transfer.learning.path.as_ref().map_or(0, |p| p.moves()), found.path.moves());
-                }
                 let fresh = fresh.ok();
                 entry.1.push(Replan {
                     transfer_ms,
                     fresh_learner_ms,
                     astar_ms,
+                    astar_once_ms,
                     intake_ms,
                     transfer_tested: transfer.learning.lookahead_tested,
                     fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
@@ -183,11 +158,12 @@ pub fn run(
     }
     let mut rows = Vec::new();
     let mut table = String::from(
-        "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n",
+        "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n",
     );
     for (kind, runs, skipped) in &by_kind {
         let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
-        let over_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
+        let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
+        let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
         let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
         let share = |f: fn(&Replan) -> bool| {
             if runs.is_empty() {
@@ -213,11 +189,14 @@ pub fn run(
             "fallbacks": runs.iter().filter(|r| r.fell_back).count(),
             "median_over_fresh_astar": percentile(&over_astar, 0.5),
             "p95_over_fresh_astar": percentile(&over_astar, 0.95),
+            "median_over_warm_astar": percentile(&over_warm_astar, 0.5),
+            "p95_over_warm_astar": percentile(&over_warm_astar, 0.95),
             "median_over_fresh_learner": percentile(&over_learner, 0.5),
             "p95_over_fresh_learner": percentile(&over_learner, 0.95),
             "median_transfer_ms": med(|r| r.transfer_ms),
             "median_fresh_learner_ms": med(|r| r.fresh_learner_ms),
-            "median_astar_ms": med(|r| r.astar_ms),
+            "median_astar_ms": med(|r| r.astar_once_ms),
+            "median_warm_astar_ms": med(|r| r.astar_ms),
             "median_intake_ms": med(|r| r.intake_ms),
             "median_transfer_cells_tested": med(|r| r.transfer_tested as f64),
             "median_fresh_learner_cells_tested": med(|r| r.fresh_tested as f64),
@@ -231,7 +210,7 @@ pub fn run(
         });
         let f = |k: &str| row[k].as_f64().unwrap_or(f64::NAN);
         table.push_str(&format!(
-            "{:<8} {:>7} {:>8} {:>5.2} {:>8.2} {:>10} {:>12.3} {:>12.3} {:>14.3} {:>7.2} {:>9.2} {:>8.0}/{:<8.0} {:>6.0} ({:.0})\n",
+            "{:<8} {:>7} {:>8} {:>5.2} {:>8.2} {:>10} {:>12.3} {:>12.3} {:>11.3} {:>14.3} {:>7.2} {:>9.2} {:>8.0}/{:<8.0} {:>6.0} ({:.0})\n",
             kind.name(),
             runs.len(),
             skipped,
@@ -240,6 +219,7 @@ pub fn run(
             row["fallbacks"],
             f("median_over_fresh_astar"),
             f("p95_over_fresh_astar"),
+            f("median_over_warm_astar"),
             f("median_over_fresh_learner"),
             f("median_transfer_ms"),
             f("median_astar_ms"),

@@ -40,10 +40,15 @@ pub struct QTable {
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
     written: Vec<u64>,
-    /// One bit per cell, allocated by the first [`QTable::mark_exact`]: the cell's value is its
-    /// exact return on the current map and its greedy moves lead to the goal with it (a kept
-    /// path's tail after a map change, [`crate::core::repair`]).
+    /// One bit per cell (tables with a prior): the cell's value is its exact return on the
+    /// current map and its greedy moves lead to the goal with it (a kept path's tail after a map
+    /// change, [`crate::core::repair`]). Allocated with the table, so that marking a replan's
+    /// tail touches no fresh memory; cleared through `marked`.
     exact: Vec<u64>,
+    /// One bit per cell, as `exact`: the cell is next to an exact one (a search's tie-break).
+    near_exact: Vec<u64>,
+    /// The cells marked in `exact` or `near_exact`.
+    marked: Vec<CellId>,
 }
 
 /// A remembered row best and the epoch it was computed at.
@@ -78,6 +83,8 @@ impl QTable {
             prior: None,
             written: Vec::new(),
             exact: Vec::new(),
+            near_exact: Vec::new(),
+            marked: Vec::new(),
         }
     }
 
@@ -95,7 +102,9 @@ impl QTable {
             epoch: 1,
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
-            exact: Vec::new(),
+            exact: vec![0; cells.div_ceil(64)],
+            near_exact: vec![0; cells.div_ceil(64)],
+            marked: Vec::new(),
         }
     }
 
@@ -126,7 +135,7 @@ impl QTable {
             + self.values.iter().flatten().count() * value_page
             + self.memo.iter().flatten().count() * memo_page
             + (self.pages.len() + self.values.len() + self.memo.len()) * slot
-            + self.written.len() * 8
+            + (self.written.len() + self.exact.len() + self.near_exact.len()) * 8
     }
 
     /// The stored row of `cell`, if its page exists (tables with a prior).
@@ -255,14 +264,11 @@ impl QTable {
 
     /// Marks `cell`'s value exact (see the `exact` field); tables with a prior only.
     pub fn mark_exact(&mut self, cell: CellId) {
-        if self.prior.is_none() {
-            return;
-        }
-        if self.exact.is_empty() {
-            self.exact = vec![0; self.cells.div_ceil(64)];
-        }
         let i = cell.index();
-        self.exact[i / 64] |= 1 << (i % 64);
+        if let Some(w) = self.exact.get_mut(i / 64) {
+            *w |= 1 << (i % 64);
+            self.marked.push(cell);
+        }
     }
 
     /// Whether `cell`'s value was marked exact.
@@ -274,9 +280,31 @@ impl QTable {
             .is_some_and(|w| w >> (i % 64) & 1 == 1)
     }
 
-    /// Drops every exact mark (values stay).
+    /// Marks `cell` as next to an exact one; tables with a prior only.
+    pub fn mark_near_exact(&mut self, cell: CellId) {
+        let i = cell.index();
+        if let Some(w) = self.near_exact.get_mut(i / 64) {
+            *w |= 1 << (i % 64);
+            self.marked.push(cell);
+        }
+    }
+
+    /// Whether `cell` was marked as next to an exact one.
+    #[inline]
+    pub fn is_near_exact(&self, cell: CellId) -> bool {
+        let i = cell.index();
+        self.near_exact
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+    }
+
+    /// Drops every exact and near-exact mark (values stay).
     pub fn clear_exact(&mut self) {
-        self.exact.clear();
+        for c in self.marked.drain(..) {
+            let i = c.index();
+            self.exact[i / 64] &= !(1 << (i % 64));
+            self.near_exact[i / 64] &= !(1 << (i % 64));
+        }
     }
 
     /// Calls `raise(cell, kept)` for every kept state value and keeps what it returns, if

@@ -41,6 +41,15 @@ use crate::core::qtable::QTable;
 /// Side of the tiles the lowered cells are grouped in, one bounding box per tile.
 const LOWERED_TILE: i64 = 32;
 
+/// Tail cells (from the change on) whose neighbours are marked near-exact: a replan's search
+/// rejoins the tail just past the change, and marking the whole tail of a long path would cost
+/// more than the search.
+const NEAR_MARKED: usize = 128;
+
+/// Tail cells (from the change on) marked exact: the search stops on the first it reaches, just
+/// past the change as a rule; a detour that rejoins the path later runs on to the goal.
+const EXACT_MARKED: usize = 1024;
+
 /// What a repair did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Repair {
@@ -163,15 +172,23 @@ pub fn repair(
     if cells.last() != Some(&goal) {
         return out;
     }
-    // The tail begins after the last move the change touched and the last disturbed cell.
+    // The tail begins after the last move the change touched and the last disturbed cell. Only
+    // cells within a cell of a changed one can be touched: the others are told by their
+    // coordinates alone, without reading the map (a long path's cells are far apart in memory).
+    let reach = change_box(grid, change);
     let mut first = 0;
     for i in (0..cells.len()).rev() {
         let c = cells[i];
-        let moved = i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1]);
+        let at = grid.coord(c);
+        let near = reach.is_some_and(|(lo, hi)| {
+            at.x >= lo.x - 1 && at.x <= hi.x + 1 && at.y >= lo.y - 1 && at.y <= hi.y + 1
+        });
+        let moved = near && i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1]);
         // A cell whose value came from a row rather than a kept value was not lifted above:
         // its value is exact only if no path through a lowered cell may beat it.
-        let beaten = c != goal && bound(grid.coord(c)) > q.state_value(c);
-        if moved || beaten || disturbed.binary_search(&c).is_ok() || grid.is_blocked(c) {
+        let beaten = !boxes.is_empty() && c != goal && bound(at) > q.state_value(c);
+        let disturbed = !disturbed.is_empty() && disturbed.binary_search(&c).is_ok();
+        if moved || beaten || disturbed || (near && grid.is_blocked(c)) {
             first = i + 1;
             break;
         }
@@ -179,11 +196,37 @@ pub fn repair(
     if first + 1 >= cells.len() {
         return out; // nothing but the goal is left to reuse
     }
-    for &c in &cells[first..cells.len() - 1] {
+    let last = (cells.len() - 1).min(first + EXACT_MARKED);
+    for (k, &c) in cells[first..last].iter().enumerate() {
         q.mark_exact(c);
+        if k < NEAR_MARKED {
+            for a in 0..grid.connectivity().action_count() {
+                if let Some(n) = grid.can_move(c, a) {
+                    q.mark_near_exact(n);
+                }
+            }
+        }
     }
     out.tail = cells[first..].to_vec();
     out
+}
+
+/// The bounding box of every changed cell, if any.
+fn change_box(grid: &Grid, change: &MapChange) -> Option<(Coord, Coord)> {
+    change
+        .raised()
+        .iter()
+        .chain(change.lowered())
+        .map(|&c| grid.coord(c))
+        .fold(None, |b: Option<(Coord, Coord)>, p| {
+            Some(match b {
+                None => (p, p),
+                Some((lo, hi)) => (
+                    Coord::new(lo.x.min(p.x), lo.y.min(p.y)),
+                    Coord::new(hi.x.max(p.x), hi.y.max(p.y)),
+                ),
+            })
+        })
 }
 
 /// Octile (8-connected) or Manhattan distance from `at` to the nearest cell of the box.

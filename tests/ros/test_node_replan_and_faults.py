@@ -92,6 +92,38 @@ def test_obstacles_on_the_path_are_replanned_with_transfer_in_fewer_episodes_tha
         s.close()
 
 
+def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_says_so(peer, start_node, domain):
+    # A wall on the path, then the wall taken away again: each map update under the held goal
+    # replans from the kept Q-table (the tail of the old path reused after the wall; values
+    # lifted where the wall went), and planner_status reports a replan that did not fall back,
+    # optimal on the changed map, beside the fresh A*'s expansions.
+    m = moving_ai_msg("random-32-32-10.map")
+    start, goal = scen_query("random-32-32-10.map.scen", QUERY)
+    s = Session(peer, start_node, domain, m, start=centre(m, *start))
+    try:
+        s.goal(pose_stamped(*centre(m, *goal)))
+        first = s.next_status(SUCCEEDED)
+        assert not first.is_replan and first.astar_expanded > 0
+        assert s.peer.spin_until(lambda: s.plans, 10)
+        old = path_cells(m, s.plans[-1])
+        blocked_cell = old[len(old) // 3]
+        blocked = moving_ai_msg("random-32-32-10.map")
+        blocked.data[blocked_cell[1] * 32 + blocked_cell[0]] = 100
+        for changed, why in ((blocked, "replan after 1 new obstacle cells"), (m, "replan after 1 changed cells")):
+            n_plans, mark = len(s.plans), len(s.status.poll())
+            s.map_pub.publish(changed)
+            st = s.next_status(SUCCEEDED, after=mark)
+            assert why in st.message, st.message
+            assert st.is_replan and not st.fell_back and st.converged, st.message
+            assert st.astar_expanded > 0 and "a fresh A*" in st.message, st.message
+            assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message
+            assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
+            assert_valid_path(changed, s.plans[-1], start, goal)
+        assert "kept cells reused" in st.message
+    finally:
+        s.close()
+
+
 def test_bad_input_is_rejected_with_a_status_and_a_rosout_warning_and_the_node_keeps_its_state(peer, start_node, domain):
     m = grid_msg(12, 12, [(6, 6)])
     logs = peer.collect(Log, "/rosout")

@@ -43,8 +43,9 @@
 //!   ([`QTable::state_value`]: a written row's best, a kept state value, or the prior's `V0`),
 //!   not the best of its row, which costs a row of lookups per cell.
 //! - **Precision.** Rewards and values are `f64`: octile costs summed over thousands of moves.
-//! - **Memory.** Five dense per-cell arrays (22 bytes a cell) reused by every window: nothing is
-//!   allocated per step or per window once the heap has grown.
+//! - **Memory.** Two dense per-cell arrays reused by every window (a 16-byte state per cell, read
+//!   in one cache line, and the Dijkstra backup's value, 24 bytes a cell): nothing is allocated
+//!   per step or per window once the heap has grown.
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
@@ -66,14 +67,46 @@ enum Mark {
     Final,
 }
 
-/// A heap entry, largest key first; ties prefer deeper cells, then lower indices.
+/// What a window knows of one cell (valid when `stamp` is the current window's).
+#[derive(Clone, Copy, Debug)]
+struct CellState {
+    stamp: u32,
+    mark: Mark,
+    /// The action that reached the cell on its best route from the window's root.
+    parent: u8,
+    /// The reward gathered on that route.
+    reward: f64,
+}
+
+impl Default for CellState {
+    fn default() -> Self {
+        CellState {
+            stamp: 0,
+            mark: Mark::Seen,
+            parent: 0,
+            reward: 0.0,
+        }
+    }
+}
+
+/// A heap entry, largest key first; ties prefer a kept path's exact tail, then cells next to
+/// it, then deeper cells, then lower indices.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     key: f64,
     reward: f64,
+    /// The depth in the low [`DEPTH_BITS`] bits, and above them the tie-break rank of the cell
+    /// ([`RANK_EXACT`], [`RANK_NEAR`]).
     depth: u32,
     cell: u32,
 }
+
+/// Bits of [`Entry::depth`] that hold the depth.
+const DEPTH_BITS: u32 = 30;
+/// Rank of a cell on a kept path's exact tail ([`QTable::is_exact`]).
+const RANK_EXACT: u32 = 3 << DEPTH_BITS;
+/// Rank of a cell next to one ([`QTable::is_near_exact`]).
+const RANK_NEAR: u32 = 2 << DEPTH_BITS;
 
 impl PartialEq for Entry {
     fn eq(&self, other: &Self) -> bool {
@@ -102,12 +135,10 @@ pub struct Lookahead {
     gamma: f64,
     update: WindowUpdate,
     window: u32,
-    stamp: Vec<u32>,
-    mark: Vec<Mark>,
-    reward: Vec<f64>,
+    /// Each cell's window stamp, mark, route move and reward so far, side by side: a search
+    /// reads them together, and one cache line per cell is what bounds it on a large map.
+    cell: Vec<CellState>,
     value: Vec<f64>,
-    /// The action that reached each seen cell on its best route from the window's root.
-    parent: Vec<u8>,
     heap: BinaryHeap<Entry>,
     inside: Vec<CellId>,
     /// The route from the root to the best border cell (or the goal): cells and their moves.
@@ -129,11 +160,8 @@ impl Lookahead {
             gamma,
             update,
             window: 0,
-            stamp: vec![0; cells],
-            mark: vec![Mark::Seen; cells],
-            reward: vec![0.0; cells],
+            cell: vec![CellState::default(); cells],
             value: vec![0.0; cells],
-            parent: vec![0; cells],
             heap: BinaryHeap::new(),
             inside: Vec::new(),
             route: Vec::new(),
@@ -158,11 +186,11 @@ impl Lookahead {
 
     /// Cells the arrays are sized for.
     pub fn cells(&self) -> usize {
-        self.stamp.len()
+        self.cell.len()
     }
 
     /// Bytes held per cell by the dense arrays.
-    pub const BYTES_PER_CELL: usize = 4 + 1 + 8 + 8 + 1;
+    pub const BYTES_PER_CELL: usize = std::mem::size_of::<CellState>() + 8;
 
     /// Forgets the current window, so the next [`Lookahead::before_step`] rolls out a new one.
     pub fn new_episode(&mut self) {
@@ -172,7 +200,7 @@ impl Lookahead {
     fn next_window(&mut self) {
         self.window = self.window.wrapping_add(1);
         if self.window == 0 {
-            self.stamp.fill(0);
+            self.cell.iter_mut().for_each(|c| c.stamp = 0);
             self.window = 1;
         }
         self.heap.clear();
@@ -183,7 +211,8 @@ impl Lookahead {
 
     #[inline]
     fn here(&self, c: CellId) -> Option<Mark> {
-        (self.stamp[c.index()] == self.window).then(|| self.mark[c.index()])
+        let s = &self.cell[c.index()];
+        (s.stamp == self.window).then_some(s.mark)
     }
 
     /// Whether `cell` lies inside the current window.
@@ -253,7 +282,7 @@ impl Lookahead {
         };
         let f = top.key;
         for &c in &self.inside {
-            q.set_state_value(c, f - self.reward[c.index()]);
+            q.set_state_value(c, f - self.cell[c.index()].reward);
             q.forget_row(c);
         }
         true
@@ -266,7 +295,7 @@ impl Lookahead {
         };
         let mut c = target;
         while c != root {
-            let a = self.parent[c.index()] as usize;
+            let a = self.cell[c.index()].parent as usize;
             let back = env.step(c, OPPOSITE[a]);
             if back.bumped {
                 self.route.clear();
@@ -292,9 +321,12 @@ impl Lookahead {
     fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
         let w = self.window;
         let r = root.index();
-        self.stamp[r] = w;
-        self.mark[r] = Mark::Seen;
-        self.reward[r] = 0.0;
+        self.cell[r] = CellState {
+            stamp: w,
+            mark: Mark::Seen,
+            parent: 0,
+            reward: 0.0,
+        };
         self.heap.push(Entry {
             key: Self::estimate(env, q, root),
             reward: 0.0,
@@ -304,7 +336,7 @@ impl Lookahead {
         while let Some(&top) = self.heap.peek() {
             let c = CellId(top.cell);
             let i = c.index();
-            if self.mark[i] != Mark::Seen || top.reward != self.reward[i] {
+            if self.cell[i].mark != Mark::Seen || top.reward != self.cell[i].reward {
                 self.heap.pop();
                 continue;
             }
@@ -314,10 +346,10 @@ impl Lookahead {
                 break;
             }
             self.heap.pop();
-            self.mark[i] = Mark::Tested;
+            self.cell[i].mark = Mark::Tested;
             self.inside.push(c);
-            let depth = top.depth + 1;
-            let (discount, ahead) = self.discounts(top.depth as usize);
+            let depth = (top.depth & ((1 << DEPTH_BITS) - 1)) + 1;
+            let (discount, ahead) = self.discounts(depth as usize - 1);
             for a in 0..env.actions() {
                 let t = env.step(c, a);
                 if t.bumped {
@@ -325,18 +357,31 @@ impl Lookahead {
                 }
                 let n = t.next.index();
                 let reward = top.reward + discount * t.reward;
-                let fresh = self.stamp[n] != w;
-                if !fresh && (self.mark[n] != Mark::Seen || reward <= self.reward[n]) {
+                let state = &mut self.cell[n];
+                let fresh = state.stamp != w;
+                if !fresh && (state.mark != Mark::Seen || reward <= state.reward) {
                     continue;
                 }
-                self.stamp[n] = w;
-                self.mark[n] = Mark::Seen;
-                self.reward[n] = reward;
-                self.parent[n] = a as u8;
+                *state = CellState {
+                    stamp: w,
+                    mark: Mark::Seen,
+                    parent: a as u8,
+                    reward,
+                };
+                // The kept tail and the cells next to it win ties: where equally cheap ways
+                // lead on (open ground), the search steps onto the tail and stops there rather
+                // than carrying on to the goal along another of them.
+                let rank = if q.is_exact(t.next) {
+                    RANK_EXACT
+                } else if q.is_near_exact(t.next) {
+                    RANK_NEAR
+                } else {
+                    0
+                };
                 self.heap.push(Entry {
                     key: reward + ahead * Self::estimate(env, q, t.next),
                     reward,
-                    depth,
+                    depth: depth.min((1 << DEPTH_BITS) - 1) | rank,
                     cell: t.next.0,
                 });
             }
@@ -383,10 +428,10 @@ impl Lookahead {
         while let Some(e) = self.heap.pop() {
             let p = CellId(e.cell);
             let i = p.index();
-            if self.mark[i] == Mark::Final || e.key != self.value[i] {
+            if self.cell[i].mark == Mark::Final || e.key != self.value[i] {
                 continue;
             }
-            self.mark[i] = Mark::Final;
+            self.cell[i].mark = Mark::Final;
             for (a, &opposite) in OPPOSITE.iter().enumerate().take(env.actions()) {
                 let t = env.step(p, a);
                 if t.bumped || self.here(t.next) != Some(Mark::Tested) {
