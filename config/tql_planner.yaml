@@ -39,6 +39,8 @@ tql_planner:
     # tail (README "Replanning"); a change of more than this share of the cells starts afresh.
     replan_repair: true
     replan_fallback_share: 0.05
+    # After costs fell (obstacles removed) a fresh plan measured cheaper than the repair.
+    replan_repair_lowered: false
     time_budget_s: 10.0
     seed: 1
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free

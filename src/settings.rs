@@ -114,6 +114,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("random_ties", ParamType::Bool),
     ("replan_repair", ParamType::Bool),
     ("replan_fallback_share", ParamType::Double),
+    ("replan_repair_lowered", ParamType::Bool),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -157,6 +158,7 @@ impl Settings {
             "random_ties" => Bool(l.random_ties),
             "replan_repair" => Bool(l.replan_repair),
             "replan_fallback_share" => Double(l.replan_fallback_share),
+            "replan_repair_lowered" => Bool(l.replan_repair_lowered),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -276,6 +278,7 @@ impl Settings {
             "random_ties" => l.random_ties = boolean()?,
             "replan_repair" => l.replan_repair = boolean()?,
             "replan_fallback_share" => l.replan_fallback_share = double()?,
+            "replan_repair_lowered" => l.replan_repair_lowered = boolean()?,
             "convergence" => {
                 l.convergence =
                     Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?

@@ -1,6 +1,7 @@
 //! Replans with the kept Q-table after the map changed (obstacles appear or go, costs rise or
-//! fall): under the default profile every converged replan costs what the tuned A* finds on the
-//! changed map, from the robot's cell part of the way along the previous path.
+//! fall): under the default profile, with the repair after falling costs switched on, every
+//! converged replan costs what the tuned A* finds on the changed map, from the robot's cell part
+//! of the way along the previous path.
 
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -11,6 +12,7 @@ use tql_planner::core::cell::{CellId, Coord};
 use tql_planner::core::change::MapChange;
 use tql_planner::core::episodes::Unmonitored;
 use tql_planner::core::grid::Grid;
+use tql_planner::core::params::LearningParams;
 use tql_planner::core::planner::{plan, replan, resolve, Kept, Query};
 use tql_planner::settings::Settings;
 
@@ -80,7 +82,8 @@ proptest! {
         let at = |i: u32| grid.coord(CellId(i));
         let query = Query { start: at(start), goal: at(goal) };
         prop_assume!(start != goal && resolve(&grid, query).is_ok());
-        let params = Settings::default().learning;
+        // The lifting repair after costs fell is on, to pin it too (the default plans afresh then).
+        let params = LearningParams { replan_repair_lowered: true, ..Settings::default().learning };
         let first = plan(&grid, query, &params, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored).unwrap();
         prop_assume!(first.learning.converged());
         let path = first.learning.path.clone().unwrap();

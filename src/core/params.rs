@@ -247,6 +247,9 @@ pub struct LearningParams {
     /// Extension: a replan whose change touches more than this share of the map's cells starts
     /// afresh instead, in [0, 1].
     pub replan_fallback_share: f64,
+    /// Extension: a replan after costs fell (obstacles removed) repairs the kept table too; off,
+    /// it starts afresh, which measured cheaper (README "Replanning").
+    pub replan_repair_lowered: bool,
 }
 
 impl Default for LearningParams {
@@ -292,6 +295,7 @@ impl Default for LearningParams {
             random_ties: true,
             replan_repair: false,
             replan_fallback_share: DEFAULT_FALLBACK_SHARE,
+            replan_repair_lowered: false,
         }
     }
 }

@@ -21,6 +21,10 @@
 //!   not marked exact.
 //! - **Large changes**: when more than `replan_fallback_share` of the map's cells changed, the
 //!   table is dropped and the replan is a fresh plan ([`Repair::fell_back`]).
+//! - **Costs fell, by default**: lifting the values costs more than it saves (the lifted region
+//!   is searched again, and the lift reads every kept value): measured 1.5 to 2 times a fresh
+//!   learner's time with `bench --replan` (README "Replanning"), so unless
+//!   `replan_repair_lowered` is on, a replan after costs fell is a fresh plan too.
 //!
 //! Formula 5 is applied before the repair, as without it: `r_b` on every move into a new obstacle.
 //!
@@ -63,9 +67,12 @@ pub struct Repair {
     pub tail: Vec<CellId>,
 }
 
-/// Whether `change` is past the fallback size for `grid` under `params`.
+/// Whether a replan after `change` plans afresh under `params`: the change is past the fallback
+/// size for `grid`, or costs fell and `replan_repair_lowered` is off.
 pub fn falls_back(grid: &Grid, change: &MapChange, params: &LearningParams) -> bool {
-    change.len() as f64 > params.replan_fallback_share * grid.len() as f64
+    let lowered =
+        params.replan_repair && !params.replan_repair_lowered && !change.lowered().is_empty();
+    lowered || change.len() as f64 > params.replan_fallback_share * grid.len() as f64
 }
 
 /// Repairs `q` (already bound to `grid`'s prior, formula 5 applied) for a replan to `goal` after

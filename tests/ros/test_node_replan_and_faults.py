@@ -94,9 +94,9 @@ def test_obstacles_on_the_path_are_replanned_with_transfer_in_fewer_episodes_tha
 
 def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_says_so(peer, start_node, domain):
     # A wall on the path, then the wall taken away again: each map update under the held goal
-    # replans from the kept Q-table (the tail of the old path reused after the wall; values
-    # lifted where the wall went), and planner_status reports a replan that did not fall back,
-    # optimal on the changed map, beside the fresh A*'s expansions.
+    # replans, and planner_status reports it as a replan, optimal on the changed map, beside the
+    # fresh A*'s expansions: after the wall from the kept Q-table (the tail of the old path
+    # reused), after its removal afresh (replan_repair_lowered is off by default).
     m = moving_ai_msg("random-32-32-10.map")
     start, goal = scen_query("random-32-32-10.map.scen", QUERY)
     s = Session(peer, start_node, domain, m, start=centre(m, *start))
@@ -109,17 +109,21 @@ def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_
         blocked_cell = old[len(old) // 3]
         blocked = moving_ai_msg("random-32-32-10.map")
         blocked.data[blocked_cell[1] * 32 + blocked_cell[0]] = 100
-        for changed, why in ((blocked, "replan after 1 new obstacle cells"), (m, "replan after 1 changed cells")):
+        for changed, why, afresh in ((blocked, "replan after 1 new obstacle cells", False),
+                                     (m, "replan after 1 changed cells", True)):
             n_plans, mark = len(s.plans), len(s.status.poll())
             s.map_pub.publish(changed)
             st = s.next_status(SUCCEEDED, after=mark)
             assert why in st.message, st.message
-            assert st.is_replan and not st.fell_back and st.converged, st.message
-            assert st.astar_expanded > 0 and "a fresh A*" in st.message, st.message
+            assert st.is_replan and st.fell_back == afresh and st.converged, st.message
+            assert st.astar_expanded > 0, st.message
+            if not afresh:
+                assert "a fresh A*" in st.message and "kept cells reused" in st.message, st.message
+            else:
+                assert "planned afresh" in st.message, st.message
             assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message
             assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
             assert_valid_path(changed, s.plans[-1], start, goal)
-        assert "kept cells reused" in st.message
     finally:
         s.close()
 

@@ -45,7 +45,7 @@ pub(super) fn plan_line(what: &str, plan: &Plan, path: &Path, out: &Reference) -
     );
     if let Some(r) = &plan.repair {
         if r.fell_back {
-            line.push_str(", the change was too large: planned afresh");
+            line.push_str(", planned afresh (a large change, or costs fell)");
         } else {
             line.push_str(&format!(
                 ", {} cells tested (a fresh A*: {}), {} kept cells reused",
