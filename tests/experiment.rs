@@ -129,10 +129,11 @@ fn bench_reports_every_method_against_astar() {
         assert!(r["p95_learn_ms"].as_f64() >= r["median_learn_ms"].as_f64());
         // Pages of the table are allocated as learning writes them: never more than 8 actions of
         // f64, a state value (8) and a remembered row best (16) a cell, plus the three page
-        // indices and the written-row bits (a zero table: 8 f32 and the row best, 36).
+        // indices and three bits (written row, exact, next to exact; a zero table: 8 f32 and the
+        // row best, 36).
         let bytes = r["q_table_bytes_per_cell"].as_f64().unwrap();
         assert!(
-            bytes > 0.0 && bytes <= 64.0 + 8.0 + 16.0 + 3.0 * 16.0 / 256.0 + 0.125,
+            bytes > 0.0 && bytes <= 64.0 + 8.0 + 16.0 + 3.0 * 16.0 / 256.0 + 3.0 / 8.0,
             "{m}: {bytes}"
         );
     }

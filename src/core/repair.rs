@@ -67,12 +67,13 @@ pub struct Repair {
     pub tail: Vec<CellId>,
 }
 
-/// Whether a replan after `change` plans afresh under `params`: the change is past the fallback
-/// size for `grid`, or costs fell and `replan_repair_lowered` is off.
+/// Whether a replan after `change` plans afresh under `params` (with `replan_repair` on; without
+/// it, as in the paper, the kept table is always used): the change is past the fallback size
+/// for `grid`, or costs fell and `replan_repair_lowered` is off.
 pub fn falls_back(grid: &Grid, change: &MapChange, params: &LearningParams) -> bool {
-    let lowered =
-        params.replan_repair && !params.replan_repair_lowered && !change.lowered().is_empty();
-    lowered || change.len() as f64 > params.replan_fallback_share * grid.len() as f64
+    let lowered = !params.replan_repair_lowered && !change.lowered().is_empty();
+    let large = change.len() as f64 > params.replan_fallback_share * grid.len() as f64;
+    params.replan_repair && (lowered || large)
 }
 
 /// Repairs `q` (already bound to `grid`'s prior, formula 5 applied) for a replan to `goal` after
