@@ -51,6 +51,25 @@ pub struct QTable {
     marked: Vec<CellId>,
 }
 
+/// Sets `cell`'s bit in `bits`; false when `bits` does not cover it (a table without a prior).
+fn set_bit(bits: &mut [u64], cell: CellId) -> bool {
+    let i = cell.index();
+    match bits.get_mut(i / 64) {
+        Some(w) => {
+            *w |= 1 << (i % 64);
+            true
+        }
+        None => false,
+    }
+}
+
+/// Whether `cell`'s bit is set in `bits`.
+#[inline]
+fn bit(bits: &[u64], cell: CellId) -> bool {
+    let i = cell.index();
+    bits.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
+}
+
 /// A remembered row best and the epoch it was computed at.
 type Remembered = (f64, u32);
 
@@ -264,9 +283,7 @@ impl QTable {
 
     /// Marks `cell`'s value exact (see the `exact` field); tables with a prior only.
     pub fn mark_exact(&mut self, cell: CellId) {
-        let i = cell.index();
-        if let Some(w) = self.exact.get_mut(i / 64) {
-            *w |= 1 << (i % 64);
+        if set_bit(&mut self.exact, cell) {
             self.marked.push(cell);
         }
     }
@@ -274,17 +291,12 @@ impl QTable {
     /// Whether `cell`'s value was marked exact.
     #[inline]
     pub fn is_exact(&self, cell: CellId) -> bool {
-        let i = cell.index();
-        self.exact
-            .get(i / 64)
-            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+        bit(&self.exact, cell)
     }
 
     /// Marks `cell` as next to an exact one; tables with a prior only.
     pub fn mark_near_exact(&mut self, cell: CellId) {
-        let i = cell.index();
-        if let Some(w) = self.near_exact.get_mut(i / 64) {
-            *w |= 1 << (i % 64);
+        if set_bit(&mut self.near_exact, cell) {
             self.marked.push(cell);
         }
     }
@@ -292,10 +304,7 @@ impl QTable {
     /// Whether `cell` was marked as next to an exact one.
     #[inline]
     pub fn is_near_exact(&self, cell: CellId) -> bool {
-        let i = cell.index();
-        self.near_exact
-            .get(i / 64)
-            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+        bit(&self.near_exact, cell)
     }
 
     /// Drops every exact and near-exact mark (values stay).
