@@ -145,6 +145,16 @@ class StatusCollector:
                 self.seen.append(s)
         return self.seen
 
+    def wait_matched(self, timeout=15.0):
+        """Waits until the reader has matched the node's planner_status writer: a volatile status
+        written before the match never reaches it."""
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            if self.reader.get_matched_publications():
+                return self
+            time.sleep(0.05)
+        raise AssertionError("the node's planner_status writer never matched the Cyclone DDS reader")
+
     def wait_for(self, predicate, timeout=15.0):
         deadline = time.time() + timeout
         while time.time() < deadline:

@@ -30,6 +30,7 @@ class Session:
         self.map_pub = matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED))
         self.map_pub.publish(m)
         self.node.wait_for(r"map \d+x\d+ at")
+        self.status.wait_matched()
         self.plans = peer.collect(Path, "/plan", LATCHED)
         self.goal_pub = matched(peer, peer.publisher(PoseStamped, "/goal_pose"))
         peer.send(self.node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*start), r"initial pose")

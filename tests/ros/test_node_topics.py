@@ -61,6 +61,7 @@ def test_markers_and_status_describe_the_learning(peer, start_node, domain):
         m = grid_msg(12, 12, WALL)
         publish_when_matched(peer, peer.publisher(OccupancyGrid, "/map", LATCHED), m)
         node.wait_for(r"map 12x12", 10)
+        status.wait_matched()
         markers = peer.collect(MarkerArray, "/q_value_markers", LATCHED)
         plan = plan_once(peer, node, m)
         assert peer.spin_until(lambda: markers, 10), "no markers"
