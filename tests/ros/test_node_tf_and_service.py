@@ -30,8 +30,10 @@ def test_the_start_comes_from_tf_composed_through_the_tree_and_wins_over_initial
         plans = peer.collect(Path, "/plan", LATCHED)
         peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(0.05, 0.05), r"initial pose")
         # The goal is given in odom: (0.95, 0.85) in odom is (0.15, 0.95) in map, cell (1, 9).
-        peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.95, 0.85, frame="odom"), r"new goal|goal rejected")
-        assert peer.spin_until(lambda: plans, 20), "no plan"
+        # Until the static map -> odom transform has reached the node the goal is refused
+        # ("cannot transform"), so it is sent again until the node takes it.
+        peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.95, 0.85, frame="odom"), r"new goal")
+        assert peer.spin_until(lambda: plans, 20), "no plan; the node said:\n" + "\n".join(node.lines)
         assert_valid_path(m, plans[-1], (9, 1), (1, 9))
     finally:
         cyclone.close()
