@@ -26,6 +26,7 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
 mod action;
+mod map_intake;
 pub mod replay;
 mod report;
 mod state;

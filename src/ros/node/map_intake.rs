@@ -1,0 +1,220 @@
+//! Map intake: a new `map` replaces the grid, and a change under a held goal starts the replan
+//! (formula 5 and the kept table's repair, `core::planner::replan`) or a fresh plan.
+
+use super::state::{JobKind, MapState, NodeState, Publishers};
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+use crate::core::maps::OccupancyMap;
+use crate::core::path::Path as CellPath;
+use crate::core::planner::{Kept, Query};
+use crate::ros::convert::{self, MapFrame};
+use crate::ros::msgs::nav_msgs::OccupancyGrid;
+use crate::ros::msgs::tql_planner::PlannerStatus;
+use std::sync::Arc;
+
+impl NodeState {
+    pub(super) async fn on_map(&mut self, pubs: &Publishers, msg: OccupancyGrid) {
+        let params = self.params();
+        let frame_id = msg.header.frame_id.trim_start_matches('/');
+        if !frame_id.is_empty() && frame_id != params.global_frame {
+            let m = format!(
+                "map rejected: frame '{frame_id}' is not global_frame '{}'",
+                params.global_frame
+            );
+            return self.reject(pubs, &m).await;
+        }
+        if let Err(m) = self.within_cap(msg.info.width, msg.info.height) {
+            return self.reject(pubs, &m).await;
+        }
+        let occupancy = match convert::occupancy_from_msg(&msg) {
+            Ok(o) => o,
+            Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
+        };
+        self.take_map(pubs, MapFrame::from_info(&msg.info), occupancy)
+            .await;
+    }
+
+    /// Refuses a map larger than `max_map_cells` before anything is allocated for it.
+    pub(super) fn within_cap(&self, width: u32, height: u32) -> Result<(), String> {
+        let cells = u64::from(width) * u64::from(height);
+        let cap = self.params().max_map_cells.max(1) as u64;
+        if cells > cap {
+            return Err(format!(
+                "map rejected: {width}x{height} = {cells} cells is more than max_map_cells ({cap})"
+            ));
+        }
+        Ok(())
+    }
+
+    pub(super) fn build_grid(&self, occupancy: &OccupancyMap) -> Result<Grid, String> {
+        let p = self.params();
+        let mut gp = p.settings.grid.clone();
+        gp.robot_radius_cells = p.radius_cells(occupancy.resolution);
+        let grid = occupancy.to_grid(&gp).map_err(|e| e.to_string())?;
+        grid.prepare();
+        Ok(grid)
+    }
+
+    pub(super) async fn take_map(
+        &mut self,
+        pubs: &Publishers,
+        frame: MapFrame,
+        occupancy: OccupancyMap,
+    ) {
+        if let Err(m) = self.within_cap(occupancy.width, occupancy.height) {
+            return self.reject(pubs, &m).await;
+        }
+        let grid = match self.build_grid(&occupancy) {
+            Ok(g) => g,
+            Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
+        };
+        let same_geometry = self
+            .map
+            .as_ref()
+            .is_some_and(|m| m.frame.same_geometry(&frame));
+        if same_geometry
+            && self
+                .map
+                .as_ref()
+                .is_some_and(|m| m.occupancy.data == occupancy.data)
+        {
+            return; // an unchanged map changes nothing
+        }
+        let change = match (&self.map, same_geometry) {
+            (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
+            _ => None,
+        };
+        let new_obstacles = change.as_ref().map_or(0, |c| c.new_obstacles().len());
+        self.log.info(&format!(
+            "map {}x{} at {:.4} m/cell ({} free cells){}",
+            frame.width,
+            frame.height,
+            frame.resolution,
+            grid.free_count(),
+            if same_geometry {
+                format!(
+                    ", {new_obstacles} new obstacle cells, {} cells changed",
+                    change.as_ref().map_or(0, MapChange::len)
+                )
+            } else {
+                String::new()
+            }
+        ));
+        // The goal being learned or held, in world coordinates of the old map.
+        let retarget = match (&self.map, same_geometry) {
+            (Some(old), false) => self
+                .active
+                .as_ref()
+                .map(|a| (a.query, a.goal_yaw))
+                .or(self.plan.as_ref().map(|p| (p.query, p.goal_yaw)))
+                .map(|(q, yaw)| (old.frame.centre(q.start), old.frame.centre(q.goal), yaw)),
+            _ => None,
+        };
+        let grid = Arc::new(grid);
+        let received = format!("map {}x{} received", frame.width, frame.height);
+        self.map = Some(MapState {
+            frame,
+            occupancy,
+            grid: Arc::clone(&grid),
+        });
+        if self.active.is_none() {
+            pubs.status(self.status(PlannerStatus::IDLE, &received))
+                .await;
+        }
+        if !same_geometry {
+            // Size, resolution or origin changed: start afresh, with the held goal carried over
+            // in world coordinates.
+            self.plan = None;
+            if let Some((start, goal, yaw)) = retarget {
+                // From where the robot is now, when that is known.
+                let start = self.robot_start().unwrap_or(start);
+                match self.query(start, goal, self.params().goal_tolerance) {
+                    Ok(query) => {
+                        self.replan_cold(pubs, query, yaw, "map geometry changed")
+                            .await
+                    }
+                    Err(e) => {
+                        self.active = None;
+                        let m = format!("cannot replan after the map changed: {e}");
+                        self.fail(pubs, &m).await;
+                    }
+                }
+            }
+            return;
+        }
+        let (Some(plan), Some(change)) = (&self.plan, change) else {
+            return;
+        };
+        // A plan stays optimal when nothing on it got dearer and nothing got cheaper.
+        let on_path = plan
+            .path
+            .windows(2)
+            .any(|m| change.touches_move(&grid, m[0], m[1]));
+        if !on_path && change.lowered().is_empty() {
+            return;
+        }
+        // The design's key feature: keep the Q-table (formula 5 on the moves into the new
+        // obstacles, the repair of core::repair) and re-learn from where the robot is.
+        let kept = Kept {
+            q_table: plan.q_table.clone(),
+            previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
+            change,
+        };
+        let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
+        let start = self
+            .robot_start()
+            .ok()
+            .and_then(|(x, y)| self.map.as_ref()?.frame.cell_of(x, y))
+            .filter(|c| grid.cell(*c).is_some_and(|id| !grid.is_blocked(id)))
+            .unwrap_or(plan.query.start);
+        let query = Query { start, goal };
+        let changed = kept.change.len();
+        self.log.info(&format!(
+            "{new_obstacles} new obstacle cells, {changed} cells changed on or near the path: replanning with the kept Q-table"
+        ));
+        match crate::core::planner::resolve(&grid, query) {
+            Ok(_) => {
+                self.start_job(
+                    query,
+                    yaw,
+                    JobKind::Replan {
+                        new_obstacles,
+                        changed,
+                    },
+                    Some(kept),
+                );
+                let st = self.status(PlannerStatus::LEARNING, "replanning after a map change");
+                pubs.status(st).await;
+            }
+            Err(e) => {
+                self.plan = None;
+                let m = format!("replan impossible after the map change: {e}");
+                self.fail(pubs, &m).await;
+            }
+        }
+    }
+
+    pub(super) async fn replan_cold(
+        &mut self,
+        pubs: &Publishers,
+        query: Query,
+        yaw: f64,
+        why: &str,
+    ) {
+        let Some(map) = &self.map else { return };
+        match crate::core::planner::resolve(&map.grid, query) {
+            Ok(_) => {
+                self.start_job(query, yaw, JobKind::Goal, None);
+                let st = self.status(
+                    PlannerStatus::LEARNING,
+                    &format!("replanning from scratch: {why}"),
+                );
+                pubs.status(st).await;
+            }
+            Err(e) => {
+                let m = format!("cannot replan ({why}): {e}");
+                self.fail(pubs, &m).await;
+            }
+        }
+    }
+}
