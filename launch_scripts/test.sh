@@ -6,16 +6,32 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Each phase's wall time goes to stderr, so a slow run says where its time went.
+T_START=$(date +%s)
+T_LAST=$T_START
+phase_done() {
+  local now
+  now=$(date +%s)
+  echo "test.sh: $1 took $((now - T_LAST)) s ($((now - T_START)) s in all)" >&2
+  T_LAST=$now
+}
+
 cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
+phase_done "fmt and clippy"
 cargo check --release --no-default-features --all-targets
+phase_done "the core without ROS"
 cargo build --release --bins
+phase_done "the release build"
 python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map
 cargo test --release
+phase_done "the map-count check and cargo test"
 
 # .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
 # nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
 bash launch_scripts/setup_interfaces.sh
+phase_done "the venv and interfaces"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 .venv/bin/python -m pytest -p no:cacheprovider -q tests/ros
+phase_done "the rclpy and Cyclone DDS tests"
