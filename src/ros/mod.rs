@@ -2,6 +2,7 @@
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID`.
 //! - [`bag`]: rosbag2 bags (MCAP, sqlite3) read and written without ROS.
+//! - [`lifecycle`]: the managed-node state machine.
 //! - [`names`]: name resolution and remapping.
 //! - [`params`]: the node's parameters.
 //! - [`msgs`]: message types.
@@ -14,6 +15,7 @@ pub mod args;
 pub mod bag;
 pub mod convert;
 pub mod jobs;
+pub mod lifecycle;
 pub mod msgs;
 pub mod names;
 pub mod node;

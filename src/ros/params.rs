@@ -17,6 +17,9 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("max_marker_arrows", ParamType::Integer),
     ("status_every_episodes", ParamType::Integer),
     ("max_map_cells", ParamType::Integer),
+    ("map_topic", ParamType::String),
+    ("lifecycle", ParamType::Bool),
+    ("bond_heartbeat_period", ParamType::Double),
 ];
 
 /// Planner settings the node does not expose (it takes `robot_radius` in metres instead).
@@ -30,6 +33,15 @@ pub fn declared() -> Vec<(&'static str, ParamType)> {
         .chain(NODE_PARAMETERS)
         .copied()
         .collect()
+}
+
+/// What a parameters file did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Applied {
+    /// The parameters it set.
+    pub given: Vec<String>,
+    /// The ones the node does not declare (ignored, as rcl does).
+    pub ignored: Vec<String>,
 }
 
 /// All of the node's configuration.
@@ -58,6 +70,14 @@ pub struct NodeParams {
     /// Largest map (width x height) the node takes; larger ones are refused before any grid or
     /// Q-table is allocated for them.
     pub max_map_cells: i64,
+    /// The occupancy input: `map` (map_server), or a costmap such as `global_costmap/costmap`
+    /// (nav2_costmap_2d); its patches are read from `<map_topic>_updates`.
+    pub map_topic: String,
+    /// Start UNCONFIGURED as a managed (lifecycle) node, as Nav2's servers do, and serve goals
+    /// only while ACTIVE; false: start serving at once.
+    pub lifecycle: bool,
+    /// Seconds between bond heartbeats to the lifecycle manager while ACTIVE (0: no bond).
+    pub bond_heartbeat_period: f64,
     /// Stamp with the time on `/clock` (`rosgraph_msgs/Clock`); declared by ros2-client itself.
     pub use_sim_time: bool,
 }
@@ -76,6 +96,9 @@ impl Default for NodeParams {
             max_marker_arrows: 300,
             status_every_episodes: 10,
             max_map_cells: 25_000_000,
+            map_topic: "map".into(),
+            lifecycle: false,
+            bond_heartbeat_period: 0.1,
             use_sim_time: false,
         }
     }
@@ -96,6 +119,9 @@ impl NodeParams {
             "max_marker_arrows" => Integer(self.max_marker_arrows),
             "status_every_episodes" => Integer(self.status_every_episodes),
             "max_map_cells" => Integer(self.max_map_cells),
+            "map_topic" => String(self.map_topic.clone()),
+            "lifecycle" => Bool(self.lifecycle),
+            "bond_heartbeat_period" => Double(self.bond_heartbeat_period),
             "use_sim_time" => Bool(self.use_sim_time),
             n if HIDDEN.contains(&n) => return None,
             n => return self.settings.get(n),
@@ -156,6 +182,22 @@ impl NodeParams {
                     _ => return Err(wrong(ParamType::Integer)),
                 }
             }
+            "map_topic" => match value {
+                ParamValue::String(s)
+                    if !s.is_empty() && !s.ends_with('/') && !s.contains(char::is_whitespace) =>
+                {
+                    self.map_topic = s.clone()
+                }
+                ParamValue::String(_) => {
+                    return Err(invalid("must be a topic name (not empty, no spaces)"))
+                }
+                _ => return Err(wrong(ParamType::String)),
+            },
+            "lifecycle" => match value {
+                ParamValue::Bool(b) => self.lifecycle = *b,
+                _ => return Err(wrong(ParamType::Bool)),
+            },
+            "bond_heartbeat_period" => self.bond_heartbeat_period = non_negative(value)?,
             "use_sim_time" => match value {
                 ParamValue::Bool(b) => self.use_sim_time = *b,
                 _ => return Err(wrong(ParamType::Bool)),
@@ -172,16 +214,24 @@ impl NodeParams {
         &mut self,
         text: &str,
         node_name: &str,
-    ) -> Result<Vec<String>, SettingsError> {
-        let mut ignored = Vec::new();
+    ) -> Result<Applied, SettingsError> {
+        let mut applied = Applied::default();
         for (name, value) in params_file_entries(text, node_name)? {
             if self.get(&name).is_none() {
-                ignored.push(name);
+                applied.ignored.push(name);
                 continue;
             }
             self.set(&name, &value)?;
+            applied.given.push(name);
         }
-        Ok(ignored)
+        Ok(applied)
+    }
+
+    /// Whether the input is a nav2_costmap_2d costmap (its topic's last name is `costmap`):
+    /// its cost translation puts inscribed cells at 99 and lethal at 100, so both are obstacles
+    /// unless `occupied_threshold` is set.
+    pub fn input_is_costmap(&self) -> bool {
+        self.map_topic.rsplit('/').next() == Some("costmap")
     }
 
     /// Obstacle inflation in cells for a map of this resolution.
@@ -212,8 +262,8 @@ mod tests {
     fn the_bundled_parameters_file_is_valid() {
         let text = include_str!("../../config/tql_planner.yaml");
         let mut p = NodeParams::default();
-        let ignored = p.apply_params_file(text, "tql_planner").unwrap();
-        assert!(ignored.is_empty(), "{ignored:?}");
+        let applied = p.apply_params_file(text, "tql_planner").unwrap();
+        assert!(applied.ignored.is_empty(), "{:?}", applied.ignored);
     }
 
     #[test]

@@ -4,10 +4,12 @@
 //!   map_server publishes them.
 //! - [`movingai`]: Moving AI `.map` grids and `.scen` query files.
 //! - [`image`]: the PGM (P5/P2) and PNG decoders map_server maps need.
+//! - [`patch`]: a rectangular update written into a map (a costmap's `costmap_updates`).
 
 pub mod image;
 pub mod map_server;
 pub mod movingai;
+pub mod patch;
 
 use crate::core::grid::{is_obstacle, Grid, GridError, GridParams};
 

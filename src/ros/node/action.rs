@@ -60,6 +60,7 @@ pub(super) enum ActionEvent {
 const RUNNING: u8 = 0;
 const PREEMPTED: u8 = 1;
 const CANCELED: u8 = 2;
+const DEACTIVATED: u8 = 3;
 
 /// The goal being planned.
 pub(super) struct ActionGoal {
@@ -214,11 +215,19 @@ impl PathAction {
         Some((kept, why, changed))
     }
 
-    /// Stops the running goal's learning (shutdown).
+    /// Stops the running goal's learning (shutdown, or a lifecycle deactivate): it ends aborted.
     pub(super) fn stop(&self) {
         if let Some(g) = &self.running {
+            let _ =
+                g.end
+                    .compare_exchange(RUNNING, DEACTIVATED, Ordering::Relaxed, Ordering::Relaxed);
             g.cancel.store(true, Ordering::Relaxed);
         }
+    }
+
+    /// Forgets what the last goal learned (a lifecycle cleanup).
+    pub(super) fn forget(&mut self) {
+        self.learned = None;
     }
 }
 
@@ -332,6 +341,15 @@ impl NodeState {
         let Some(goal) = action.server.get_new_goal(handle.clone()) else {
             return;
         };
+        if let Some(why) = self.not_serving() {
+            self.log
+                .warn(&format!("compute_path_to_pose: goal rejected: {why}"));
+            if let Err(e) = action.server.reject_goal(handle).await {
+                self.log
+                    .warn(&format!("compute_path_to_pose: rejection not sent: {e:?}"));
+            }
+            return;
+        }
         let executing = match action.server.accept_goal(handle).await {
             Ok(accepted) => match action.server.start_executing_goal(accepted).await {
                 Ok(e) => e,
@@ -413,6 +431,10 @@ impl NodeState {
                 (CANCELED, _) => (
                     GoalEndStatus::Canceled,
                     failed(Res::NONE, "canceled", header),
+                ),
+                (DEACTIVATED, _) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, "the planner was deactivated", header),
                 ),
                 (_, Ok(out @ JobOutput { result: Ok(_), .. })) => match out
                     .result

@@ -4,10 +4,13 @@
 use super::state::{JobKind, MapState, NodeState, Publishers};
 use crate::core::change::MapChange;
 use crate::core::grid::Grid;
+use crate::core::maps::patch::Patch;
 use crate::core::maps::OccupancyMap;
 use crate::core::path::Path as CellPath;
 use crate::core::planner::{Kept, Query};
 use crate::ros::convert::{self, MapFrame};
+use crate::ros::lifecycle::Primary;
+use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
 use crate::ros::msgs::nav_msgs::OccupancyGrid;
 use crate::ros::msgs::tql_planner::PlannerStatus;
 use std::sync::Arc;
@@ -214,6 +217,69 @@ impl NodeState {
             Err(e) => {
                 let m = format!("cannot replan ({why}): {e}");
                 self.fail(pubs, &m).await;
+            }
+        }
+    }
+}
+
+impl NodeState {
+    /// A patch of the map or costmap (`<map_topic>_updates`, map_msgs/OccupancyGridUpdate, as
+    /// nav2_costmap_2d publishes it): written into the held map, then taken as a map change
+    /// (the replan's transfer starts from it). A patch before any full map, outside the map or
+    /// of the wrong size is refused and the grid kept.
+    pub(super) async fn on_map_update(&mut self, pubs: &Publishers, msg: OccupancyGridUpdate) {
+        let params = self.params();
+        let frame_id = msg.header.frame_id.trim_start_matches('/');
+        if !frame_id.is_empty() && frame_id != params.global_frame {
+            let m = format!(
+                "map update rejected: frame '{frame_id}' is not global_frame '{}'",
+                params.global_frame
+            );
+            return self.reject(pubs, &m).await;
+        }
+        let patch = Patch {
+            x: i64::from(msg.x),
+            y: i64::from(msg.y),
+            width: u64::from(msg.width),
+            height: u64::from(msg.height),
+            data: &msg.data,
+        };
+        // The held message follows the patches, so that a configure after a cleanup takes
+        // the map as it is now.
+        if let Some(held) = &mut self.last_map_msg {
+            let mut map = OccupancyMap {
+                width: held.info.width,
+                height: held.info.height,
+                resolution: f64::from(held.info.resolution),
+                origin: [0.0; 3],
+                data: std::mem::take(&mut held.data),
+            };
+            let _ = map.apply_patch(&patch);
+            held.data = map.data;
+        }
+        if self.lifecycle.current() != Primary::Inactive
+            && self.lifecycle.current() != Primary::Active
+        {
+            return; // held, as the map is, until configured
+        }
+        let Some(map) = &self.map else {
+            let m = "map update rejected: no full map received yet";
+            return self.reject(pubs, m).await;
+        };
+        let mut occupancy = map.occupancy.clone();
+        match occupancy.apply_patch(&patch) {
+            Err(e) => {
+                self.reject(pubs, &format!("map update rejected: {e}"))
+                    .await
+            }
+            Ok(false) => {}
+            Ok(true) => {
+                self.log.info(&format!(
+                    "map update: {}x{} cells at ({}, {})",
+                    msg.width, msg.height, msg.x, msg.y
+                ));
+                let frame = map.frame.clone();
+                self.take_map(pubs, frame, occupancy).await;
             }
         }
     }

@@ -7,7 +7,9 @@
 use crate::ros::args::{LogLevel, RosArgs};
 use crate::ros::convert::{self, MapFrame};
 use crate::ros::jobs::{self, JobOutput};
+use crate::ros::msgs::bond::Status as BondStatus;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
+use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
 use crate::ros::msgs::nav_msgs::{GetPlanRequest, GetPlanResponse, OccupancyGrid, Path};
 use crate::ros::msgs::rosgraph_msgs::Clock;
 use crate::ros::msgs::tf2_msgs::TFMessage;
@@ -26,6 +28,8 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
 mod action;
+mod bond;
+mod lifecycle;
 mod map_intake;
 pub mod replay;
 mod report;
@@ -60,16 +64,24 @@ pub fn load_params(
 ) -> Result<(NodeParams, Vec<String>), NodeError> {
     let mut p = NodeParams::default();
     let mut ignored = Vec::new();
+    let mut threshold_given = false;
     for file in &args.params_files {
         let text = std::fs::read_to_string(file)
             .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
-        ignored.extend(
-            p.apply_params_file(&text, node_name)
-                .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?,
-        );
+        let applied = p
+            .apply_params_file(&text, node_name)
+            .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
+        threshold_given |= applied.given.iter().any(|n| n == "occupied_threshold");
+        ignored.extend(applied.ignored);
     }
     for (name, value) in &args.params {
         p.set(name, value)
+            .map_err(|e| NodeError::Parameters(e.to_string()))?;
+        threshold_given |= name == "occupied_threshold";
+    }
+    if p.input_is_costmap() && !threshold_given {
+        // nav2_costmap_2d's cost translation: 99 inscribed, 100 lethal; both are obstacles.
+        p.set("occupied_threshold", &ParamValue::Integer(99))
             .map_err(|e| NodeError::Parameters(e.to_string()))?;
     }
     Ok((p, ignored))
@@ -202,8 +214,23 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     };
     let latched = qos(true, true, 1);
     let reliable = qos(true, false, 10);
-    let map_topic = topic(&node, ("map", "nav_msgs", "OccupancyGrid"), &latched)?;
+    let map_topic = topic(
+        &node,
+        (params.map_topic.as_str(), "nav_msgs", "OccupancyGrid"),
+        &latched,
+    )?;
     let map_sub = subscribe::<OccupancyGrid>(&mut node, &map_topic)?;
+    // nav2_costmap_2d publishes its patches reliable and volatile.
+    let t = topic(
+        &node,
+        (
+            &format!("{}_updates", params.map_topic),
+            "map_msgs",
+            "OccupancyGridUpdate",
+        ),
+        &reliable,
+    )?;
+    let map_update_sub = subscribe::<OccupancyGridUpdate>(&mut node, &t)?;
     let t = topic(
         &node,
         ("goal_pose", "geometry_msgs", "PoseStamped"),
@@ -275,10 +302,34 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         qos(true, true, 1),
         action_tx,
     )?;
+    let (lifecycle_tx, mut lifecycle_rx) = mpsc::unbounded_channel();
+    let t = topic(
+        &node,
+        ("~/transition_event", "lifecycle_msgs", "TransitionEvent"),
+        &reliable,
+    )?;
+    let lifecycle_services = lifecycle::LifecycleServices::create(
+        &mut node,
+        &name,
+        qos(true, false, 10),
+        &t,
+        lifecycle_tx,
+    )?;
+    // bondcpp: publisher depth 5, subscription depth 100, reliable and volatile.
+    let bond_topic = topic(&node, ("bond", "bond", "Status"), &qos(true, false, 5))?;
+    let bond_sub = node
+        .create_subscription::<BondStatus>(&bond_topic, Some(qos(true, false, 100)))
+        .map_err(setup)?;
     let spinner = node.spinner().map_err(setup)?;
     let spinner_task = tokio::spawn(spinner.spin());
 
     let (events_tx, mut events_rx) = mpsc::unbounded_channel();
+    let mut bond = bond::Bond::new(
+        node.create_publisher(&bond_topic, None).map_err(setup)?,
+        &node_name,
+        params.bond_heartbeat_period,
+        log.clone(),
+    );
     let mut state = NodeState::new(Arc::clone(&shared), log, use_sim_time, events_tx);
     if let Some(publisher) = &map_pub {
         let map = crate::io::load_map(std::path::Path::new(&params.map_yaml))
@@ -289,11 +340,12 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         state.take_map(&pubs, frame, map).await;
     }
     state.log.info(&format!(
-        "ready: map {}, goals {}, plan {} (method {}, domain {domain_id})",
-        resolver.resolve("map")?,
+        "ready: map {}, goals {}, plan {} (method {}, domain {domain_id}, lifecycle state {})",
+        resolver.resolve(&params.map_topic)?,
         resolver.resolve("goal_pose")?,
         resolver.resolve("plan")?,
-        params.settings.learning.method.name()
+        params.settings.learning.method.name(),
+        state.lifecycle.current().state().label
     ));
     pubs.status(state.status(PlannerStatus::IDLE, "ready"))
         .await;
@@ -301,19 +353,25 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let mut service_cancels: Vec<Arc<AtomicBool>> = Vec::new();
     {
         let mut maps = std::pin::pin!(map_sub.async_stream());
+        let mut map_updates = std::pin::pin!(map_update_sub.async_stream());
         let mut goals = std::pin::pin!(goal_sub.async_stream());
         let mut inits = std::pin::pin!(init_sub.async_stream());
         let mut tfs = std::pin::pin!(tf_sub.async_stream());
         let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
         let mut clocks = std::pin::pin!(clock_sub.async_stream());
         let mut requests = std::pin::pin!(server.receive_request_stream());
+        let mut bond_statuses = std::pin::pin!(bond_sub.async_stream());
         loop {
             tokio::select! {
                 _ = sigint.recv() => break,
                 _ = sigterm.recv() => break,
                 Some(m) = maps.next() => match m {
-                    Ok((msg, _)) => state.on_map(&pubs, msg).await,
+                    Ok((msg, _)) => state.on_map_message(&pubs, msg).await,
                     Err(e) => state.reject(&pubs, &format!("map message could not be read: {e:?}")).await,
+                },
+                Some(u) = map_updates.next() => match u {
+                    Ok((msg, _)) => state.on_map_update(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("map update could not be read: {e:?}")).await,
                 },
                 Some(g) = goals.next() => match g {
                     Ok((msg, _)) => state.on_goal(&pubs, msg).await,
@@ -333,7 +391,11 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     };
                     let params = state.params();
                     let header = state.header(&params.global_frame);
-                    match state.service_query(&req) {
+                    let query = match state.not_serving() {
+                        Some(why) => Err(why),
+                        None => state.service_query(&req),
+                    };
+                    match query {
                         Err(e) => {
                             state.reject(&pubs, &format!("get_plan rejected: {e}")).await;
                             let _ = server.async_send_response(req_id, GetPlanResponse { plan: Path { header, poses: Vec::new() } }).await;
@@ -374,10 +436,19 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     action::ActionEvent::Done(id, learned) => path_action.finished(id, learned),
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
+                Some(req) = lifecycle_rx.recv() => {
+                    lifecycle_services.handle(req, &mut state, &pubs, &mut path_action, &mut bond).await;
+                }
+                Some(Ok((msg, _))) = bond_statuses.next() => bond.on_status(&msg).await,
             }
         }
     }
     state.log.info("shutting down");
+    if let Some(taken) = state.lifecycle.shut_down() {
+        lifecycle_services
+            .carry_out(&taken, &mut state, &pubs, &mut path_action, &mut bond)
+            .await;
+    }
     if let Some(a) = &state.active {
         a.cancel.store(true, Ordering::Relaxed);
     }
@@ -389,17 +460,21 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
     drop((
         map_sub,
+        map_update_sub,
         goal_sub,
         init_sub,
         tf_sub,
         tf_static_sub,
         clock_sub,
+        bond_sub,
+        bond,
         pubs,
         map_pub,
         state,
     ));
     drop(server);
     drop(path_action);
+    drop(lifecycle_services);
     // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
     // goes (its own shutdown stops the loop right after queueing the disposes).
     tokio::time::sleep(std::time::Duration::from_millis(400)).await;

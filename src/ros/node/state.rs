@@ -10,6 +10,7 @@ use crate::core::qtable::QTable;
 use crate::ros::args::LogLevel;
 use crate::ros::convert::{self, MapFrame, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
+use crate::ros::lifecycle::{Lifecycle, Primary};
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::ros::msgs::nav_msgs::{GetPlanRequest, Path};
@@ -254,6 +255,11 @@ pub(super) struct NodeState {
     /// Whether status messages give learning times (not offline: replay output is the same on
     /// every run).
     pub(super) report_times: bool,
+    /// The managed-node state: goals are served only while ACTIVE.
+    pub(super) lifecycle: Lifecycle,
+    /// The last map message, kept under `lifecycle` so that a configure after a cleanup takes it
+    /// again (as a new transient-local subscription would be sent it).
+    pub(super) last_map_msg: Option<crate::ros::msgs::nav_msgs::OccupancyGrid>,
 }
 
 pub(super) fn wall_time() -> Time {
@@ -288,6 +294,12 @@ impl NodeState {
             use_sim_time,
             events,
             last_replan_episodes: 0,
+            lifecycle: Lifecycle::new(if announced.lifecycle {
+                Primary::Unconfigured
+            } else {
+                Primary::Active
+            }),
+            last_map_msg: None,
             announced,
             report_times: true,
         }
@@ -480,6 +492,9 @@ impl NodeState {
     }
 
     pub(super) async fn on_goal(&mut self, pubs: &Publishers, msg: PoseStamped) {
+        if let Some(why) = self.not_serving() {
+            return self.reject(pubs, &format!("goal rejected: {why}")).await;
+        }
         let goal = FramedPose::of(&msg);
         if let Some(problem) = goal.problem() {
             return self

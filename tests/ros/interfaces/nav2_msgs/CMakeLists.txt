@@ -8,8 +8,10 @@ find_package(geometry_msgs REQUIRED)
 find_package(nav_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "action/ComputePathThroughPoses.action"
   "action/ComputePathToPose.action"
   "action/NavigateToPose.action"
+  "srv/IsPathValid.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs nav_msgs action_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>nav2_msgs</name>
   <version>0.1.0</version>
-  <description>Subset of nav2_msgs (Nav2, Kilted): the ComputePathToPose action, for the tests</description>
+  <description>Subset of nav2_msgs (Nav2, Kilted): the planner server's actions and IsPathValid, and NavigateToPose, for the tests</description>
   <maintainer email="maintainers@tql-planner.invalid">tql_planner maintainers</maintainer>
   <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>

@@ -1,0 +1,12 @@
+# The one map_msgs interface the costmap server and the tests use, built from its official definition (see SOURCES.md).
+cmake_minimum_required(VERSION 3.16)
+project(map_msgs)
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/OccupancyGridUpdate.msg"
+  DEPENDENCIES std_msgs
+)
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,121 @@
+"""The global costmap as input, as nav2_costmap_2d publishes it: `global_costmap/costmap`
+(OccupancyGrid after Nav2's cost translation, transient local) and its patches on
+`global_costmap/costmap_updates` (map_msgs/OccupancyGridUpdate, built from navigation_msgs'
+definition), published by rclpy with the generated types."""
+import time
+
+from conftest import LATCHED, RELIABLE, assert_valid_path, centre, grid_msg, initial_pose, path_cells, pose_stamped
+from cyclone_peer import REJECTED, SUCCEEDED, CyclonePeer
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from map_msgs.msg import OccupancyGridUpdate
+from nav_msgs.msg import OccupancyGrid, Path
+
+COSTMAP = ("--ros-args", "-p", "map_topic:=global_costmap/costmap")
+W, H = 16, 12
+START, GOAL = (1, 5), (14, 5)
+
+
+def costmap():
+    """A 16x12 costmap: a lethal wall (100) at x = 7 with its inscribed ring (99) and a cost
+    fall-off (60, 30) around it, a gap for y in 9..11."""
+    m = grid_msg(W, H)
+    data = [0] * (W * H)
+    for y in range(0, 8):
+        data[y * W + 7] = 100
+        for x, v in ((6, 99), (8, 99), (5, 60), (9, 60), (4, 30), (10, 30)):
+            data[y * W + x] = v
+    m.data = data
+    return m
+
+
+def patch(x, y, w, h, value=100):
+    u = OccupancyGridUpdate()
+    u.header.frame_id = "map"
+    u.x, u.y, u.width, u.height = x, y, w, h
+    u.data = [value] * (w * h)
+    return u
+
+
+class CostmapSession:
+    def __init__(self, peer, start_node, domain, send_costmap=True):
+        self.peer = peer
+        self.cyclone = CyclonePeer(domain)
+        self.status = self.cyclone.status_reader()
+        self.node = start_node(*COSTMAP)
+        self.node.wait_for(r"ready: map /global_costmap/costmap")
+        self.costmap_pub = peer.publisher(OccupancyGrid, "/global_costmap/costmap", LATCHED)
+        self.update_pub = peer.publisher(OccupancyGridUpdate, "/global_costmap/costmap_updates", RELIABLE)
+        assert peer.spin_until(lambda: peer.matched(self.costmap_pub) and peer.matched(self.update_pub), 10)
+        self.status.wait_matched()
+        self.plans = peer.collect(Path, "/plan", LATCHED)
+        self.m = costmap()
+        if send_costmap:
+            self.costmap_pub.publish(self.m)
+            self.node.wait_for(r"map 16x12 at")
+        peer.send(self.node, PoseWithCovarianceStamped, "/initialpose",
+                  initial_pose(*centre(self.m, *START)), r"initial pose")
+
+    def next_status(self, state, after=0):
+        return self.status.wait_for(lambda s: s.state == state and self.status.seen.index(s) >= after)
+
+    def close(self):
+        self.cyclone.close()
+
+
+def test_a_costmap_blocks_inscribed_and_lethal_cells_and_an_update_on_the_path_replans_with_transfer(peer, start_node, domain):
+    s = CostmapSession(peer, start_node, domain)
+    try:
+        s.peer.send(s.node, PoseStamped, "/goal_pose", pose_stamped(*centre(s.m, *GOAL)), r"new goal")
+        first = s.next_status(SUCCEEDED)
+        assert s.peer.spin_until(lambda: s.plans, 10)
+        cells = assert_valid_path(s.m, s.plans[-1], START, GOAL)
+        # 99 (inscribed) is an obstacle for a costmap input, as 100 is: the path uses the gap.
+        assert all(s.m.data[y * W + x] < 99 for x, y in cells)
+        assert any(y >= 8 for x, y in cells if x == 7), cells
+        # A patch that closes the gap: the kept table is repaired, not relearned.
+        gap = [(x, y) for x, y in cells if x == 7]
+        x0, y0 = gap[0]
+        n_plans, mark = len(s.plans), len(s.status.poll())
+        t0 = time.monotonic()
+        s.update_pub.publish(patch(7, 8, 1, 2))
+        st = s.next_status(SUCCEEDED, after=mark)
+        assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
+        print(f"costmap update to a new plan: {(time.monotonic() - t0) * 1e3:.0f} ms")
+        s.node.wait_for(r"map update: 1x2 cells at \(7, 8\)")
+        assert st.is_replan and not st.fell_back, st.message
+        assert "replan after 2 new obstacle cells" in st.message, st.message
+        patched = costmap()
+        for y in (8, 9):
+            patched.data[y * W + 7] = 100
+        new_cells = assert_valid_path(patched, s.plans[-1], START, GOAL)
+        assert (7, 8) not in new_cells and (7, 9) not in new_cells
+        assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message
+        assert first.astar_expanded > 0
+    finally:
+        s.close()
+
+
+def test_updates_outside_the_grid_of_the_wrong_size_or_before_a_costmap_are_refused_and_the_grid_kept(peer, start_node, domain):
+    s = CostmapSession(peer, start_node, domain, send_costmap=False)
+    try:
+        mark = len(s.status.poll())
+        s.update_pub.publish(patch(0, 0, 2, 2))
+        assert "no full map received yet" in s.next_status(REJECTED, after=mark).message
+        s.costmap_pub.publish(s.m)
+        s.node.wait_for(r"map 16x12 at")
+        bad_size = patch(0, 0, 2, 2)
+        bad_size.data = [100] * 3
+        for bad, why in ((patch(15, 0, 2, 1), "reaches past the 16x12 map"),
+                         (patch(-1, 0, 1, 1), "outside the map"),
+                         (bad_size, "holds 3 values, not 2x2")):
+            mark = len(s.status.poll())
+            s.update_pub.publish(bad)
+            st = s.next_status(REJECTED, after=mark)
+            assert "map update rejected" in st.message and why in st.message, st.message
+        # The grid is as the costmap left it: the plan goes through the gap.
+        s.peer.send(s.node, PoseStamped, "/goal_pose", pose_stamped(*centre(s.m, *GOAL)), r"new goal")
+        s.next_status(SUCCEEDED)
+        assert s.peer.spin_until(lambda: s.plans, 10)
+        assert_valid_path(s.m, s.plans[-1], START, GOAL)
+    finally:
+        s.close()
