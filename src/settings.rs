@@ -310,13 +310,39 @@ impl Settings {
     }
 }
 
+/// A value in a parameters file: a scalar, or a list of scalars (`planner_plugins: ["GridBased"]`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FileValue {
+    /// One value.
+    Scalar(ParamValue),
+    /// A sequence of values.
+    List(Vec<ParamValue>),
+}
+
 /// The `(name, value)` pairs of a parameters file that apply to `node_name`: a ROS 2 params file
 /// (`/**`, `node_name` or `/node_name` sections, each with `ros__parameters`, in that order) or a
-/// plain mapping of names to values.
+/// plain mapping of names to values. Lists are refused: these are the settings' files.
 pub fn params_file_entries(
     text: &str,
     node_name: &str,
 ) -> Result<Vec<(String, ParamValue)>, SettingsError> {
+    params_file_values(text, node_name)?
+        .into_iter()
+        .map(|(name, v)| match v {
+            FileValue::Scalar(v) => Ok((name, v)),
+            FileValue::List(_) => Err(SettingsError::File(format!(
+                "parameter '{name}' is a list; no setting takes one"
+            ))),
+        })
+        .collect()
+}
+
+/// As [`params_file_entries`], with lists kept and nested mappings flattened into dotted names
+/// as rcl does (`GridBased: {tolerance: 0.5}` is `GridBased.tolerance`).
+pub fn params_file_values(
+    text: &str,
+    node_name: &str,
+) -> Result<Vec<(String, FileValue)>, SettingsError> {
     let doc: Value = serde_yaml::from_str(text).map_err(|e| SettingsError::File(e.to_string()))?;
     let Some(map) = doc.as_mapping() else {
         return Err(SettingsError::File("the file is not a mapping".into()));
@@ -333,22 +359,48 @@ pub fn params_file_entries(
     };
     let mut out = Vec::new();
     for section in sections {
-        let Some(params) = section.as_mapping() else {
+        if !section.is_mapping() {
             return Err(SettingsError::File(
                 "ros__parameters is not a mapping".into(),
             ));
-        };
-        for (k, v) in params {
-            let name = k.as_str().ok_or_else(|| {
-                SettingsError::File(format!("parameter name {k:?} is not a string"))
-            })?;
-            let value = yaml_value(v).ok_or_else(|| {
-                SettingsError::File(format!("parameter '{name}' has an unsupported value {v:?}"))
-            })?;
-            out.push((name.to_string(), value));
         }
+        flatten("", section, &mut out)?;
     }
     Ok(out)
+}
+
+fn flatten(
+    prefix: &str,
+    v: &Value,
+    out: &mut Vec<(String, FileValue)>,
+) -> Result<(), SettingsError> {
+    let Some(params) = v.as_mapping() else {
+        return Ok(());
+    };
+    for (k, v) in params {
+        let key = k
+            .as_str()
+            .ok_or_else(|| SettingsError::File(format!("parameter name {k:?} is not a string")))?;
+        let name = if prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        let bad =
+            || SettingsError::File(format!("parameter '{name}' has an unsupported value {v:?}"));
+        match v {
+            Value::Mapping(_) => flatten(&name, v, out)?,
+            Value::Sequence(items) => {
+                let list = items.iter().map(yaml_value).collect::<Option<Vec<_>>>();
+                out.push((name.clone(), FileValue::List(list.ok_or_else(bad)?)));
+            }
+            _ => {
+                let value = yaml_value(v).ok_or_else(bad)?;
+                out.push((name, FileValue::Scalar(value)));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A YAML scalar as a parameter value.

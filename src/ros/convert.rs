@@ -176,25 +176,29 @@ pub fn msg_from_occupancy(map: &OccupancyMap, frame_id: &str, stamp: Time) -> Oc
     }
 }
 
-/// A path message: one pose per cell centre, each facing the next cell (the last keeps
-/// `goal_yaw` when given, else the last move's heading).
+/// A path message: one pose per cell centre, each facing the next cell; the last keeps
+/// `goal_yaw`, or with `final_approach` (Nav2's `use_final_approach_orientation`) the last move's
+/// heading (a one-pose path keeps `goal_yaw`).
 pub fn path_msg(
     frame: &MapFrame,
     grid: &Grid,
     cells: &[CellId],
     header: Header,
-    goal_yaw: Option<f64>,
+    goal_yaw: f64,
+    final_approach: bool,
 ) -> Path {
     let centres: Vec<(f64, f64)> = cells.iter().map(|c| frame.centre(grid.coord(*c))).collect();
     let mut poses = Vec::with_capacity(centres.len());
-    let mut heading = goal_yaw.unwrap_or(0.0);
+    let mut heading = None;
     for (i, &(x, y)) in centres.iter().enumerate() {
         let yaw = match centres.get(i + 1) {
             Some(&(nx, ny)) => {
-                heading = (ny - y).atan2(nx - x);
-                heading
+                let h = (ny - y).atan2(nx - x);
+                heading = Some(h);
+                h
             }
-            None => goal_yaw.unwrap_or(heading),
+            None if final_approach => heading.unwrap_or(goal_yaw),
+            None => goal_yaw,
         };
         poses.push(PoseStamped {
             header: header.clone(),

@@ -114,8 +114,20 @@ pub fn run(
     }
 }
 
-/// The free cell nearest `goal` within `radius_cells` (Euclidean), `goal` itself when free.
-pub fn snap_to_free(grid: &Grid, goal: Coord, radius_cells: f64) -> Option<Coord> {
+/// The free cell nearest `goal` within `radius_cells` (Euclidean), `goal` itself when free; as
+/// NavFn's tolerance, only cells reachable from `start` count when it is given (a free cell
+/// behind a wall is no goal).
+pub fn snap_to_free(
+    grid: &Grid,
+    goal: Coord,
+    radius_cells: f64,
+    start: Option<Coord>,
+) -> Option<Coord> {
+    let start = start.and_then(|s| grid.cell(s));
+    let usable = |c: Coord| {
+        grid.cell(c)
+            .is_some_and(|id| !grid.is_blocked(id) && start.is_none_or(|s| grid.connected(s, id)))
+    };
     let free = |c: Coord| grid.cell(c).is_some_and(|id| !grid.is_blocked(id));
     if free(goal) {
         return Some(goal);
@@ -127,7 +139,7 @@ pub fn snap_to_free(grid: &Grid, goal: Coord, radius_cells: f64) -> Option<Coord
             let d2 = dx * dx + dy * dy;
             let c = Coord::new(goal.x + dx, goal.y + dy);
             if (d2 as f64) <= radius_cells * radius_cells
-                && free(c)
+                && usable(c)
                 && best.is_none_or(|(b, _)| d2 < b)
             {
                 best = Some((d2, c));
@@ -149,13 +161,29 @@ mod tests {
             blocked[i] = true; // a 3x3 block in the middle of a 5x5 grid
         }
         let g = Grid::from_blocked(5, 5, blocked, Connectivity::Four).unwrap();
-        assert_eq!(snap_to_free(&g, Coord::new(2, 2), 1.5), None);
-        let s = snap_to_free(&g, Coord::new(2, 2), 2.0).unwrap();
+        assert_eq!(snap_to_free(&g, Coord::new(2, 2), 1.5, None), None);
+        let s = snap_to_free(&g, Coord::new(2, 2), 2.0, None).unwrap();
         assert_eq!((s.x - 2).abs() + (s.y - 2).abs(), 2);
         assert_eq!(
-            snap_to_free(&g, Coord::new(0, 0), 0.0),
+            snap_to_free(&g, Coord::new(0, 0), 0.0, None),
             Some(Coord::new(0, 0))
         );
+    }
+
+    #[test]
+    fn a_goal_snaps_only_to_free_cells_reachable_from_the_start() {
+        // 5x3: column 2 is a wall; the goal (2, 1) is in it, (1, 1) and (3, 1) are equally near,
+        // only (3, 1) is on the start's side.
+        let mut blocked = vec![false; 15];
+        for y in 0..3 {
+            blocked[y * 5 + 2] = true;
+        }
+        let g = Grid::from_blocked(5, 3, blocked, Connectivity::Eight).unwrap();
+        let goal = Coord::new(2, 1);
+        let from_right = snap_to_free(&g, goal, 1.0, Some(Coord::new(4, 1)));
+        assert_eq!(from_right, Some(Coord::new(3, 1)));
+        let from_left = snap_to_free(&g, goal, 1.0, Some(Coord::new(0, 0)));
+        assert_eq!(from_left, Some(Coord::new(1, 1)));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! markers, `map_yaml`, robot radius in metres). `use_sim_time` is ros2-client's own.
 
 use crate::settings::{
-    params_file_entries, ParamType, ParamValue, Settings, SettingsError, PARAMETERS,
+    params_file_values, FileValue, ParamType, ParamValue, Settings, SettingsError, PARAMETERS,
 };
 
 /// The node's own parameters, with their types.
@@ -11,6 +11,7 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("robot_base_frame", ParamType::String),
     ("transform_tolerance", ParamType::Double),
     ("goal_tolerance", ParamType::Double),
+    ("use_final_approach_orientation", ParamType::Bool),
     ("map_yaml", ParamType::String),
     ("robot_radius", ParamType::Double),
     ("max_marker_cells", ParamType::Integer),
@@ -18,6 +19,7 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("status_every_episodes", ParamType::Integer),
     ("max_map_cells", ParamType::Integer),
     ("map_topic", ParamType::String),
+    ("expected_planner_frequency", ParamType::Double),
     ("lifecycle", ParamType::Bool),
     ("bond_heartbeat_period", ParamType::Double),
 ];
@@ -42,6 +44,30 @@ pub struct Applied {
     pub given: Vec<String>,
     /// The ones the node does not declare (ignored, as rcl does).
     pub ignored: Vec<String>,
+    /// What was made of Nav2's planner plugin parameters, to log once.
+    pub notes: Vec<String>,
+}
+
+/// `planner_plugins`: a list of plugin ids.
+fn plugin_ids(value: &FileValue) -> Result<Vec<String>, SettingsError> {
+    let invalid = || SettingsError::Invalid {
+        name: "planner_plugins".into(),
+        reason: "must be a non-empty list of plugin names".into(),
+    };
+    let FileValue::List(items) = value else {
+        return Err(invalid());
+    };
+    let ids: Vec<String> = items
+        .iter()
+        .map(|v| match v {
+            ParamValue::String(s) if !s.is_empty() && !s.contains('.') => Ok(s.clone()),
+            _ => Err(invalid()),
+        })
+        .collect::<Result<_, _>>()?;
+    if ids.is_empty() {
+        return Err(invalid());
+    }
+    Ok(ids)
 }
 
 /// All of the node's configuration.
@@ -57,6 +83,9 @@ pub struct NodeParams {
     pub transform_tolerance: f64,
     /// How far (metres) a goal in an obstacle may be moved to a free cell.
     pub goal_tolerance: f64,
+    /// The path's last pose faces along its last move instead of the goal's yaw (Nav2's
+    /// `use_final_approach_orientation`).
+    pub use_final_approach_orientation: bool,
     /// map_server YAML to load and publish on `map` at start ("" for none).
     pub map_yaml: String,
     /// Robot radius in metres: obstacles are inflated by `ceil(radius / resolution)` cells.
@@ -70,6 +99,12 @@ pub struct NodeParams {
     /// Largest map (width x height) the node takes; larger ones are refused before any grid or
     /// Q-table is allocated for them.
     pub max_map_cells: i64,
+    /// Plans slower than `1 / expected_planner_frequency` seconds are warned about (0: never),
+    /// as Nav2's planner_server does.
+    pub expected_planner_frequency: f64,
+    /// The planner ids of Nav2's `planner_plugins` (`["GridBased"]`): each is accepted as an
+    /// action's `planner_id`. Read from a parameters file only.
+    pub planner_plugins: Vec<String>,
     /// The occupancy input: `map` (map_server), or a costmap such as `global_costmap/costmap`
     /// (nav2_costmap_2d); its patches are read from `<map_topic>_updates`.
     pub map_topic: String,
@@ -90,6 +125,7 @@ impl Default for NodeParams {
             robot_base_frame: "base_link".into(),
             transform_tolerance: 0.5,
             goal_tolerance: 0.0,
+            use_final_approach_orientation: false,
             map_yaml: String::new(),
             robot_radius: 0.0,
             max_marker_cells: 1000,
@@ -97,6 +133,8 @@ impl Default for NodeParams {
             status_every_episodes: 10,
             max_map_cells: 25_000_000,
             map_topic: "map".into(),
+            expected_planner_frequency: 0.0,
+            planner_plugins: vec!["GridBased".into()],
             lifecycle: false,
             bond_heartbeat_period: 0.1,
             use_sim_time: false,
@@ -113,6 +151,7 @@ impl NodeParams {
             "robot_base_frame" => String(self.robot_base_frame.clone()),
             "transform_tolerance" => Double(self.transform_tolerance),
             "goal_tolerance" => Double(self.goal_tolerance),
+            "use_final_approach_orientation" => Bool(self.use_final_approach_orientation),
             "map_yaml" => String(self.map_yaml.clone()),
             "robot_radius" => Double(self.robot_radius),
             "max_marker_cells" => Integer(self.max_marker_cells),
@@ -120,6 +159,7 @@ impl NodeParams {
             "status_every_episodes" => Integer(self.status_every_episodes),
             "max_map_cells" => Integer(self.max_map_cells),
             "map_topic" => String(self.map_topic.clone()),
+            "expected_planner_frequency" => Double(self.expected_planner_frequency),
             "lifecycle" => Bool(self.lifecycle),
             "bond_heartbeat_period" => Double(self.bond_heartbeat_period),
             "use_sim_time" => Bool(self.use_sim_time),
@@ -182,6 +222,7 @@ impl NodeParams {
                     _ => return Err(wrong(ParamType::Integer)),
                 }
             }
+            "expected_planner_frequency" => self.expected_planner_frequency = non_negative(value)?,
             "map_topic" => match value {
                 ParamValue::String(s)
                     if !s.is_empty() && !s.ends_with('/') && !s.contains(char::is_whitespace) =>
@@ -192,6 +233,10 @@ impl NodeParams {
                     return Err(invalid("must be a topic name (not empty, no spaces)"))
                 }
                 _ => return Err(wrong(ParamType::String)),
+            },
+            "use_final_approach_orientation" => match value {
+                ParamValue::Bool(b) => self.use_final_approach_orientation = *b,
+                _ => return Err(wrong(ParamType::Bool)),
             },
             "lifecycle" => match value {
                 ParamValue::Bool(b) => self.lifecycle = *b,
@@ -209,14 +254,38 @@ impl NodeParams {
     }
 
     /// Applies a ROS 2 parameters file; parameters the node does not declare are returned so the
-    /// caller can warn about them, as rcl ignores them.
+    /// caller can warn about them, as rcl ignores them. Nav2's planner_server section is read as
+    /// written (`planner_plugins`, `expected_planner_frequency`, and of the first plugin
+    /// `tolerance`, `allow_unknown`, `use_final_approach_orientation`; its `plugin` and other
+    /// keys are noted and ignored).
     pub fn apply_params_file(
         &mut self,
         text: &str,
         node_name: &str,
     ) -> Result<Applied, SettingsError> {
         let mut applied = Applied::default();
-        for (name, value) in params_file_entries(text, node_name)? {
+        let entries = params_file_values(text, node_name)?;
+        // The plugin ids first: their parameters may come before the list in the file.
+        for (name, value) in &entries {
+            if name == "planner_plugins" {
+                self.planner_plugins = plugin_ids(value)?;
+                applied.given.push(name.clone());
+            }
+        }
+        for (name, value) in entries {
+            if name == "planner_plugins" {
+                continue;
+            }
+            if let Some((id, key)) = name.split_once('.') {
+                if self.planner_plugins.iter().any(|p| p == id) {
+                    self.apply_plugin_parameter(id, key, &value, &mut applied)?;
+                    continue;
+                }
+            }
+            let FileValue::Scalar(value) = value else {
+                applied.ignored.push(name);
+                continue;
+            };
             if self.get(&name).is_none() {
                 applied.ignored.push(name);
                 continue;
@@ -225,6 +294,40 @@ impl NodeParams {
             applied.given.push(name);
         }
         Ok(applied)
+    }
+
+    /// `<plugin>.<key>` of Nav2's planner_server: the first plugin's planning keys are ours.
+    fn apply_plugin_parameter(
+        &mut self,
+        id: &str,
+        key: &str,
+        value: &FileValue,
+        applied: &mut Applied,
+    ) -> Result<(), SettingsError> {
+        let first = self.planner_plugins.first().is_some_and(|p| p == id);
+        let ours = match key {
+            "tolerance" => Some("goal_tolerance"),
+            "allow_unknown" => Some("allow_unknown"),
+            "use_final_approach_orientation" => Some("use_final_approach_orientation"),
+            _ => None,
+        };
+        match (key, ours, value) {
+            ("plugin", _, FileValue::Scalar(ParamValue::String(plugin))) => applied.notes.push(
+                format!("planner plugin '{id}' ({plugin}) is planned by tql_planner"),
+            ),
+            (_, Some(ours), FileValue::Scalar(v)) if first => {
+                let v = match (ours, v) {
+                    ("goal_tolerance", ParamValue::Integer(i)) => ParamValue::Double(*i as f64),
+                    _ => v.clone(),
+                };
+                self.set(ours, &v)?;
+                applied.given.push(ours.to_string());
+            }
+            _ => applied.notes.push(format!(
+                "planner plugin parameter '{id}.{key}' is not one of tql_planner's; ignored"
+            )),
+        }
+        Ok(())
     }
 
     /// Whether the input is a nav2_costmap_2d costmap (its topic's last name is `costmap`):
@@ -283,5 +386,44 @@ mod tests {
         p.set("robot_radius", &ParamValue::Double(0.12)).unwrap();
         assert_eq!(p.radius_cells(0.05), 3);
         assert_eq!(p.radius_cells(0.06), 2);
+    }
+
+    #[test]
+    fn navs_own_parameter_file_is_read_as_written_for_planner_server() {
+        let text = include_str!("../../config/nav2/nav2_params.yaml");
+        let mut p = NodeParams::default();
+        let applied = p.apply_params_file(text, "planner_server").unwrap();
+        assert_eq!(p.planner_plugins, vec!["GridBased".to_string()]);
+        assert_eq!(p.expected_planner_frequency, 20.0);
+        assert_eq!(p.goal_tolerance, 0.5);
+        assert!(p.settings.grid.allow_unknown);
+        assert!(applied
+            .notes
+            .iter()
+            .any(|n| n.contains("nav2_navfn_planner::NavfnPlanner")));
+        assert!(applied
+            .notes
+            .iter()
+            .any(|n| n.contains("'GridBased.use_astar'")));
+        assert!(applied
+            .ignored
+            .contains(&"costmap_update_timeout".to_string()));
+        // The same file under another node name leaves everything at its default.
+        let mut q = NodeParams::default();
+        q.apply_params_file(text, "tql_planner").unwrap();
+        assert_eq!(q, NodeParams::default());
+    }
+
+    #[test]
+    fn a_second_plugins_parameters_and_a_bad_plugin_list_are_not_taken() {
+        let text = "planner_server:\n  ros__parameters:\n    planner_plugins: [\"A\", \"B\"]\n    B:\n      tolerance: 2.0\n    A:\n      tolerance: 0.25\n";
+        let mut p = NodeParams::default();
+        let applied = p.apply_params_file(text, "planner_server").unwrap();
+        assert_eq!(p.goal_tolerance, 0.25);
+        assert!(applied.notes.iter().any(|n| n.contains("'B.tolerance'")));
+        let bad = "planner_server:\n  ros__parameters:\n    planner_plugins: []\n";
+        assert!(NodeParams::default()
+            .apply_params_file(bad, "planner_server")
+            .is_err());
     }
 }

@@ -272,10 +272,16 @@ impl NodeState {
     fn action_query(&self, goal: &ComputePathToPoseGoal) -> Result<(JobInput, f64), Failure> {
         let params = self.params();
         let id = goal.planner_id.as_str();
-        if !(id.is_empty() || id == "GridBased" || Method::from_name(id).is_ok()) {
+        if !(id.is_empty()
+            || params.planner_plugins.iter().any(|p| p == id)
+            || Method::from_name(id).is_ok())
+        {
             return Err((
                 Res::INVALID_PLANNER,
-                format!("planner_id '{id}' is not a planner of this server (GridBased, or one of q_boltzmann, q_egreedy, tql, tql_rwkt)"),
+                format!(
+                    "planner_id '{id}' is not a planner of this server ({}, or one of q_boltzmann, q_egreedy, tql, tql_rwkt)",
+                    params.planner_plugins.join(", ")
+                ),
             ));
         }
         let map = self
@@ -386,6 +392,8 @@ impl NodeState {
         };
         let Some(map) = &self.map else { return };
         let frame = map.frame.clone();
+        let final_approach = params.use_final_approach_orientation;
+        let expected_hz = params.expected_planner_frequency;
         let mut input = input;
         let mut replan = false;
         if let Some((kept, why, changed)) = action.warm_table(&input) {
@@ -419,7 +427,14 @@ impl NodeState {
             let t0 = Instant::now();
             let out =
                 tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
-            let planning_time = duration_of(t0.elapsed().as_secs_f64() * 1e3);
+            let elapsed = t0.elapsed().as_secs_f64();
+            let planning_time = duration_of(elapsed * 1e3);
+            if expected_hz > 0.0 && elapsed > 1.0 / expected_hz {
+                log.warn(&format!(
+                    "planner loop missed its desired rate of {expected_hz:.4} Hz: this plan took {:.1} ms",
+                    elapsed * 1e3
+                ));
+            }
             let mut learned = None;
             let mut report = None;
             let ended = end.load(Ordering::Relaxed);
@@ -472,7 +487,14 @@ impl NodeState {
                                 q_table: plan.q_table,
                             }));
                         }
-                        let path = convert::path_msg(&frame, &grid, p.cells(), header, Some(yaw));
+                        let path = convert::path_msg(
+                            &frame,
+                            &grid,
+                            p.cells(),
+                            header,
+                            yaw,
+                            final_approach,
+                        );
                         report = Some((Some(path.clone()), markers));
                         (
                             GoalEndStatus::Succeeded,

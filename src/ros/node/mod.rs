@@ -57,13 +57,14 @@ fn setup<E: std::fmt::Debug>(e: E) -> NodeError {
     NodeError::Setup(format!("{e:?}"))
 }
 
+/// The node's parameters, the files' names it ignored, and notes on Nav2's plugin parameters.
+pub type LoadedParams = (NodeParams, Vec<String>, Vec<String>);
+
 /// Builds the node's parameters: defaults, then `--params-file`s in order, then `-p`s.
-pub fn load_params(
-    args: &RosArgs,
-    node_name: &str,
-) -> Result<(NodeParams, Vec<String>), NodeError> {
+pub fn load_params(args: &RosArgs, node_name: &str) -> Result<LoadedParams, NodeError> {
     let mut p = NodeParams::default();
     let mut ignored = Vec::new();
+    let mut notes = Vec::new();
     let mut threshold_given = false;
     for file in &args.params_files {
         let text = std::fs::read_to_string(file)
@@ -73,6 +74,7 @@ pub fn load_params(
             .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
         threshold_given |= applied.given.iter().any(|n| n == "occupied_threshold");
         ignored.extend(applied.ignored);
+        notes.extend(applied.notes);
     }
     for (name, value) in &args.params {
         p.set(name, value)
@@ -84,7 +86,7 @@ pub fn load_params(
         p.set("occupied_threshold", &ParamValue::Integer(99))
             .map_err(|e| NodeError::Parameters(e.to_string()))?;
     }
-    Ok((p, ignored))
+    Ok((p, ignored, notes))
 }
 
 fn to_ros(v: &ParamValue) -> ParameterValue {
@@ -142,7 +144,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         .unwrap_or_else(|| "tql_planner".to_string());
     let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
     let resolver = Resolver::new(&namespace, &node_name, &args.remaps)?;
-    let (params, ignored) = load_params(&args, &node_name)?;
+    let (params, ignored, notes) = load_params(&args, &node_name)?;
     let shared = Arc::new(Mutex::new(params.clone()));
     let (param_tx, mut param_rx) = mpsc::unbounded_channel::<String>();
     let mut options = NodeOptions::new().enable_rosout(true);
@@ -199,6 +201,9 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         level: args.log_level.unwrap_or(LogLevel::Info),
         name: node.fully_qualified_name(),
     };
+    for note in notes {
+        log.info(&note);
+    }
     for name in ignored {
         log.warn(&format!(
             "parameter '{name}' in a parameters file is not declared by this node; ignored"
@@ -406,6 +411,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                             service_cancels.push(Arc::clone(&cancel));
                             let Some(map) = &state.map else { continue };
                             let frame = map.frame.clone();
+                            let final_approach = params.use_final_approach_orientation;
                             let server = Arc::clone(&server);
                             let log = state.log.clone();
                             tokio::spawn(async move {
@@ -413,7 +419,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                                 let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
                                 let poses = match out {
                                     Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
-                                        convert::path_msg(&frame, &grid, p.cells(), header.clone(), Some(yaw)).poses
+                                        convert::path_msg(&frame, &grid, p.cells(), header.clone(), yaw, final_approach).poses
                                     }),
                                     Ok(JobOutput { result: Err(e), .. }) => {
                                         log.warn(&format!("get_plan failed: {e}"));

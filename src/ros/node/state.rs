@@ -434,7 +434,7 @@ impl NodeState {
         if !free(s) {
             return Err(QueryError::StartOccupied(start));
         }
-        let snapped = jobs::snap_to_free(&map.grid, g, tolerance_m / map.frame.resolution)
+        let snapped = jobs::snap_to_free(&map.grid, g, tolerance_m / map.frame.resolution, Some(s))
             .ok_or(QueryError::GoalOccupied(goal))?;
         Ok(Query {
             start: s,
@@ -607,7 +607,8 @@ impl NodeState {
             &map.grid,
             path.cells(),
             header.clone(),
-            Some(job.goal_yaw),
+            job.goal_yaw,
+            params.use_final_approach_orientation,
         );
         pubs.plan(msg).await;
         let caps = MarkerCaps {
