@@ -3,8 +3,9 @@
 their time (the last */map before them): every pose on a free cell of the map, every move to a
 neighbour (4- or 8-connected), the last cell on the goal of the last */goal_pose (logged up to
 0.2 s after the plan, as a recorder may log the answer before the question), the first
-cell on the robot's cell at that goal's time, or at the map's time when the map in force came
-after the goal (a replan from where the robot is; TF map -> base_link, else the last */initialpose),
+cell on a cell the robot was on between that goal's time (or the map's time when the map in
+force came after the goal: a replan from where the robot is) and the plan's (TF map ->
+base_link, else the last */initialpose),
 and the length against A* on the same map. Works on any bag holding maps and plans; checks
 that need goals or TF are reported as not checked when the bag has none.
 
@@ -27,6 +28,8 @@ from ros_common import cell_of, compose, grid_of, yaw_of
 
 
 GOAL_SLACK_NS = 200_000_000
+# The robot's cells between a goal (or map) and its plan are read at this step.
+WINDOW_STEP_NS = 10_000_000
 
 
 def base(topic):
@@ -167,17 +170,28 @@ def judge(path, a, maps, goals, inits, plans, tf):
             if want != cells[-1]:
                 r["problems"].append(f"ends at {cells[-1]}, the goal is {want}")
             # A map after the goal means a replan, from where the robot was when the map came.
+            # The planner reads the robot's pose once it takes the goal (or map) up, some moment
+            # before it answers: any cell the robot was on from then until the plan will do.
             at = max(gt, map_time) if map_time is not None else gt
-            robot = tf.lookup(g.header.frame_id or "map", "base_link", at)
+            frame = g.header.frame_id or "map"
+            robot = tf.lookup(frame, "base_link", at)
             source = "TF"
             if robot is None:
                 prior = [(it, ip) for it, ip in inits if it <= at]
                 robot = (prior[-1][1].pose.pose.position.x, prior[-1][1].pose.pose.position.y) if prior else None
                 source = "initialpose"
+                seen = {cell_of(grid, robot[0], robot[1])} if robot else set()
+            else:
+                seen = {cell_of(grid, robot[0], robot[1])}
+                for when in range(at, max(at, t) + 1, WINDOW_STEP_NS):
+                    p = tf.lookup(frame, "base_link", when)
+                    if p is not None:
+                        seen.add(cell_of(grid, p[0], p[1]))
             if robot is None:
                 r["not_checked"].append("start (no TF and no initialpose)")
-            elif cell_of(grid, robot[0], robot[1]) != cells[0]:
-                r["problems"].append(f"starts at {cells[0]}, the robot ({source}) was at {cell_of(grid, robot[0], robot[1])}")
+            elif cells[0] not in seen:
+                r["problems"].append(f"starts at {cells[0]}, the robot ({source}) was at "
+                                     f"{cell_of(grid, robot[0], robot[1])} then")
         else:
             r["not_checked"].append("goal and start (no goal_pose in the bag)")
         r["length"] = len(cells) - 1

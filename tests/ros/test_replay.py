@@ -194,3 +194,62 @@ def test_a_latched_map_from_the_bag_reaches_a_node_that_starts_after_it_was_play
     finally:
         player.terminate()
         player.wait(10)
+
+
+def test_the_checker_takes_a_start_the_robot_was_on_between_goal_and_plan_and_no_other(tmp_path):
+    """check_bag.py's start check: the planner reads the robot's pose some moment after the goal
+    and before its answer, so a start on any cell the robot (TF) was on in that window is
+    valid, and one where it never was, or only got to after the plan, is not."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_KILTED)
+    T = ts.types
+    stamp = T["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
+    header = lambda: T["std_msgs/msg/Header"](stamp=stamp, frame_id="map")
+    pose = lambda x, y: T["geometry_msgs/msg/Pose"](
+        position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+        orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
+    grid = T["nav_msgs/msg/OccupancyGrid"](
+        header=header(),
+        info=T["nav_msgs/msg/MapMetaData"](map_load_time=stamp, resolution=0.1, width=40, height=5,
+                                           origin=pose(0.0, 0.0)),
+        data=__import__("numpy").zeros(200, dtype="int8"))
+
+    def tf_at(x):
+        t = T["geometry_msgs/msg/TransformStamped"](
+            header=header(), child_frame_id="base_link",
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=T["geometry_msgs/msg/Vector3"](x=x, y=0.25, z=0.0),
+                rotation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+        return T["tf2_msgs/msg/TFMessage"](transforms=[t])
+
+    def path_from(x0):
+        cells = [x0 + 0.1 * i for i in range(int(round((3.55 - x0) / 0.1)) + 1)]
+        return T["nav_msgs/msg/Path"](header=header(), poses=[
+            T["geometry_msgs/msg/PoseStamped"](header=header(), pose=pose(x, 0.25)) for x in cells])
+
+    s = 1_000_000_000
+    verdicts = {}
+    for name, x0, plan_at in (("moved_before_plan", 1.55, 1.5 * s), ("never_there", 2.55, 1.5 * s),
+                              ("there_after_plan", 1.55, 1.1 * s)):
+        out = tmp_path / name
+        with Writer(out, version=9) as w:
+            mc = w.add_connection("/map", "nav_msgs/msg/OccupancyGrid", typestore=ts)
+            w.write(mc, s, ts.serialize_cdr(grid, "nav_msgs/msg/OccupancyGrid"))
+            tc = w.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=ts)
+            # The robot drives from x 0.55 to 1.55 between 1.2 s and 1.4 s.
+            for i, x in enumerate([0.55] * 5 + [0.95, 1.25, 1.55] + [1.55] * 5):
+                w.write(tc, s + i * 50_000_000, ts.serialize_cdr(tf_at(x), "tf2_msgs/msg/TFMessage"))
+            gc = w.add_connection("/goal_pose", "geometry_msgs/msg/PoseStamped", typestore=ts)
+            goal = T["geometry_msgs/msg/PoseStamped"](header=header(), pose=pose(3.55, 0.25))
+            w.write(gc, int(1.05 * s), ts.serialize_cdr(goal, "geometry_msgs/msg/PoseStamped"))
+            pc = w.add_connection("/plan", "nav_msgs/msg/Path", typestore=ts)
+            w.write(pc, int(plan_at), ts.serialize_cdr(path_from(x0), "nav_msgs/msg/Path"))
+        check = subprocess.run([PY, str(ROOT / "launch_scripts" / "check_bag.py"), str(out)],
+                               capture_output=True, text=True)
+        verdicts[name] = (check.returncode, check.stdout)
+    assert verdicts["moved_before_plan"][0] == 0, verdicts["moved_before_plan"][1]
+    for name in ("never_there", "there_after_plan"):
+        code, stdout = verdicts[name]
+        assert code == 1 and "starts at" in stdout, (name, stdout)
