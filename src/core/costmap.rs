@@ -84,6 +84,19 @@ pub fn translate(cost: u8) -> i8 {
     }
 }
 
+/// The least costmap cost that [`translate`] maps to OccupancyGrid value `value` (its inverse on
+/// a costmap input: -1 is NO_INFORMATION, 99 INSCRIBED, 100 LETHAL, values past 100 LETHAL).
+pub fn untranslate(value: i8) -> u8 {
+    match value {
+        v if v < 0 => NO_INFORMATION,
+        0 => 0,
+        99 => INSCRIBED,
+        v if v >= 100 => LETHAL,
+        // The least c with 1 + 97 (c - 1) / 251 >= v, for v in 1..=98.
+        v => (1 + (251 * (i32::from(v) - 1) + 96) / 97) as u8,
+    }
+}
+
 /// The costs (0..=255) of `map`'s cells, row-major as its data.
 pub fn costs(
     map: &OccupancyMap,
@@ -179,6 +192,17 @@ pub fn costmap(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn untranslate_gives_the_least_cost_of_each_value() {
+        for v in -1i8..=100 {
+            let c = untranslate(v);
+            assert_eq!(translate(c), v, "value {v}");
+            if (2..=98).contains(&v) {
+                assert!(translate(c - 1) < v, "value {v}: {c} is not the least");
+            }
+        }
+    }
+
     use super::*;
 
     #[test]

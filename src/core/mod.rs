@@ -20,3 +20,4 @@ pub mod qtable;
 pub mod reference;
 pub mod repair;
 pub mod transfer;
+pub mod validity;

@@ -69,3 +69,103 @@ def test_each_pose_faces_along_the_path_and_the_last_takes_the_goal_or_final_app
         else:
             assert same_angle(last, 2.0), last
         node.stop()
+
+
+class ThroughPeer:
+    """An ActionClient for compute_path_through_poses (built from Nav2's Kilted definition)."""
+
+    def __init__(self, peer):
+        from nav2_msgs.action import ComputePathThroughPoses
+        from rclpy.action import ActionClient
+        self.peer, self.type = peer, ComputePathThroughPoses
+        self.client = ActionClient(peer.node, ComputePathThroughPoses, "/compute_path_through_poses")
+        assert peer.spin_until(self.client.server_is_ready, 20), "through-poses server not found"
+
+    def send(self, cells, start_cell=START, planner_id="", points=None):
+        g = self.type.Goal()
+        g.goals.header.frame_id = "map"
+        g.goals.goals = [pose_stamped(*(p if points else centre(M, *p))) for p in (points or cells)]
+        g.start = pose_stamped(*centre(M, *start_cell))
+        g.use_start, g.planner_id = True, planner_id
+        future = self.client.send_goal_async(g)
+        assert self.peer.spin_until(future.done, 20), "goal not answered"
+        result = future.result().get_result_async()
+        assert self.peer.spin_until(result.done, 60), "no result"
+        return result.result()
+
+
+def test_through_poses_plans_the_legs_in_order_joined_once_and_learns_from_the_kept_legs(peer, start_node):
+    import time
+    from conftest import path_cells, shortest
+    node = start_node()
+    ActionPeer(peer, node)
+    t = ThroughPeer(peer)
+    via = [(3, 10), (11, 11), GOAL]
+    t0 = time.monotonic()
+    r = t.send(via)
+    print(f"through-poses round trip, 3 legs: {(time.monotonic() - t0) * 1e3:.0f} ms")
+    assert r.status == 4 and r.result.error_code == 0, r.result.error_msg
+    cells = assert_valid_path(M, r.result.path, START, GOAL)
+    # Each via point is on the path once, in order, and the length is the legs' optimal sum.
+    at = [cells.index(v) for v in via]
+    assert at == sorted(at) and all(cells.count(v) == 1 for v in via)
+    legs = [START] + via
+    assert len(cells) - 1 == sum(shortest(M, a, b) for a, b in zip(legs, legs[1:]))
+    # Asked again (the through-poses tree replans once a second): every leg starts from its
+    # kept Q-table.
+    mark = node.mark()
+    again = t.send(via)
+    assert again.status == 4 and path_cells(M, again.result.path) == cells
+    for leg in (1, 2, 3):
+        node.wait_for(rf"leg {leg} learns from its kept Q-table \(same goal and map\)", 5, since=mark)
+
+
+def test_through_poses_answers_each_of_navs_error_codes(peer, start_node):
+    node = start_node()
+    ActionPeer(peer, node)
+    t = ThroughPeer(peer)
+    R = t.type.Result
+    cases = [
+        (dict(cells=[]), R.NO_VIAPOINTS_GIVEN),
+        (dict(cells=[GOAL], planner_id="NavFn"), R.INVALID_PLANNER),
+        (dict(cells=[], points=[centre(M, 3, 3), (50.0, 50.0)]), R.GOAL_OUTSIDE_MAP),
+        (dict(cells=[(3, 3), (6, 4)]), R.GOAL_OCCUPIED),
+        (dict(cells=[GOAL], start_cell=(6, 2)), R.START_OCCUPIED),
+        (dict(cells=[GOAL], start_cell=(-30, 2)), R.START_OUTSIDE_MAP),
+        (dict(cells=[(3, 3), (9, 9)]), R.NO_VALID_PATH),
+    ]
+    for kwargs, code in cases:
+        r = t.send(**kwargs)
+        assert r.status == 6 and r.result.error_code == code, (kwargs, r.result.error_code, r.result.error_msg)
+        assert r.result.path.poses == [] and r.result.error_msg
+
+
+def test_is_path_valid_is_true_on_a_free_path_and_names_the_poses_a_new_wall_blocks(peer, start_node):
+    from nav2_msgs.srv import IsPathValid
+    from nav_msgs.msg import Path
+    from conftest import grid_msg, path_cells
+    node = start_node()
+    a = ActionPeer(peer, node)
+    path = send(a, centre(M, *GOAL)).result.path
+    req = IsPathValid.Request()
+    req.path = path
+    assert req.max_cost == 254 and not req.consider_unknown_as_obstacle  # Nav2's defaults
+    r = peer.call(IsPathValid, "/is_path_valid", req)
+    assert r.is_valid and list(r.invalid_pose_indices) == []
+    # A wall across the path's middle: the poses on it are named.
+    cells = path_cells(M, path)
+    x = cells[len(cells) // 2][0]
+    blocked = [(x, y) for y in range(12)]
+    from test_node_action import POCKET, WALL
+    walled = grid_msg(12, 12, WALL + POCKET + blocked)
+    from nav_msgs.msg import OccupancyGrid
+    from conftest import LATCHED
+    pub = peer.publisher(OccupancyGrid, "/map", LATCHED)
+    assert peer.spin_until(lambda: peer.matched(pub), 10)
+    pub.publish(walled)
+    node.wait_for(r"new obstacle cells", 10)
+    r = peer.call(IsPathValid, "/is_path_valid", req)
+    want = [i for i, c in enumerate(cells) if c in blocked]
+    assert not r.is_valid and list(r.invalid_pose_indices) == want, (list(r.invalid_pose_indices), want)
+    # An empty path is not valid, as Nav2 answers it.
+    assert not peer.call(IsPathValid, "/is_path_valid", IsPathValid.Request(path=Path())).is_valid

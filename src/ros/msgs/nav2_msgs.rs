@@ -1,8 +1,9 @@
-//! `nav2_msgs`: the `ComputePathToPose` action, as Nav2 (Kilted) defines it.
+//! `nav2_msgs`: the planner server's actions (`ComputePathToPose`, `ComputePathThroughPoses`)
+//! and the `IsPathValid` service, as Nav2 (Kilted) defines them.
 
 use super::builtin_interfaces::Duration;
 use super::geometry_msgs::PoseStamped;
-use super::nav_msgs::Path;
+use super::nav_msgs::{Goals, Path};
 use serde::{Deserialize, Serialize};
 
 /// `nav2_msgs/action/ComputePathToPose` goal.
@@ -62,8 +63,91 @@ pub struct ComputePathToPoseFeedback {
     pub structure_needs_at_least_one_member: u8,
 }
 
+/// `nav2_msgs/action/ComputePathThroughPoses` goal.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ComputePathThroughPosesGoal {
+    /// The poses to pass through, in order; the last is the goal.
+    pub goals: Goals,
+    /// Where to plan from, when `use_start` is true.
+    pub start: PoseStamped,
+    /// Which planner, as for `ComputePathToPose`.
+    pub planner_id: String,
+    /// Whether `start` is used; otherwise the robot's pose is.
+    pub use_start: bool,
+}
+
+/// `nav2_msgs/action/ComputePathThroughPoses` result.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ComputePathThroughPosesResult {
+    /// The joined path, empty on failure.
+    pub path: Path,
+    /// How long planning took.
+    pub planning_time: Duration,
+    /// One of the `ComputePathThroughPosesResult::*` codes.
+    pub error_code: u16,
+    /// What went wrong, empty on success.
+    pub error_msg: String,
+}
+
+impl ComputePathThroughPosesResult {
+    /// No error.
+    pub const NONE: u16 = 0;
+    /// Anything not named below.
+    pub const UNKNOWN: u16 = 300;
+    /// `planner_id` names no planner of this server.
+    pub const INVALID_PLANNER: u16 = 301;
+    /// A transform is not available.
+    pub const TF_ERROR: u16 = 302;
+    /// The start is outside the map.
+    pub const START_OUTSIDE_MAP: u16 = 303;
+    /// A goal is outside the map.
+    pub const GOAL_OUTSIDE_MAP: u16 = 304;
+    /// The start is in an obstacle.
+    pub const START_OCCUPIED: u16 = 305;
+    /// A goal is in an obstacle.
+    pub const GOAL_OCCUPIED: u16 = 306;
+    /// The time budget ran out.
+    pub const TIMEOUT: u16 = 307;
+    /// No path joins two consecutive poses.
+    pub const NO_VALID_PATH: u16 = 308;
+    /// `goals` is empty.
+    pub const NO_VIAPOINTS_GIVEN: u16 = 309;
+}
+
+/// `nav2_msgs/action/ComputePathThroughPoses` feedback: empty (one placeholder byte).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ComputePathThroughPosesFeedback {
+    /// rosidl's placeholder member of an empty message.
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// `nav2_msgs/srv/IsPathValid` request.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IsPathValidRequest {
+    /// The path to check.
+    pub path: Path,
+    /// Poses on cells of this costmap cost or more are invalid (Nav2's default 254).
+    pub max_cost: u8,
+    /// Whether unknown cells are obstacles.
+    pub consider_unknown_as_obstacle: bool,
+}
+
+/// `nav2_msgs/srv/IsPathValid` response.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IsPathValidResponse {
+    /// Whether every pose from the robot on is valid.
+    pub is_valid: bool,
+    /// The invalid poses' indices.
+    pub invalid_pose_indices: Vec<i32>,
+}
+
 super::messages!(
     ComputePathToPoseGoal,
     ComputePathToPoseResult,
-    ComputePathToPoseFeedback
+    ComputePathToPoseFeedback,
+    ComputePathThroughPosesGoal,
+    ComputePathThroughPosesResult,
+    ComputePathThroughPosesFeedback,
+    IsPathValidRequest,
+    IsPathValidResponse
 );

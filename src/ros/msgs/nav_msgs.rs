@@ -40,6 +40,15 @@ pub struct Path {
     pub poses: Vec<PoseStamped>,
 }
 
+/// `nav_msgs/msg/Goals` (Kilted): poses to reach in order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Goals {
+    /// When the goals were computed, and their default frame.
+    pub header: Header,
+    /// The goals, in order.
+    pub goals: Vec<PoseStamped>,
+}
+
 /// `nav_msgs/srv/GetPlan` request.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct GetPlanRequest {

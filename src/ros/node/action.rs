@@ -25,6 +25,7 @@ use crate::core::qtable::QTable;
 use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
+use crate::ros::msgs::geometry_msgs::PoseStamped;
 use crate::ros::msgs::nav2_msgs::{
     ComputePathToPoseFeedback, ComputePathToPoseGoal, ComputePathToPoseResult as Res,
 };
@@ -57,134 +58,34 @@ pub(super) enum ActionEvent {
 }
 
 /// How a running goal is to end when its learning stops early.
-const RUNNING: u8 = 0;
-const PREEMPTED: u8 = 1;
-const CANCELED: u8 = 2;
-const DEACTIVATED: u8 = 3;
+pub(super) const RUNNING: u8 = 0;
+pub(super) const PREEMPTED: u8 = 1;
+pub(super) const CANCELED: u8 = 2;
+pub(super) const DEACTIVATED: u8 = 3;
 
 /// The goal being planned.
 pub(super) struct ActionGoal {
-    id: GoalId,
-    end: Arc<AtomicU8>,
-    cancel: Arc<AtomicBool>,
+    pub(super) id: GoalId,
+    pub(super) end: Arc<AtomicU8>,
+    pub(super) cancel: Arc<AtomicBool>,
 }
-
-/// A finished goal waiting for its result to be handed over.
-type Finished = (
-    ExecutingGoalHandle<ComputePathToPoseGoal>,
-    GoalEndStatus,
-    Res,
-);
 
 /// What the last successful goal learned, for the next request of the same goal.
 pub(super) struct Learned {
-    grid: Arc<Grid>,
-    goal: Coord,
-    q_table: QTable,
+    pub(super) grid: Arc<Grid>,
+    pub(super) goal: Coord,
+    pub(super) q_table: QTable,
     /// The path, when it converged (a replan may reuse it).
-    path: Option<CellPath>,
+    pub(super) path: Option<CellPath>,
 }
 
-/// The action server and its helpers.
-pub(super) struct PathAction {
-    server: Arc<PathServer>,
-    results: mpsc::UnboundedSender<Finished>,
-    events: mpsc::UnboundedSender<ActionEvent>,
-    running: Option<ActionGoal>,
-    learned: Option<Learned>,
-}
-
-/// How long a finished goal waits for its client to ask for the result.
-const RESULT_WAIT: Duration = Duration::from_secs(30);
-
-impl PathAction {
-    /// Creates the server under `name` and starts its receiving and result tasks, which send
-    /// goals and cancel requests to `events`.
-    pub(super) fn create(
-        node: &mut Node,
-        name: &Name,
-        service_qos: QosProfile,
-        status_qos: QosProfile,
-        events: mpsc::UnboundedSender<ActionEvent>,
-    ) -> Result<Self, NodeError> {
-        let qos = ActionServerQosPolicies {
-            goal_service: service_qos.clone(),
-            result_service: service_qos.clone(),
-            cancel_service: service_qos.clone(),
-            feedback_publisher: service_qos,
-            status_publisher: status_qos,
-        };
-        let server = Arc::new(AsyncActionServer::new(
-            node.create_action_server(
-                ServiceMapping::Enhanced,
-                name,
-                &ActionTypeName::new("nav2_msgs", "ComputePathToPose"),
-                qos,
-            )
-            .map_err(setup)?,
-        ));
-        let goals = Arc::clone(&server);
-        let goal_events = events.clone();
-        let done_events = events.clone();
-        tokio::spawn(async move {
-            loop {
-                match goals.receive_new_goal().await {
-                    Ok(h) => {
-                        if goal_events.send(ActionEvent::Goal(h)).is_err() {
-                            break;
-                        }
-                    }
-                    Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-                }
-            }
-        });
-        let cancels = Arc::clone(&server);
-        tokio::spawn(async move {
-            loop {
-                match cancels.receive_cancel_request().await {
-                    Ok(h) => {
-                        if events.send(ActionEvent::Cancel(h)).is_err() {
-                            break;
-                        }
-                    }
-                    Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-                }
-            }
-        });
-        let (results, mut finished) = mpsc::unbounded_channel::<Finished>();
-        let sender = Arc::clone(&server);
-        tokio::spawn(async move {
-            while let Some((handle, status, result)) = finished.recv().await {
-                let send = sender.send_result_response(handle, status, result);
-                let _ = tokio::time::timeout(RESULT_WAIT, send).await;
-            }
-        });
-        Ok(PathAction {
-            server,
-            results,
-            events: done_events,
-            running: None,
-            learned: None,
-        })
-    }
-
-    /// Forgets the running goal once its planning has ended, keeping what it learned.
-    pub(super) fn finished(&mut self, id: GoalId, learned: Option<Box<Learned>>) {
-        if self.running.as_ref().is_some_and(|g| g.id == id) {
-            self.running = None;
-        }
-        if let Some(l) = learned {
-            self.learned = Some(*l);
-        }
-    }
-
-    /// What was kept of the last goal for `input`'s goal (the planner applies formula 5 and the
-    /// repair for the change since), and a word on it for the log; `None` when learning must
-    /// start afresh. The flag is true when the map changed (a replan after a map change).
-    fn warm_table(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
-        let l = self.learned.as_ref()?;
-        let (old, new) = (&l.grid, &input.grid);
-        if l.goal != input.query.goal {
+impl Learned {
+    /// What is kept for `input`'s goal (the planner applies formula 5 and the repair for the
+    /// change since), and a word on it for the log; `None` when learning must start afresh
+    /// (another goal, another geometry). The flag is true when the map changed (a replan).
+    pub(super) fn warm_for(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
+        let (old, new) = (&self.grid, &input.grid);
+        if self.goal != input.query.goal {
             return None;
         }
         let change = if Arc::ptr_eq(old, new) {
@@ -208,11 +109,143 @@ impl PathAction {
         };
         let changed = !change.is_empty();
         let kept = Kept {
-            q_table: l.q_table.clone(),
+            q_table: self.q_table.clone(),
             change,
-            previous: l.path.clone(),
+            previous: self.path.clone(),
         };
         Some((kept, why, changed))
+    }
+}
+
+/// The action server and its helpers.
+pub(super) struct PathAction {
+    server: Arc<PathServer>,
+    results: ResultSender<ComputePathToPoseGoal, Res>,
+    events: mpsc::UnboundedSender<ActionEvent>,
+    running: Option<ActionGoal>,
+    learned: Option<Learned>,
+}
+
+/// How long a finished goal waits for its client to ask for the result.
+const RESULT_WAIT: Duration = Duration::from_secs(30);
+
+/// An action server's result sender: a finished goal, how it ended, its result.
+pub(super) type ResultSender<G, R> =
+    mpsc::UnboundedSender<(ExecutingGoalHandle<G>, GoalEndStatus, R)>;
+
+/// Starts an action server's receiving tasks (new goals and cancel requests, made into events
+/// by `goal` and `cancel` and sent to `events`) and its result task, whose sender is returned.
+pub(super) fn serve<G, R, F, E>(
+    server: &Arc<AsyncActionServer<G, R, F>>,
+    events: &mpsc::UnboundedSender<E>,
+    goal: fn(NewGoalHandle<G>) -> E,
+    cancel: fn(CancelHandle) -> E,
+) -> ResultSender<G, R>
+where
+    G: ros2_client::Message + Clone + Send + Sync + 'static,
+    R: ros2_client::Message + Clone + Send + Sync + 'static,
+    F: ros2_client::Message + Send + Sync + 'static,
+    E: Send + 'static,
+{
+    let goals = Arc::clone(server);
+    let goal_events = events.clone();
+    tokio::spawn(async move {
+        loop {
+            match goals.receive_new_goal().await {
+                Ok(h) => {
+                    if goal_events.send(goal(h)).is_err() {
+                        break;
+                    }
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+    });
+    let cancels = Arc::clone(server);
+    let cancel_events = events.clone();
+    tokio::spawn(async move {
+        loop {
+            match cancels.receive_cancel_request().await {
+                Ok(h) => {
+                    if cancel_events.send(cancel(h)).is_err() {
+                        break;
+                    }
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+    });
+    let (results, mut finished) = mpsc::unbounded_channel();
+    let sender = Arc::clone(server);
+    tokio::spawn(async move {
+        while let Some((handle, status, result)) = finished.recv().await {
+            let send = sender.send_result_response(handle, status, result);
+            let _ = tokio::time::timeout(RESULT_WAIT, send).await;
+        }
+    });
+    results
+}
+
+/// The QoS of a planner action: reliable services and feedback, and the status reliable,
+/// transient local, depth 1, as rclpy's action servers publish it.
+pub(super) fn action_qos(
+    service_qos: QosProfile,
+    status_qos: QosProfile,
+) -> ActionServerQosPolicies {
+    ActionServerQosPolicies {
+        goal_service: service_qos.clone(),
+        result_service: service_qos.clone(),
+        cancel_service: service_qos.clone(),
+        feedback_publisher: service_qos,
+        status_publisher: status_qos,
+    }
+}
+
+impl PathAction {
+    /// Creates the server under `name` and starts its receiving and result tasks, which send
+    /// goals and cancel requests to `events`.
+    pub(super) fn create(
+        node: &mut Node,
+        name: &Name,
+        service_qos: QosProfile,
+        status_qos: QosProfile,
+        events: mpsc::UnboundedSender<ActionEvent>,
+    ) -> Result<Self, NodeError> {
+        let qos = action_qos(service_qos, status_qos);
+        let server = Arc::new(AsyncActionServer::new(
+            node.create_action_server(
+                ServiceMapping::Enhanced,
+                name,
+                &ActionTypeName::new("nav2_msgs", "ComputePathToPose"),
+                qos,
+            )
+            .map_err(setup)?,
+        ));
+        let results = serve(&server, &events, ActionEvent::Goal, ActionEvent::Cancel);
+        Ok(PathAction {
+            server,
+            results,
+            events,
+            running: None,
+            learned: None,
+        })
+    }
+
+    /// Forgets the running goal once its planning has ended, keeping what it learned.
+    pub(super) fn finished(&mut self, id: GoalId, learned: Option<Box<Learned>>) {
+        if self.running.as_ref().is_some_and(|g| g.id == id) {
+            self.running = None;
+        }
+        if let Some(l) = learned {
+            self.learned = Some(*l);
+        }
+    }
+
+    /// What was kept of the last goal for `input`'s goal (the planner applies formula 5 and the
+    /// repair for the change since), and a word on it for the log; `None` when learning must
+    /// start afresh. The flag is true when the map changed (a replan after a map change).
+    fn warm_table(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
+        self.learned.as_ref()?.warm_for(input)
     }
 
     /// Stops the running goal's learning (shutdown, or a lifecycle deactivate): it ends aborted.
@@ -232,9 +265,9 @@ impl PathAction {
 }
 
 /// A failure: the code and its message.
-type Failure = (u16, String);
+pub(super) type Failure = (u16, String);
 
-fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
+pub(super) fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
     Res {
         path: Path {
             header,
@@ -247,7 +280,7 @@ fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
 }
 
 /// Nav2's code for a planning error.
-fn code_of(e: &PlanError) -> u16 {
+pub(super) fn code_of(e: &PlanError) -> u16 {
     match e {
         PlanError::StartOutsideMap(_) => Res::START_OUTSIDE_MAP,
         PlanError::GoalOutsideMap(_) => Res::GOAL_OUTSIDE_MAP,
@@ -259,7 +292,7 @@ fn code_of(e: &PlanError) -> u16 {
     }
 }
 
-fn duration_of(ms: f64) -> RosDuration {
+pub(super) fn duration_of(ms: f64) -> RosDuration {
     let t = crate::ros::msgs::builtin_interfaces::Time::from_secs_f64(ms / 1e3);
     RosDuration {
         sec: t.sec,
@@ -268,33 +301,42 @@ fn duration_of(ms: f64) -> RosDuration {
 }
 
 impl NodeState {
-    /// Checks a goal and resolves it into a job, or names Nav2's error code.
-    fn action_query(&self, goal: &ComputePathToPoseGoal) -> Result<(JobInput, f64), Failure> {
+    /// The method a `planner_id` names (`None`: the configured one), or INVALID_PLANNER.
+    pub(super) fn planner_of(&self, id: &str) -> Result<Option<Method>, Failure> {
         let params = self.params();
-        let id = goal.planner_id.as_str();
-        if !(id.is_empty()
-            || params.planner_plugins.iter().any(|p| p == id)
-            || Method::from_name(id).is_ok())
-        {
-            return Err((
-                Res::INVALID_PLANNER,
-                format!(
-                    "planner_id '{id}' is not a planner of this server ({}, or one of q_boltzmann, q_egreedy, tql, tql_rwkt)",
-                    params.planner_plugins.join(", ")
-                ),
-            ));
+        if let Ok(m) = Method::from_name(id) {
+            return Ok(Some(m));
         }
-        let map = self
-            .map
-            .as_ref()
-            .ok_or((Res::UNKNOWN, "no map received yet".to_string()))?;
-        let g = FramedPose::of(&goal.goal);
+        if id.is_empty() || params.planner_plugins.iter().any(|p| p == id) {
+            return Ok(None);
+        }
+        Err((
+            Res::INVALID_PLANNER,
+            format!(
+                "planner_id '{id}' is not a planner of this server ({}, or one of q_boltzmann, q_egreedy, tql, tql_rwkt)",
+                params.planner_plugins.join(", ")
+            ),
+        ))
+    }
+
+    /// A goal pose in the global frame (x, y, yaw), or the code of what is wrong with it.
+    pub(super) fn action_goal_pose(&self, goal: &PoseStamped) -> Result<(f64, f64, f64), Failure> {
+        let g = FramedPose::of(goal);
         if let Some(problem) = g.problem() {
             return Err((Res::UNKNOWN, format!("goal {problem}")));
         }
-        let (gx, gy, gyaw) = self.to_global(&g).map_err(|e| (Res::TF_ERROR, e))?;
-        let (sx, sy) = if goal.use_start {
-            let s = FramedPose::of(&goal.start);
+        self.to_global(&g).map_err(|e| (Res::TF_ERROR, e))
+    }
+
+    /// Where an action plans from: `start` when `use_start`, else the robot's pose.
+    pub(super) fn action_start(
+        &self,
+        action: &str,
+        start: &PoseStamped,
+        use_start: bool,
+    ) -> Result<(f64, f64), Failure> {
+        let (sx, sy) = if use_start {
+            let s = FramedPose::of(start);
             if !(s.x.is_finite() && s.y.is_finite()) {
                 return Err((Res::UNKNOWN, "start pose is not finite (NaN or inf)".into()));
             }
@@ -303,16 +345,26 @@ impl NodeState {
         } else {
             self.robot_start().map_err(|e| (Res::TF_ERROR, e))?
         };
-        self.log.info(&format!(
-            "compute_path_to_pose: start ({sx:.3}, {sy:.3}){}",
-            if goal.use_start {
-                " given"
-            } else {
-                " of the robot"
-            }
-        ));
+        let whose = if use_start { " given" } else { " of the robot" };
+        self.log
+            .info(&format!("{action}: start ({sx:.3}, {sy:.3}){whose}"));
+        Ok((sx, sy))
+    }
+
+    /// A job from world start to world goal on the current map, or Nav2's code for the query.
+    pub(super) fn action_job(
+        &self,
+        start: (f64, f64),
+        goal: (f64, f64),
+        method: Option<Method>,
+    ) -> Result<JobInput, Failure> {
+        let params = self.params();
+        let map = self
+            .map
+            .as_ref()
+            .ok_or((Res::UNKNOWN, "no map received yet".to_string()))?;
         let query = self
-            .query((sx, sy), (gx, gy), params.goal_tolerance)
+            .query(start, goal, params.goal_tolerance)
             .map_err(|e| {
                 let code = match e {
                     QueryError::NoMap => Res::UNKNOWN,
@@ -324,18 +376,26 @@ impl NodeState {
                 (code, e.to_string())
             })?;
         let mut settings = params.settings.clone();
-        if let Ok(m) = Method::from_name(id) {
+        if let Some(m) = method {
             settings.learning.method = m;
         }
-        Ok((
-            JobInput {
-                grid: Arc::clone(&map.grid),
-                query,
-                settings,
-                warm: None,
-            },
-            gyaw,
-        ))
+        Ok(JobInput {
+            grid: Arc::clone(&map.grid),
+            query,
+            settings,
+            warm: None,
+        })
+    }
+
+    /// Checks a goal and resolves it into a job, or names Nav2's error code.
+    fn action_query(&self, goal: &ComputePathToPoseGoal) -> Result<(JobInput, f64), Failure> {
+        let method = self.planner_of(&goal.planner_id)?;
+        if self.map.is_none() {
+            return Err((Res::UNKNOWN, "no map received yet".to_string()));
+        }
+        let (gx, gy, gyaw) = self.action_goal_pose(&goal.goal)?;
+        let start = self.action_start("compute_path_to_pose", &goal.start, goal.use_start)?;
+        Ok((self.action_job(start, (gx, gy), method)?, gyaw))
     }
 
     /// A new goal: accept it, preempt the running one, then plan it or abort it with a code.

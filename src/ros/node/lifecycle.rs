@@ -14,6 +14,7 @@
 use super::action::PathAction;
 use super::bond::Bond;
 use super::state::{NodeState, Publishers};
+use super::through_poses::ThroughAction;
 use super::{setup, NodeError};
 use crate::ros::lifecycle::{Primary, Step, Taken};
 use crate::ros::msgs::lifecycle_msgs::{
@@ -27,6 +28,14 @@ use ros2_client::{Name, Node, Publisher, QosProfile, ServiceTypeName};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use tokio::sync::mpsc;
+
+/// The planner actions a transition stops or clears.
+pub(super) struct Actions<'a> {
+    /// `compute_path_to_pose`.
+    pub(super) to_pose: &'a mut PathAction,
+    /// `compute_path_through_poses`.
+    pub(super) through_poses: &'a mut ThroughAction,
+}
 
 /// A lifecycle service request, forwarded to the node's loop.
 pub(super) enum LifecycleRequest {
@@ -146,7 +155,7 @@ impl LifecycleServices {
         req: LifecycleRequest,
         state: &mut NodeState,
         pubs: &Publishers,
-        action: &mut PathAction,
+        actions: Actions<'_>,
         bond: &mut Bond,
     ) {
         let sent = match req {
@@ -176,7 +185,7 @@ impl LifecycleServices {
             LifecycleRequest::Change(id, req) => {
                 let success = match state.lifecycle.request(&req.transition) {
                     Some(taken) => {
-                        self.carry_out(&taken, state, pubs, action, bond).await;
+                        self.carry_out(&taken, state, pubs, actions, bond).await;
                         true
                     }
                     None => {
@@ -207,7 +216,7 @@ impl LifecycleServices {
         taken: &Taken,
         state: &mut NodeState,
         pubs: &Publishers,
-        action: &mut PathAction,
+        actions: Actions<'_>,
         bond: &mut Bond,
     ) {
         match taken.step {
@@ -219,13 +228,12 @@ impl LifecycleServices {
             Step::Activate => bond.start(),
             Step::Deactivate => {
                 bond.stop().await;
-                state.stop_goals(action);
+                state.stop_goals(actions);
             }
-            Step::Cleanup => state.drop_learned(action),
+            Step::Cleanup => state.drop_learned(actions),
             Step::Shutdown => {
                 bond.stop().await;
-                state.stop_goals(action);
-                state.drop_learned(action);
+                state.drop_learned(actions);
             }
         }
         let now = state.now();
@@ -282,18 +290,20 @@ impl NodeState {
 
     /// Stops the running goal (deactivate): its job is cancelled and the held goal forgotten, so
     /// no replan starts while inactive.
-    fn stop_goals(&mut self, action: &mut PathAction) {
+    fn stop_goals(&mut self, actions: Actions<'_>) {
         if let Some(job) = self.active.take() {
             job.cancel.store(true, Ordering::Relaxed);
         }
         self.plan = None;
-        action.stop();
+        actions.to_pose.stop();
+        actions.through_poses.stop();
     }
 
     /// Drops the map, the held plan and every kept Q-table (cleanup).
-    fn drop_learned(&mut self, action: &mut PathAction) {
-        self.stop_goals(action);
+    fn drop_learned(&mut self, actions: Actions<'_>) {
+        actions.to_pose.forget();
+        actions.through_poses.forget();
+        self.stop_goals(actions);
         self.map = None;
-        action.forget();
     }
 }

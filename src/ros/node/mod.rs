@@ -10,6 +10,7 @@ use crate::ros::jobs::{self, JobOutput};
 use crate::ros::msgs::bond::Status as BondStatus;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
+use crate::ros::msgs::nav2_msgs::{IsPathValidRequest, IsPathValidResponse};
 use crate::ros::msgs::nav_msgs::{GetPlanRequest, GetPlanResponse, OccupancyGrid, Path};
 use crate::ros::msgs::rosgraph_msgs::Clock;
 use crate::ros::msgs::tf2_msgs::TFMessage;
@@ -34,6 +35,8 @@ mod map_intake;
 pub mod replay;
 mod report;
 mod state;
+mod through_poses;
+mod validity;
 
 use state::{DdsPublishers, Logger, NodeState, Publishers};
 /// Why the node could not start.
@@ -298,6 +301,15 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         )
         .map_err(setup)?,
     );
+    let validity_server = node
+        .create_server::<IsPathValidRequest, IsPathValidResponse>(
+            ServiceMapping::Enhanced,
+            &name("is_path_valid")?,
+            &ServiceTypeName::new("nav2_msgs", "IsPathValid"),
+            service_qos.clone(),
+            service_qos.clone(),
+        )
+        .map_err(setup)?;
     let (action_tx, mut action_rx) = mpsc::unbounded_channel();
     // Action status: reliable, transient local, depth 1, as rclpy's action servers publish it.
     let mut path_action = action::PathAction::create(
@@ -325,6 +337,14 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let bond_sub = node
         .create_subscription::<BondStatus>(&bond_topic, Some(qos(true, false, 100)))
         .map_err(setup)?;
+    let (through_tx, mut through_rx) = mpsc::unbounded_channel();
+    let mut through_action = through_poses::ThroughAction::create(
+        &mut node,
+        &name("compute_path_through_poses")?,
+        qos(true, false, 10),
+        qos(true, true, 1),
+        through_tx,
+    )?;
     let spinner = node.spinner().map_err(setup)?;
     let spinner_task = tokio::spawn(spinner.spin());
 
@@ -366,6 +386,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         let mut clocks = std::pin::pin!(clock_sub.async_stream());
         let mut requests = std::pin::pin!(server.receive_request_stream());
         let mut bond_statuses = std::pin::pin!(bond_sub.async_stream());
+        let mut validity_requests = std::pin::pin!(validity_server.receive_request_stream());
         loop {
             tokio::select! {
                 _ = sigint.recv() => break,
@@ -442,17 +463,33 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     action::ActionEvent::Done(id, learned) => path_action.finished(id, learned),
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
+                Some(event) = through_rx.recv() => match event {
+                    through_poses::ThroughEvent::Goal(h) => state.on_through_goal(&mut through_action, h).await,
+                    through_poses::ThroughEvent::Cancel(h) => state.on_through_cancel(&mut through_action, h).await,
+                    through_poses::ThroughEvent::Done(id, learned) => through_action.finished(id, learned),
+                },
                 Some(req) = lifecycle_rx.recv() => {
-                    lifecycle_services.handle(req, &mut state, &pubs, &mut path_action, &mut bond).await;
+                    let actions = lifecycle::Actions { to_pose: &mut path_action, through_poses: &mut through_action };
+                    lifecycle_services.handle(req, &mut state, &pubs, actions, &mut bond).await;
                 }
                 Some(Ok((msg, _))) = bond_statuses.next() => bond.on_status(&msg).await,
+                Some(Ok((id, req))) = validity_requests.next() => {
+                    let answer = state.is_path_valid(&req);
+                    if let Err(e) = validity_server.async_send_response(id, answer).await {
+                        state.log.warn(&format!("is_path_valid response not sent: {e:?}"));
+                    }
+                }
             }
         }
     }
     state.log.info("shutting down");
     if let Some(taken) = state.lifecycle.shut_down() {
+        let actions = lifecycle::Actions {
+            to_pose: &mut path_action,
+            through_poses: &mut through_action,
+        };
         lifecycle_services
-            .carry_out(&taken, &mut state, &pubs, &mut path_action, &mut bond)
+            .carry_out(&taken, &mut state, &pubs, actions, &mut bond)
             .await;
     }
     if let Some(a) = &state.active {
@@ -462,6 +499,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         c.store(true, Ordering::Relaxed);
     }
     path_action.stop();
+    through_action.stop();
     // Remove every endpoint and the participant explicitly, then give the DDS threads a moment
     // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
     drop((
@@ -479,7 +517,9 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         state,
     ));
     drop(server);
+    drop(validity_server);
     drop(path_action);
+    drop(through_action);
     drop(lifecycle_services);
     // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
     // goes (its own shutdown stops the loop right after queueing the disposes).

@@ -1,0 +1,395 @@
+//! The `compute_path_through_poses` action (`nav2_msgs/action/ComputePathThroughPoses`, Kilted:
+//! goals as `nav_msgs/Goals`), as Nav2's planner server offers it: one leg per goal, planned in
+//! order by the same job code as every other plan, each from the last leg's end, joined without
+//! a duplicated pose. Codes are ComputePathToPose's plus 100 (301-308), and NO_VIAPOINTS_GIVEN
+//! (309) for no goals.
+//!
+//! Each leg's Q-table is kept with its goal cell: the through-poses tree asks again about once a
+//! second, and a leg to the same goal cell then learns from its kept table (formula 5 and the
+//! repair after a map change), as `compute_path_to_pose` does for its one goal.
+
+use super::action::{
+    action_qos, code_of, duration_of, serve, ActionGoal, Failure, Learned, ResultSender, CANCELED,
+    DEACTIVATED, PREEMPTED, RUNNING,
+};
+use super::state::{ActionOutput, Event, NodeState};
+use super::{setup, NodeError};
+use crate::core::cell::CellId;
+use crate::ros::convert;
+use crate::ros::jobs::{self, JobInput};
+use crate::ros::msgs::nav2_msgs::{
+    ComputePathThroughPosesFeedback, ComputePathThroughPosesGoal as Goal,
+    ComputePathThroughPosesResult as Res,
+};
+use crate::ros::msgs::nav_msgs::Path;
+use crate::ros::msgs::std_msgs::Header;
+use crate::ros::msgs::tql_planner::PlannerStatus;
+use ros2_client::action::{AsyncActionServer, CancelHandle, GoalEndStatus, NewGoalHandle};
+use ros2_client::action_msgs::GoalId;
+use ros2_client::{ActionTypeName, Name, Node, QosProfile, ServiceMapping};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+use tokio::sync::mpsc;
+
+/// The action server's type.
+type ThroughServer = AsyncActionServer<Goal, Res, ComputePathThroughPosesFeedback>;
+
+/// What the action's receiving tasks hand to the node's loop.
+pub(super) enum ThroughEvent {
+    /// A new goal, not yet accepted.
+    Goal(NewGoalHandle<Goal>),
+    /// A cancel request.
+    Cancel(CancelHandle),
+    /// A goal's planning ended, with what each leg learned if it succeeded.
+    Done(GoalId, Vec<Learned>),
+}
+
+/// The action server, the running goal and the legs' kept tables.
+pub(super) struct ThroughAction {
+    server: Arc<ThroughServer>,
+    results: ResultSender<Goal, Res>,
+    events: mpsc::UnboundedSender<ThroughEvent>,
+    running: Option<ActionGoal>,
+    learned: Vec<Learned>,
+}
+
+/// Most legs' tables kept (the through-poses tree asks for a handful of poses).
+const KEPT_LEGS: usize = 16;
+
+fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
+    Res {
+        path: Path {
+            header,
+            poses: Vec::new(),
+        },
+        planning_time: Default::default(),
+        error_code: code,
+        error_msg: message.into(),
+    }
+}
+
+/// ComputePathToPose's code for the same failure, moved to this action's range.
+fn through_code((code, message): Failure) -> Failure {
+    let code = if code == Res::NONE { code } else { code + 100 };
+    (code, message)
+}
+
+impl ThroughAction {
+    /// Creates the server under `name` and starts its tasks.
+    pub(super) fn create(
+        node: &mut Node,
+        name: &Name,
+        service_qos: QosProfile,
+        status_qos: QosProfile,
+        events: mpsc::UnboundedSender<ThroughEvent>,
+    ) -> Result<Self, NodeError> {
+        let server = Arc::new(AsyncActionServer::new(
+            node.create_action_server(
+                ServiceMapping::Enhanced,
+                name,
+                &ActionTypeName::new("nav2_msgs", "ComputePathThroughPoses"),
+                action_qos(service_qos, status_qos),
+            )
+            .map_err(setup)?,
+        ));
+        let results = serve(&server, &events, ThroughEvent::Goal, ThroughEvent::Cancel);
+        Ok(ThroughAction {
+            server,
+            results,
+            events,
+            running: None,
+            learned: Vec::new(),
+        })
+    }
+
+    /// Forgets the running goal once its planning has ended, keeping what its legs learned.
+    pub(super) fn finished(&mut self, id: GoalId, learned: Vec<Learned>) {
+        if self.running.as_ref().is_some_and(|g| g.id == id) {
+            self.running = None;
+        }
+        if !learned.is_empty() {
+            self.learned = learned;
+            self.learned.truncate(KEPT_LEGS);
+        }
+    }
+
+    /// Stops the running goal's learning (shutdown or deactivate): it ends aborted.
+    pub(super) fn stop(&self) {
+        if let Some(g) = &self.running {
+            let _ =
+                g.end
+                    .compare_exchange(RUNNING, DEACTIVATED, Ordering::Relaxed, Ordering::Relaxed);
+            g.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Forgets the legs' tables (cleanup).
+    pub(super) fn forget(&mut self) {
+        self.learned.clear();
+    }
+
+    /// The kept table for `input`'s goal cell, if any leg learned one.
+    fn warm(&self, input: &mut JobInput) -> Option<String> {
+        let (kept, why, _) = self.learned.iter().find_map(|l| l.warm_for(input))?;
+        input.warm = Some(kept);
+        Some(why)
+    }
+}
+
+impl NodeState {
+    /// The legs of a through-poses goal, each a job, and the last goal's yaw.
+    fn legs(&self, goal: &Goal) -> Result<(Vec<JobInput>, f64), Failure> {
+        if goal.goals.goals.is_empty() {
+            return Err((Res::NO_VIAPOINTS_GIVEN, "no goals given".into()));
+        }
+        let method = self.planner_of(&goal.planner_id).map_err(through_code)?;
+        let Some(map) = &self.map else {
+            return Err((Res::UNKNOWN, "no map received yet".into()));
+        };
+        let mut from = self
+            .action_start("compute_path_through_poses", &goal.start, goal.use_start)
+            .map_err(through_code)?;
+        let mut legs = Vec::with_capacity(goal.goals.goals.len());
+        let mut yaw = 0.0;
+        for pose in &goal.goals.goals {
+            let mut pose = pose.clone();
+            if pose.header.frame_id.is_empty() {
+                pose.header.frame_id = goal.goals.header.frame_id.clone();
+            }
+            let (gx, gy, gyaw) = self.action_goal_pose(&pose).map_err(through_code)?;
+            let job = self
+                .action_job(from, (gx, gy), method)
+                .map_err(through_code)?;
+            // The next leg starts where this one ends (the goal cell, after the tolerance).
+            from = map.frame.centre(job.query.goal);
+            yaw = gyaw;
+            legs.push(job);
+        }
+        Ok((legs, yaw))
+    }
+
+    /// A new goal: accept it, preempt the running one, then plan its legs or abort with a code.
+    pub(super) async fn on_through_goal(
+        &mut self,
+        action: &mut ThroughAction,
+        handle: NewGoalHandle<Goal>,
+    ) {
+        let Some(goal) = action.server.get_new_goal(handle.clone()) else {
+            return;
+        };
+        if let Some(why) = self.not_serving() {
+            self.log
+                .warn(&format!("compute_path_through_poses: goal rejected: {why}"));
+            if let Err(e) = action.server.reject_goal(handle).await {
+                self.log.warn(&format!(
+                    "compute_path_through_poses: rejection not sent: {e:?}"
+                ));
+            }
+            return;
+        }
+        let executing = match action.server.accept_goal(handle).await {
+            Ok(accepted) => match action.server.start_executing_goal(accepted).await {
+                Ok(e) => e,
+                Err(e) => {
+                    self.log.warn(&format!(
+                        "compute_path_through_poses: goal not started: {e:?}"
+                    ));
+                    return;
+                }
+            },
+            Err(e) => {
+                self.log.warn(&format!(
+                    "compute_path_through_poses: goal not accepted: {e:?}"
+                ));
+                return;
+            }
+        };
+        if let Some(old) = action.running.take() {
+            old.end.store(PREEMPTED, Ordering::Relaxed);
+            old.cancel.store(true, Ordering::Relaxed);
+        }
+        let params = self.params();
+        let header = self.header(&params.global_frame);
+        let (mut legs, yaw) = match self.legs(&goal) {
+            Ok(l) => l,
+            Err((code, message)) => {
+                self.log.warn(&format!(
+                    "compute_path_through_poses aborted ({code}): {message}"
+                ));
+                let _ = action.results.send((
+                    executing,
+                    GoalEndStatus::Aborted,
+                    failed(code, message, header),
+                ));
+                return;
+            }
+        };
+        for (i, leg) in legs.iter_mut().enumerate() {
+            if let Some(why) = action.warm(leg) {
+                self.log.info(&format!(
+                    "compute_path_through_poses: leg {} learns from its kept Q-table ({why})",
+                    i + 1
+                ));
+            }
+        }
+        let Some(map) = &self.map else { return };
+        let frame = map.frame.clone();
+        let end = Arc::new(AtomicU8::new(RUNNING));
+        let cancel = Arc::new(AtomicBool::new(false));
+        action.running = Some(ActionGoal {
+            id: executing.goal_id(),
+            end: Arc::clone(&end),
+            cancel: Arc::clone(&cancel),
+        });
+        let results = action.results.clone();
+        let done = action.events.clone();
+        let goal_id = executing.goal_id();
+        let events = self.events.clone();
+        let log = self.log.clone();
+        let final_approach = params.use_final_approach_orientation;
+        let expected_hz = params.expected_planner_frequency;
+        let mut status = self.status(PlannerStatus::SUCCEEDED, "");
+        let n_legs = legs.len();
+        tokio::spawn(async move {
+            let grid = Arc::clone(&legs[0].grid);
+            let t0 = Instant::now();
+            let out = tokio::task::spawn_blocking(move || plan_legs(legs, &cancel)).await;
+            let elapsed = t0.elapsed().as_secs_f64();
+            if expected_hz > 0.0 && elapsed > 1.0 / expected_hz {
+                log.warn(&format!(
+                    "planner loop missed its desired rate of {expected_hz:.4} Hz: this plan took {:.1} ms",
+                    elapsed * 1e3
+                ));
+            }
+            let mut learned = Vec::new();
+            let mut published = None;
+            let ended = end.load(Ordering::Relaxed);
+            let (end_status, result) = match (ended, out) {
+                (PREEMPTED, _) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
+                ),
+                (CANCELED, _) => (
+                    GoalEndStatus::Canceled,
+                    failed(Res::NONE, "canceled", header),
+                ),
+                (DEACTIVATED, _) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, "the planner was deactivated", header),
+                ),
+                (_, Ok(Ok((cells, legs_learned)))) => {
+                    learned = legs_learned;
+                    let path =
+                        convert::path_msg(&frame, &grid, &cells, header, yaw, final_approach);
+                    let message = format!(
+                        "compute_path_through_poses: {n_legs} legs, {} moves, {:.1} ms",
+                        cells.len().saturating_sub(1),
+                        elapsed * 1e3
+                    );
+                    log.info(&message);
+                    published = Some(path.clone());
+                    (
+                        GoalEndStatus::Succeeded,
+                        Res {
+                            path,
+                            planning_time: duration_of(elapsed * 1e3),
+                            error_code: Res::NONE,
+                            error_msg: String::new(),
+                        },
+                    )
+                }
+                (_, Ok(Err((code, message)))) => {
+                    log.warn(&format!(
+                        "compute_path_through_poses aborted ({code}): {message}"
+                    ));
+                    (GoalEndStatus::Aborted, failed(code, message, header))
+                }
+                (_, Err(e)) => (
+                    GoalEndStatus::Aborted,
+                    failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
+                ),
+            };
+            if ended == RUNNING {
+                match &published {
+                    Some(p) => {
+                        status.message = format!(
+                            "compute_path_through_poses: {n_legs} legs, {} poses",
+                            p.poses.len()
+                        );
+                        status.path_length = p.poses.len().saturating_sub(1) as i32;
+                    }
+                    None => {
+                        status.state = PlannerStatus::FAILED;
+                        status.message =
+                            format!("compute_path_through_poses: {}", result.error_msg);
+                    }
+                }
+                let out = ActionOutput {
+                    path: published,
+                    markers: None,
+                    status,
+                    replan: false,
+                };
+                let _ = events.send(Event::Publish(Box::new(out)));
+            }
+            let _ = results.send((executing, end_status, result));
+            let _ = done.send(ThroughEvent::Done(goal_id, learned));
+        });
+    }
+
+    /// A cancel request: the running goal, if named, stops and ends canceled.
+    pub(super) async fn on_through_cancel(
+        &mut self,
+        action: &mut ThroughAction,
+        handle: CancelHandle,
+    ) {
+        let running = action
+            .running
+            .as_ref()
+            .filter(|g| handle.contains_goal(&g.id))
+            .map(|g| g.id);
+        if let Some(g) = running.and_then(|_| action.running.take()) {
+            g.end.store(CANCELED, Ordering::Relaxed);
+            g.cancel.store(true, Ordering::Relaxed);
+            self.log.info("compute_path_through_poses: goal canceled");
+        }
+        let _ = action
+            .server
+            .respond_to_cancel_requests(&handle, running.into_iter())
+            .await;
+    }
+}
+
+/// Plans the legs in order; the joined cells (each leg's first cell dropped after the first
+/// leg: it is the last leg's end) and each leg's learned table, or the first leg's failure.
+fn plan_legs(
+    legs: Vec<JobInput>,
+    cancel: &AtomicBool,
+) -> Result<(Vec<CellId>, Vec<Learned>), Failure> {
+    let mut cells: Vec<CellId> = Vec::new();
+    let mut learned = Vec::with_capacity(legs.len());
+    let n = legs.len();
+    for (i, leg) in legs.into_iter().enumerate() {
+        let grid = Arc::clone(&leg.grid);
+        let goal = leg.query.goal;
+        let out = jobs::run(leg, cancel, &mut |_| {});
+        let plan = out
+            .result
+            .map_err(|e| through_code((code_of(&e), format!("leg {} of {n}: {e}", i + 1))))?;
+        let path = plan
+            .learning
+            .path
+            .clone()
+            .ok_or((Res::NO_VALID_PATH, format!("leg {} of {n}: no path", i + 1)))?;
+        let skip = usize::from(!cells.is_empty());
+        cells.extend(path.cells().iter().skip(skip).copied());
+        learned.push(Learned {
+            grid,
+            goal,
+            path: plan.learning.converged().then(|| path.clone()),
+            q_table: plan.q_table,
+        });
+    }
+    Ok((cells, learned))
+}
