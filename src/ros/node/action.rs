@@ -13,6 +13,10 @@
 //!   asked for it, and reading those requests from one place keeps one goal's request from being
 //!   taken by another goal's sender. A client that never asks is given up on after a while.
 
+use super::action_server::{
+    accept, action_qos, cancel, early_end, serve, start_running, warn_if_slow, ActionGoal,
+    ResultSender, DEACTIVATED, RUNNING,
+};
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::cell::Coord;
@@ -32,15 +36,12 @@ use crate::ros::msgs::nav2_msgs::{
 use crate::ros::msgs::nav_msgs::Path;
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::tql_planner::PlannerStatus;
-use ros2_client::action::{
-    ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle, GoalEndStatus,
-    NewGoalHandle,
-};
+use ros2_client::action::{AsyncActionServer, CancelHandle, GoalEndStatus, NewGoalHandle};
 use ros2_client::action_msgs::GoalId;
 use ros2_client::{ActionTypeName, Name, Node, QosProfile, ServiceMapping};
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use tokio::sync::mpsc;
 
 /// The action server's type.
@@ -55,19 +56,6 @@ pub(super) enum ActionEvent {
     Cancel(CancelHandle),
     /// A goal's planning ended (its result is on its way), with what it learned if it succeeded.
     Done(GoalId, Option<Box<Learned>>),
-}
-
-/// How a running goal is to end when its learning stops early.
-pub(super) const RUNNING: u8 = 0;
-pub(super) const PREEMPTED: u8 = 1;
-pub(super) const CANCELED: u8 = 2;
-pub(super) const DEACTIVATED: u8 = 3;
-
-/// The goal being planned.
-pub(super) struct ActionGoal {
-    pub(super) id: GoalId,
-    pub(super) end: Arc<AtomicU8>,
-    pub(super) cancel: Arc<AtomicBool>,
 }
 
 /// What the last successful goal learned, for the next request of the same goal.
@@ -124,81 +112,6 @@ pub(super) struct PathAction {
     events: mpsc::UnboundedSender<ActionEvent>,
     running: Option<ActionGoal>,
     learned: Option<Learned>,
-}
-
-/// How long a finished goal waits for its client to ask for the result.
-const RESULT_WAIT: Duration = Duration::from_secs(30);
-
-/// An action server's result sender: a finished goal, how it ended, its result.
-pub(super) type ResultSender<G, R> =
-    mpsc::UnboundedSender<(ExecutingGoalHandle<G>, GoalEndStatus, R)>;
-
-/// Starts an action server's receiving tasks (new goals and cancel requests, made into events
-/// by `goal` and `cancel` and sent to `events`) and its result task, whose sender is returned.
-pub(super) fn serve<G, R, F, E>(
-    server: &Arc<AsyncActionServer<G, R, F>>,
-    events: &mpsc::UnboundedSender<E>,
-    goal: fn(NewGoalHandle<G>) -> E,
-    cancel: fn(CancelHandle) -> E,
-) -> ResultSender<G, R>
-where
-    G: ros2_client::Message + Clone + Send + Sync + 'static,
-    R: ros2_client::Message + Clone + Send + Sync + 'static,
-    F: ros2_client::Message + Send + Sync + 'static,
-    E: Send + 'static,
-{
-    let goals = Arc::clone(server);
-    let goal_events = events.clone();
-    tokio::spawn(async move {
-        loop {
-            match goals.receive_new_goal().await {
-                Ok(h) => {
-                    if goal_events.send(goal(h)).is_err() {
-                        break;
-                    }
-                }
-                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-            }
-        }
-    });
-    let cancels = Arc::clone(server);
-    let cancel_events = events.clone();
-    tokio::spawn(async move {
-        loop {
-            match cancels.receive_cancel_request().await {
-                Ok(h) => {
-                    if cancel_events.send(cancel(h)).is_err() {
-                        break;
-                    }
-                }
-                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-            }
-        }
-    });
-    let (results, mut finished) = mpsc::unbounded_channel();
-    let sender = Arc::clone(server);
-    tokio::spawn(async move {
-        while let Some((handle, status, result)) = finished.recv().await {
-            let send = sender.send_result_response(handle, status, result);
-            let _ = tokio::time::timeout(RESULT_WAIT, send).await;
-        }
-    });
-    results
-}
-
-/// The QoS of a planner action: reliable services and feedback, and the status reliable,
-/// transient local, depth 1, as rclpy's action servers publish it.
-pub(super) fn action_qos(
-    service_qos: QosProfile,
-    status_qos: QosProfile,
-) -> ActionServerQosPolicies {
-    ActionServerQosPolicies {
-        goal_service: service_qos.clone(),
-        result_service: service_qos.clone(),
-        cancel_service: service_qos.clone(),
-        feedback_publisher: service_qos,
-        status_publisher: status_qos,
-    }
 }
 
 impl PathAction {
@@ -407,34 +320,18 @@ impl NodeState {
         let Some(goal) = action.server.get_new_goal(handle.clone()) else {
             return;
         };
-        if let Some(why) = self.not_serving() {
-            self.log
-                .warn(&format!("compute_path_to_pose: goal rejected: {why}"));
-            if let Err(e) = action.server.reject_goal(handle).await {
-                self.log
-                    .warn(&format!("compute_path_to_pose: rejection not sent: {e:?}"));
-            }
+        let refusal = self.not_serving();
+        let Some(executing) = accept(
+            &action.server,
+            handle,
+            refusal,
+            &self.log,
+            "compute_path_to_pose",
+        )
+        .await
+        else {
             return;
-        }
-        let executing = match action.server.accept_goal(handle).await {
-            Ok(accepted) => match action.server.start_executing_goal(accepted).await {
-                Ok(e) => e,
-                Err(e) => {
-                    self.log
-                        .warn(&format!("compute_path_to_pose: goal not started: {e:?}"));
-                    return;
-                }
-            },
-            Err(e) => {
-                self.log
-                    .warn(&format!("compute_path_to_pose: goal not accepted: {e:?}"));
-                return;
-            }
         };
-        if let Some(old) = action.running.take() {
-            old.end.store(PREEMPTED, Ordering::Relaxed);
-            old.cancel.store(true, Ordering::Relaxed);
-        }
         let params = self.params();
         let header = self.header(&params.global_frame);
         let (input, yaw) = match self.action_query(&goal) {
@@ -470,13 +367,7 @@ impl NodeState {
             arrows: params.max_marker_arrows as usize,
         };
         let goal_cell = input.query.goal;
-        let end = Arc::new(AtomicU8::new(RUNNING));
-        let cancel = Arc::new(AtomicBool::new(false));
-        action.running = Some(ActionGoal {
-            id: executing.goal_id(),
-            end: Arc::clone(&end),
-            cancel: Arc::clone(&cancel),
-        });
+        let (end, cancel) = start_running(&mut action.running, executing.goal_id());
         let results = action.results.clone();
         let done = action.events.clone();
         let goal_id = executing.goal_id();
@@ -489,29 +380,16 @@ impl NodeState {
                 tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
             let elapsed = t0.elapsed().as_secs_f64();
             let planning_time = duration_of(elapsed * 1e3);
-            if expected_hz > 0.0 && elapsed > 1.0 / expected_hz {
-                log.warn(&format!(
-                    "planner loop missed its desired rate of {expected_hz:.4} Hz: this plan took {:.1} ms",
-                    elapsed * 1e3
-                ));
-            }
+            warn_if_slow(&log, expected_hz, elapsed);
             let mut learned = None;
             let mut report = None;
             let ended = end.load(Ordering::Relaxed);
-            let (end_status, result) = match (ended, out) {
-                (PREEMPTED, _) => (
-                    GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
-                ),
-                (CANCELED, _) => (
-                    GoalEndStatus::Canceled,
-                    failed(Res::NONE, "canceled", header),
-                ),
-                (DEACTIVATED, _) => (
-                    GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, "the planner was deactivated", header),
-                ),
-                (_, Ok(out @ JobOutput { result: Ok(_), .. })) => match out
+            let (end_status, result) = match (early_end(ended), out) {
+                (Some((status, unknown, message)), _) => {
+                    let code = if unknown { Res::UNKNOWN } else { Res::NONE };
+                    (status, failed(code, message, header))
+                }
+                (None, Ok(out @ JobOutput { result: Ok(_), .. })) => match out
                     .result
                     .as_ref()
                     .ok()
@@ -571,14 +449,14 @@ impl NodeState {
                         failed(Res::NO_VALID_PATH, "no path", header),
                     ),
                 },
-                (_, Ok(JobOutput { result: Err(e), .. })) => {
+                (None, Ok(JobOutput { result: Err(e), .. })) => {
                     log.warn(&format!("compute_path_to_pose aborted: {e}"));
                     (
                         GoalEndStatus::Aborted,
                         failed(code_of(&e), e.to_string(), header),
                     )
                 }
-                (_, Err(e)) => (
+                (None, Err(e)) => (
                     GoalEndStatus::Aborted,
                     failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
                 ),
@@ -605,19 +483,13 @@ impl NodeState {
 
     /// A cancel request: the running goal, if named, stops and ends canceled.
     pub(super) async fn on_action_cancel(&mut self, action: &mut PathAction, handle: CancelHandle) {
-        let running = action
-            .running
-            .as_ref()
-            .filter(|g| handle.contains_goal(&g.id))
-            .map(|g| g.id);
-        if let Some(g) = running.and_then(|_| action.running.take()) {
-            g.end.store(CANCELED, Ordering::Relaxed);
-            g.cancel.store(true, Ordering::Relaxed);
-            self.log.info("compute_path_to_pose: goal canceled");
-        }
-        let _ = action
-            .server
-            .respond_to_cancel_requests(&handle, running.into_iter())
-            .await;
+        cancel(
+            &action.server,
+            &mut action.running,
+            handle,
+            &self.log,
+            "compute_path_to_pose",
+        )
+        .await;
     }
 }

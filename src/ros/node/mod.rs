@@ -29,6 +29,7 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
 
 mod action;
+mod action_server;
 mod bond;
 mod lifecycle;
 mod map_intake;

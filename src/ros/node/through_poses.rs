@@ -8,9 +8,10 @@
 //! second, and a leg to the same goal cell then learns from its kept table (formula 5 and the
 //! repair after a map change), as `compute_path_to_pose` does for its one goal.
 
-use super::action::{
-    action_qos, code_of, duration_of, serve, ActionGoal, Failure, Learned, ResultSender, CANCELED,
-    DEACTIVATED, PREEMPTED, RUNNING,
+use super::action::{code_of, duration_of, Failure, Learned};
+use super::action_server::{
+    accept, action_qos, cancel, early_end, serve, start_running, warn_if_slow, ActionGoal,
+    ResultSender, DEACTIVATED, RUNNING,
 };
 use super::state::{ActionOutput, Event, NodeState};
 use super::{setup, NodeError};
@@ -27,7 +28,7 @@ use crate::ros::msgs::tql_planner::PlannerStatus;
 use ros2_client::action::{AsyncActionServer, CancelHandle, GoalEndStatus, NewGoalHandle};
 use ros2_client::action_msgs::GoalId;
 use ros2_client::{ActionTypeName, Name, Node, QosProfile, ServiceMapping};
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use tokio::sync::mpsc;
@@ -178,37 +179,18 @@ impl NodeState {
         let Some(goal) = action.server.get_new_goal(handle.clone()) else {
             return;
         };
-        if let Some(why) = self.not_serving() {
-            self.log
-                .warn(&format!("compute_path_through_poses: goal rejected: {why}"));
-            if let Err(e) = action.server.reject_goal(handle).await {
-                self.log.warn(&format!(
-                    "compute_path_through_poses: rejection not sent: {e:?}"
-                ));
-            }
+        let refusal = self.not_serving();
+        let Some(executing) = accept(
+            &action.server,
+            handle,
+            refusal,
+            &self.log,
+            "compute_path_through_poses",
+        )
+        .await
+        else {
             return;
-        }
-        let executing = match action.server.accept_goal(handle).await {
-            Ok(accepted) => match action.server.start_executing_goal(accepted).await {
-                Ok(e) => e,
-                Err(e) => {
-                    self.log.warn(&format!(
-                        "compute_path_through_poses: goal not started: {e:?}"
-                    ));
-                    return;
-                }
-            },
-            Err(e) => {
-                self.log.warn(&format!(
-                    "compute_path_through_poses: goal not accepted: {e:?}"
-                ));
-                return;
-            }
         };
-        if let Some(old) = action.running.take() {
-            old.end.store(PREEMPTED, Ordering::Relaxed);
-            old.cancel.store(true, Ordering::Relaxed);
-        }
         let params = self.params();
         let header = self.header(&params.global_frame);
         let (mut legs, yaw) = match self.legs(&goal) {
@@ -235,13 +217,7 @@ impl NodeState {
         }
         let Some(map) = &self.map else { return };
         let frame = map.frame.clone();
-        let end = Arc::new(AtomicU8::new(RUNNING));
-        let cancel = Arc::new(AtomicBool::new(false));
-        action.running = Some(ActionGoal {
-            id: executing.goal_id(),
-            end: Arc::clone(&end),
-            cancel: Arc::clone(&cancel),
-        });
+        let (end, cancel) = start_running(&mut action.running, executing.goal_id());
         let results = action.results.clone();
         let done = action.events.clone();
         let goal_id = executing.goal_id();
@@ -256,29 +232,16 @@ impl NodeState {
             let t0 = Instant::now();
             let out = tokio::task::spawn_blocking(move || plan_legs(legs, &cancel)).await;
             let elapsed = t0.elapsed().as_secs_f64();
-            if expected_hz > 0.0 && elapsed > 1.0 / expected_hz {
-                log.warn(&format!(
-                    "planner loop missed its desired rate of {expected_hz:.4} Hz: this plan took {:.1} ms",
-                    elapsed * 1e3
-                ));
-            }
+            warn_if_slow(&log, expected_hz, elapsed);
             let mut learned = Vec::new();
             let mut published = None;
             let ended = end.load(Ordering::Relaxed);
-            let (end_status, result) = match (ended, out) {
-                (PREEMPTED, _) => (
-                    GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, "preempted by a newer goal", header),
-                ),
-                (CANCELED, _) => (
-                    GoalEndStatus::Canceled,
-                    failed(Res::NONE, "canceled", header),
-                ),
-                (DEACTIVATED, _) => (
-                    GoalEndStatus::Aborted,
-                    failed(Res::UNKNOWN, "the planner was deactivated", header),
-                ),
-                (_, Ok(Ok((cells, legs_learned)))) => {
+            let (end_status, result) = match (early_end(ended), out) {
+                (Some((status, unknown, message)), _) => {
+                    let code = if unknown { Res::UNKNOWN } else { Res::NONE };
+                    (status, failed(code, message, header))
+                }
+                (None, Ok(Ok((cells, legs_learned)))) => {
                     learned = legs_learned;
                     let path =
                         convert::path_msg(&frame, &grid, &cells, header, yaw, final_approach);
@@ -299,13 +262,13 @@ impl NodeState {
                         },
                     )
                 }
-                (_, Ok(Err((code, message)))) => {
+                (None, Ok(Err((code, message)))) => {
                     log.warn(&format!(
                         "compute_path_through_poses aborted ({code}): {message}"
                     ));
                     (GoalEndStatus::Aborted, failed(code, message, header))
                 }
-                (_, Err(e)) => (
+                (None, Err(e)) => (
                     GoalEndStatus::Aborted,
                     failed(Res::UNKNOWN, format!("planning job failed: {e}"), header),
                 ),
@@ -344,20 +307,14 @@ impl NodeState {
         action: &mut ThroughAction,
         handle: CancelHandle,
     ) {
-        let running = action
-            .running
-            .as_ref()
-            .filter(|g| handle.contains_goal(&g.id))
-            .map(|g| g.id);
-        if let Some(g) = running.and_then(|_| action.running.take()) {
-            g.end.store(CANCELED, Ordering::Relaxed);
-            g.cancel.store(true, Ordering::Relaxed);
-            self.log.info("compute_path_through_poses: goal canceled");
-        }
-        let _ = action
-            .server
-            .respond_to_cancel_requests(&handle, running.into_iter())
-            .await;
+        cancel(
+            &action.server,
+            &mut action.running,
+            handle,
+            &self.log,
+            "compute_path_through_poses",
+        )
+        .await;
     }
 }
 

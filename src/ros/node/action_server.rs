@@ -1,0 +1,208 @@
+//! What the planner's actions share: how a running goal is to end, the tasks that receive goals
+//! and cancel requests and hand results over, and the actions' QoS.
+//!
+//! ros2-client hands a result over only once the client asked for it; reading those requests
+//! from one task per server keeps one goal's request from being taken by another goal's sender.
+//! A client that never asks is given up on after a while.
+
+use super::state::Logger;
+use ros2_client::action::{
+    ActionServerQosPolicies, AsyncActionServer, CancelHandle, ExecutingGoalHandle, GoalEndStatus,
+    NewGoalHandle,
+};
+use ros2_client::action_msgs::GoalId;
+use ros2_client::QosProfile;
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::mpsc;
+
+/// How a running goal is to end when its learning stops early.
+pub(super) const RUNNING: u8 = 0;
+pub(super) const PREEMPTED: u8 = 1;
+pub(super) const CANCELED: u8 = 2;
+pub(super) const DEACTIVATED: u8 = 3;
+
+/// The goal being planned.
+pub(super) struct ActionGoal {
+    pub(super) id: GoalId,
+    pub(super) end: Arc<AtomicU8>,
+    pub(super) cancel: Arc<AtomicBool>,
+}
+
+/// How long a finished goal waits for its client to ask for the result.
+const RESULT_WAIT: Duration = Duration::from_secs(30);
+
+/// An action server's result sender: a finished goal, how it ended, its result.
+pub(super) type ResultSender<G, R> =
+    mpsc::UnboundedSender<(ExecutingGoalHandle<G>, GoalEndStatus, R)>;
+
+/// Starts an action server's receiving tasks (new goals and cancel requests, made into events
+/// by `goal` and `cancel` and sent to `events`) and its result task, whose sender is returned.
+pub(super) fn serve<G, R, F, E>(
+    server: &Arc<AsyncActionServer<G, R, F>>,
+    events: &mpsc::UnboundedSender<E>,
+    goal: fn(NewGoalHandle<G>) -> E,
+    cancel: fn(CancelHandle) -> E,
+) -> ResultSender<G, R>
+where
+    G: ros2_client::Message + Clone + Send + Sync + 'static,
+    R: ros2_client::Message + Clone + Send + Sync + 'static,
+    F: ros2_client::Message + Send + Sync + 'static,
+    E: Send + 'static,
+{
+    let goals = Arc::clone(server);
+    let goal_events = events.clone();
+    tokio::spawn(async move {
+        loop {
+            match goals.receive_new_goal().await {
+                Ok(h) => {
+                    if goal_events.send(goal(h)).is_err() {
+                        break;
+                    }
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+    });
+    let cancels = Arc::clone(server);
+    let cancel_events = events.clone();
+    tokio::spawn(async move {
+        loop {
+            match cancels.receive_cancel_request().await {
+                Ok(h) => {
+                    if cancel_events.send(cancel(h)).is_err() {
+                        break;
+                    }
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+    });
+    let (results, mut finished) = mpsc::unbounded_channel();
+    let sender = Arc::clone(server);
+    tokio::spawn(async move {
+        while let Some((handle, status, result)) = finished.recv().await {
+            let send = sender.send_result_response(handle, status, result);
+            let _ = tokio::time::timeout(RESULT_WAIT, send).await;
+        }
+    });
+    results
+}
+
+/// The QoS of a planner action: reliable services and feedback, and the status reliable,
+/// transient local, depth 1, as rclpy's action servers publish it.
+pub(super) fn action_qos(
+    service_qos: QosProfile,
+    status_qos: QosProfile,
+) -> ActionServerQosPolicies {
+    ActionServerQosPolicies {
+        goal_service: service_qos.clone(),
+        result_service: service_qos.clone(),
+        cancel_service: service_qos.clone(),
+        feedback_publisher: service_qos,
+        status_publisher: status_qos,
+    }
+}
+
+/// Accepts a new goal and starts executing it, or rejects it when `refusal` says why; failures
+/// to answer are logged under `what` (the action's name).
+pub(super) async fn accept<G, R, F>(
+    server: &AsyncActionServer<G, R, F>,
+    handle: NewGoalHandle<G>,
+    refusal: Option<String>,
+    log: &Logger,
+    what: &str,
+) -> Option<ExecutingGoalHandle<G>>
+where
+    G: ros2_client::Message + Clone + Send + Sync + 'static,
+    R: ros2_client::Message + Clone + Send + Sync + 'static,
+    F: ros2_client::Message + Send + Sync + 'static,
+{
+    if let Some(why) = refusal {
+        log.warn(&format!("{what}: goal rejected: {why}"));
+        if let Err(e) = server.reject_goal(handle).await {
+            log.warn(&format!("{what}: rejection not sent: {e:?}"));
+        }
+        return None;
+    }
+    match server.accept_goal(handle).await {
+        Ok(accepted) => match server.start_executing_goal(accepted).await {
+            Ok(e) => Some(e),
+            Err(e) => {
+                log.warn(&format!("{what}: goal not started: {e:?}"));
+                None
+            }
+        },
+        Err(e) => {
+            log.warn(&format!("{what}: goal not accepted: {e:?}"));
+            None
+        }
+    }
+}
+
+/// Makes goal `id` the running one, preempting the one before: its end flag and cancel flag.
+pub(super) fn start_running(
+    running: &mut Option<ActionGoal>,
+    id: GoalId,
+) -> (Arc<AtomicU8>, Arc<AtomicBool>) {
+    if let Some(old) = running.take() {
+        old.end.store(PREEMPTED, Ordering::Relaxed);
+        old.cancel.store(true, Ordering::Relaxed);
+    }
+    let end = Arc::new(AtomicU8::new(RUNNING));
+    let cancel = Arc::new(AtomicBool::new(false));
+    *running = Some(ActionGoal {
+        id,
+        end: Arc::clone(&end),
+        cancel: Arc::clone(&cancel),
+    });
+    (end, cancel)
+}
+
+/// How a goal stopped early ends: its status, whether its code is the action's UNKNOWN (else
+/// NONE), and the message; `None` when it ran to its end.
+pub(super) fn early_end(ended: u8) -> Option<(GoalEndStatus, bool, &'static str)> {
+    match ended {
+        PREEMPTED => Some((GoalEndStatus::Aborted, true, "preempted by a newer goal")),
+        CANCELED => Some((GoalEndStatus::Canceled, false, "canceled")),
+        DEACTIVATED => Some((GoalEndStatus::Aborted, true, "the planner was deactivated")),
+        _ => None,
+    }
+}
+
+/// Nav2's warning when a plan took longer than `1 / expected_hz` seconds.
+pub(super) fn warn_if_slow(log: &Logger, expected_hz: f64, elapsed_s: f64) {
+    if expected_hz > 0.0 && elapsed_s > 1.0 / expected_hz {
+        log.warn(&format!(
+            "planner loop missed its desired rate of {expected_hz:.4} Hz: this plan took {:.1} ms",
+            elapsed_s * 1e3
+        ));
+    }
+}
+
+/// A cancel request: the running goal, if it names it, stops and ends canceled.
+pub(super) async fn cancel<G, R, F>(
+    server: &AsyncActionServer<G, R, F>,
+    running: &mut Option<ActionGoal>,
+    handle: CancelHandle,
+    log: &Logger,
+    what: &str,
+) where
+    G: ros2_client::Message + Clone + Send + Sync + 'static,
+    R: ros2_client::Message + Clone + Send + Sync + 'static,
+    F: ros2_client::Message + Send + Sync + 'static,
+{
+    let named = running
+        .as_ref()
+        .filter(|g| handle.contains_goal(&g.id))
+        .map(|g| g.id);
+    if let Some(g) = named.and_then(|_| running.take()) {
+        g.end.store(CANCELED, Ordering::Relaxed);
+        g.cancel.store(true, Ordering::Relaxed);
+        log.info(&format!("{what}: goal canceled"));
+    }
+    let _ = server
+        .respond_to_cancel_requests(&handle, named.into_iter())
+        .await;
+}
