@@ -7,7 +7,12 @@
 # every goal was reached.
 #
 #   launch_scripts/demo.sh [--map YAML] [--goals N] [--seed N] [--out DIR] [--headless]
-#                          [--start X,Y] [--speed M_PER_S] [--config PARAMS]
+#                          [--start X,Y] [--speed M_PER_S] [--config PARAMS] [--managed]
+#
+# --managed runs it Nav2's way: the node as planner_server (lifecycle: true, Nav2's
+# nav2_params.yaml after PARAMS, whose section must then be `planner_server` or `/**`) planning
+# on the global costmap of a costmap server (the injected obstacle arrives as a costmap_updates
+# patch), brought up and bonded by a lifecycle manager.
 #
 # Without --headless, RViz is started with config/tql_planner.rviz when rviz2 is on the PATH.
 # Sets up what it needs on first use (cargo build, .venv, the typed interfaces). Ctrl-C stops
@@ -28,7 +33,8 @@ HEADLESS=0
 START=""
 SPEED=0.5
 CONFIG=$ROOT/config/tql_planner.yaml
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+MANAGED=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --map) MAP=$(from_caller "${2:?--map needs a file}"); shift 2 ;;
@@ -39,6 +45,7 @@ while [ $# -gt 0 ]; do
     --speed) SPEED=${2:?--speed needs m/s}; shift 2 ;;
     --config) CONFIG=$(from_caller "${2:?--config needs a file}"); shift 2 ;;
     --headless) HEADLESS=1; shift ;;
+    --managed) MANAGED=1; shift ;;
     -h|--help) usage 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
   esac
@@ -85,8 +92,14 @@ fi
 SX=${START%,*}; SY=${START#*,}
 
 PIDS=()
+MANAGER_PID=""
 cleanup() {
   trap - INT TERM EXIT
+  # The lifecycle manager first: it shuts the planner down (deactivate, cleanup, shutdown)
+  # while the planner still answers, as Nav2's bring-up does on Ctrl-C.
+  if [ -n "$MANAGER_PID" ] && kill -INT "$MANAGER_PID" 2>/dev/null; then
+    for _ in $(seq 100); do kill -0 "$MANAGER_PID" 2>/dev/null || break; sleep 0.1; done
+  fi
   for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null || true; done
   for _ in 1 2 3 4 5 6 7 8 9 10; do
     alive=0
@@ -109,20 +122,52 @@ start() {  # start NAME CMD...: a part of the stack in the background, its outpu
 
 step 4/5 "starting the stack on $MAP (logs in $OUT/logs)"
 INJECT_AT=$(( (GOALS + 1) / 2 ))
-start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
-  -r goal_pose:=tql_planner/goal_pose
+if [ "$MANAGED" = 1 ]; then
+  start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
+    --params-file "$ROOT/config/nav2/nav2_params.yaml" -r __node:=planner_server \
+    -p lifecycle:=true -p map_topic:=global_costmap/costmap -r goal_pose:=tql_planner/goal_pose
+else
+  start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
+    -r goal_pose:=tql_planner/goal_pose
+fi
 cd launch_scripts
 start recorder "$PY" recorder.py "$OUT/bag" plan planner_status q_value_markers map
 start map_server "$PY" map_server.py "$MAP"
 start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED"
-start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
-start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --save "$OUT"
+if [ "$MANAGED" = 1 ]; then
+  start navigator "$PY" navigator.py --record "$OUT/record.jsonl" --map-topic global_costmap/costmap
+else
+  start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
+fi
+# Under Nav2's way the wall reaches the planner through the costmap server (a few hundred ms):
+# it goes further ahead, so that the robot is not inside its inflation by then (a start in an
+# inscribed cell is START_OCCUPIED).
+AHEAD=0.4
+[ "$MANAGED" = 1 ] && AHEAD=0.9
+start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --ahead "$AHEAD" --save "$OUT"
 if [ "$HEADLESS" = 0 ]; then
   if command -v rviz2 >/dev/null; then
     start rviz rviz2 -d "$ROOT/config/tql_planner.rviz"
   else
     echo "    (rviz2 is not on the PATH: running without RViz; --headless skips this check)"
   fi
+fi
+if [ "$MANAGED" = 1 ]; then
+  start costmap_server "$PY" costmap_server.py --cli "$ROOT/target/release/tql_planner" --save "$OUT"
+  start lifecycle_manager "$PY" lifecycle_manager.py planner_server
+  MANAGER_PID=${PIDS[-1]}
+  # Goals go out once the manager has the planner ACTIVE and bonded.
+  for _ in $(seq 600); do
+    grep -q "managed nodes are active" "$OUT/logs/lifecycle_manager.log" 2>/dev/null && break
+    if grep -q "failed\|unable" "$OUT/logs/lifecycle_manager.log" 2>/dev/null || ! kill -0 "$MANAGER_PID" 2>/dev/null; then
+      echo "demo.sh: the lifecycle manager could not bring planner_server up (see $OUT/logs)" >&2
+      exit 1
+    fi
+    sleep 0.1
+  done
+  grep -q "managed nodes are active" "$OUT/logs/lifecycle_manager.log" ||
+    { echo "demo.sh: planner_server not active within 60 s (see $OUT/logs)" >&2; exit 1; }
+  echo "    $(grep "managed nodes are active" "$OUT/logs/lifecycle_manager.log")"
 fi
 ok=0
 step 5/5 "driving $GOALS goals (seed $SEED), an obstacle on the way to goal $INJECT_AT"

@@ -116,6 +116,14 @@ def main():
     obstacle = json.loads((out / "obstacle.json").read_text()) if (out / "obstacle.json").exists() else None
     changed = load_map_yaml(out / "injected_map.yaml") if obstacle else None
     wall = {tuple(c) for c in obstacle["cells"]} if obstacle else set()
+    # Under Nav2's way (demo.sh --managed) the planner has the obstacle once the costmap server's
+    # patch went out: plans are judged against the costmap the planner had.
+    updates = out / "costmap_updates.jsonl"
+    if obstacle and updates.exists():
+        times = [json.loads(line)["t"] for line in updates.read_text().splitlines() if line.strip()]
+        later = [t for t in times if t >= obstacle["t"]]
+        if later:
+            obstacle["t"] = later[0]
     goals = read_record(out / "record.jsonl")
     rows, problems, curves = [], [], []
     for i, g in enumerate(goals, 1):

@@ -45,7 +45,7 @@ class Navigator:
         self.goals = 0
         self.stopping = threading.Event()
         self.record = open(a.record, "a", buffering=1) if a.record else None
-        node.create_subscription(OccupancyGrid, "map", self.on_map, LATCHED, callback_group=group)
+        node.create_subscription(OccupancyGrid, a.map_topic, self.on_map, LATCHED, callback_group=group)
         node.create_subscription(PlannerStatus, "planner_status", self.on_status, RELIABLE,
                                  callback_group=group)
         node.create_subscription(PoseStamped, "goal_pose", self.on_goal_pose, RELIABLE,
@@ -241,6 +241,8 @@ def main():
     ap.add_argument("--replan-period", type=float, default=1.0, help="s between replans (Nav2's default tree: 1)")
     ap.add_argument("--goal-tolerance", type=float, default=0.1, help="m from the goal that counts as arrived")
     ap.add_argument("--base-frame", default="base_link")
+    ap.add_argument("--map-topic", default="map",
+                    help="the planner's input, whose changes trigger a replan (global_costmap/costmap under Nav2)")
     ap.add_argument("--record", help="append one JSON line per goal, plan and result to this file")
     a = ap.parse_args()
     stop = threading.Event()

@@ -42,6 +42,37 @@ def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain
     assert_nothing_left(run.pid)
 
 
+def test_the_demo_run_nav2s_way_brings_the_planner_up_managed_and_takes_the_obstacle_as_a_costmap_patch(domain, tmp_path):
+    # demo.sh --managed: the node as planner_server (lifecycle, Nav2's nav2_params.yaml) on the
+    # global costmap of launch_scripts/costmap_server.py, brought up and bonded by
+    # launch_scripts/lifecycle_manager.py; the injected wall reaches it as a costmap_updates patch.
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    run = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / "demo.sh"), "--headless", "--managed",
+                            "--goals", "2", "--speed", "1.5", "--seed", "1", "--out", str(out)],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    run.stdout, run.stderr = run.communicate(timeout=300)
+    print(run.stdout[-3000:])
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert "managed nodes are active (bring-up" in run.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    goals = summary["goals"]
+    assert len(goals) == 2 and all(g["arrived"] for g in goals), goals
+    assert summary["problems"] == []
+    # Optimal on the costmap the planner had (its own tuned A* on the same grid).
+    for g in goals:
+        assert g["path_cost_m"] == g["optimal_cost_m"] > 0, g
+    assert len([g for g in goals if g["replanned"]]) == 1, goals
+    node_log = (out / "logs" / "node.log").read_text()
+    assert "bond 'planner_server': formed with the lifecycle manager" in node_log
+    assert "lifecycle: inactive -> active" in node_log
+    patch = (out / "logs" / "costmap_server.log").read_text()
+    assert "costmap update:" in patch and "map update:" in node_log, node_log[-2000:]
+    assert "managed nodes have been shut down" in (out / "logs" / "lifecycle_manager.log").read_text()
+    assert_nothing_left(run.pid)
+
+
 def assert_nothing_left(group):
     """No process of the demo's process group (the node and every part) is still running, within
     5 s of the demo's exit (a part may still be closing)."""
