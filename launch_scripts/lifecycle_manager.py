@@ -102,13 +102,13 @@ class Bond:
             return self.broken
 
     def close(self):
-        """Breaks the bond from this side (as bondcpp's destructor does) and stops sending."""
-        self.node.destroy_timer(self.timer)
+        """Breaks the bond from this side (as bondcpp's destructor does) and stops sending. The
+        timer is cancelled, not destroyed: the executor may be waiting on it in another thread;
+        the entities go with the node."""
+        self.timer.cancel()
         for _ in range(3):
             self._publish(False)
             time.sleep(0.05)
-        self.node.destroy_publisher(self.pub)
-        self.node.destroy_subscription(self.sub)
 
 
 class Manager:
@@ -218,11 +218,12 @@ def main():
     a = ap.parse_args()
     if a.bond_timeout < 0 or a.service_timeout <= 0 or a.wait <= 0:
         sys.exit("lifecycle_manager: timeouts must be positive (bond timeout 0 disables bonds)")
-    rclpy.init()
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node("lifecycle_manager")
     executor = MultiThreadedExecutor()
     executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
     stop = threading.Event()
     stop_on_signals(stop)
     manager = Manager(node, a.nodes, a.bond_timeout, a.service_timeout)
@@ -241,7 +242,11 @@ def main():
         if code == 0:
             manager.shutdown()
     finally:
-        executor.shutdown()
+        # The spinning thread ends before the node and context go: destroying them under a
+        # running wait set aborted the process ("terminate called without an active exception",
+        # one exit in three under load).
+        executor.shutdown(timeout_sec=2.0)
+        spinner.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
     sys.exit(code)
