@@ -31,6 +31,7 @@ use tokio::sync::mpsc;
 mod action;
 mod action_server;
 mod bond;
+mod goal_pose;
 mod lifecycle;
 mod map_intake;
 pub mod replay;

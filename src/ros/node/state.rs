@@ -1,14 +1,13 @@
-//! The node's state and its handlers: what each message, request and finished job does.
+//! The node's shared state (map, held plan, running job, poses, publishers) and the handlers that only read or set it; a job's life is in `goal_pose.rs`, map intake in `map_intake.rs`.
 
 use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
-use crate::core::planner::Kept;
 use crate::core::planner::Query;
 use crate::core::qtable::QTable;
 use crate::ros::args::LogLevel;
-use crate::ros::convert::{self, MapFrame, MarkerCaps};
+use crate::ros::convert::MapFrame;
 use crate::ros::jobs::{self, JobInput, JobOutput};
 use crate::ros::lifecycle::{Lifecycle, Primary};
 use crate::ros::msgs::builtin_interfaces::Time;
@@ -442,89 +441,6 @@ impl NodeState {
         })
     }
 
-    pub(super) fn start_job(
-        &mut self,
-        query: Query,
-        goal_yaw: f64,
-        kind: JobKind,
-        warm: Option<Kept>,
-    ) -> Option<Publishers> {
-        let map = self.map.as_ref()?;
-        if let Some(old) = self.active.take() {
-            old.cancel.store(true, Ordering::Relaxed);
-        }
-        self.next_job += 1;
-        let id = self.next_job;
-        let cancel = Arc::new(AtomicBool::new(false));
-        let params = self.params();
-        let input = JobInput {
-            grid: Arc::clone(&map.grid),
-            query,
-            settings: params.settings.clone(),
-            warm,
-        };
-        let events = self.events.clone();
-        let flag = Arc::clone(&cancel);
-        let every = params.status_every_episodes.max(1) as u32;
-        tokio::task::spawn_blocking(move || {
-            let progress_events = events.clone();
-            // Every `every` episodes, and at most ten times a second, so that fast learners
-            // cannot flood the node with status messages.
-            let mut last = None::<std::time::Instant>;
-            let mut progress = |r: &EpisodeReport| {
-                let due = last.is_none_or(|t| t.elapsed() >= std::time::Duration::from_millis(100));
-                if (r.episode.is_multiple_of(every) || r.episode == 1) && due {
-                    last = Some(std::time::Instant::now());
-                    let _ = progress_events.send(Event::Progress(id, r.clone()));
-                }
-            };
-            let out = jobs::run(input, &flag, &mut progress);
-            let _ = events.send(Event::Done(id, Box::new(out)));
-        });
-        self.active = Some(ActiveJob {
-            id,
-            cancel,
-            kind,
-            query,
-            goal_yaw,
-        });
-        None
-    }
-
-    pub(super) async fn on_goal(&mut self, pubs: &Publishers, msg: PoseStamped) {
-        if let Some(why) = self.not_serving() {
-            return self.reject(pubs, &format!("goal rejected: {why}")).await;
-        }
-        let goal = FramedPose::of(&msg);
-        if let Some(problem) = goal.problem() {
-            return self
-                .reject(pubs, &format!("goal rejected: {problem}"))
-                .await;
-        }
-        let (gx, gy, gyaw) = match self.to_global(&goal) {
-            Ok(g) => g,
-            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
-        };
-        let start = match self.robot_start() {
-            Ok(s) => s,
-            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
-        };
-        let tolerance = self.params().goal_tolerance;
-        let query = match self.query(start, (gx, gy), tolerance) {
-            Ok(q) => q,
-            Err(e) => return self.reject(pubs, &format!("goal rejected: {e}")).await,
-        };
-        self.log.info(&format!(
-            "new goal: cell {} from cell {}",
-            query.goal, query.start
-        ));
-        self.last_replan_episodes = 0;
-        self.start_job(query, gyaw, JobKind::Goal, None);
-        let mut st = self.status(PlannerStatus::LEARNING, "learning a plan for the new goal");
-        st.path_length = -1;
-        pubs.status(st).await;
-    }
-
     pub(super) async fn on_initial_pose(
         &mut self,
         pubs: &Publishers,
@@ -545,109 +461,6 @@ impl NodeState {
             self.reject(pubs, &format!("initialpose rejected: {problem}"))
                 .await;
         }
-    }
-
-    pub(super) async fn on_event(&mut self, pubs: &Publishers, event: Event) {
-        match event {
-            Event::Progress(id, r) => {
-                if self.active.as_ref().is_some_and(|a| a.id == id) {
-                    let mut st = self.status(PlannerStatus::LEARNING, "learning");
-                    st.episode = r.episode;
-                    st.episode_steps = r.steps;
-                    st.path_length = r.greedy_length.map_or(-1, |l| l as i32);
-                    pubs.status(st).await;
-                }
-            }
-            Event::Done(id, out) => {
-                let Some(active) = self.active.take_if(|a| a.id == id) else {
-                    return; // preempted by a newer goal
-                };
-                self.finish(pubs, active, *out).await;
-            }
-            Event::Publish(out) => {
-                let ActionOutput {
-                    path,
-                    markers,
-                    mut status,
-                    replan,
-                } = *out;
-                if replan {
-                    self.last_replan_episodes = status.episode;
-                }
-                status.replan_episodes = self.last_replan_episodes;
-                if let Some(path) = path {
-                    pubs.plan(path).await;
-                }
-                if let Some(markers) = markers {
-                    pubs.markers(markers).await;
-                }
-                pubs.status(status).await;
-            }
-        }
-    }
-
-    pub(super) async fn finish(&mut self, pubs: &Publishers, job: ActiveJob, out: JobOutput) {
-        let reference = super::report::Reference::of(&out);
-        let plan = match out.result {
-            Ok(p) => p,
-            Err(e) => {
-                let m = format!("planning failed: {e}");
-                self.fail(pubs, &m).await;
-                return;
-            }
-        };
-        let Some(map) = &self.map else { return };
-        let Some(path) = plan.learning.path.clone() else {
-            return;
-        };
-        let params = self.params();
-        let header = self.header(&params.global_frame);
-        let msg = convert::path_msg(
-            &map.frame,
-            &map.grid,
-            path.cells(),
-            header.clone(),
-            job.goal_yaw,
-            params.use_final_approach_orientation,
-        );
-        pubs.plan(msg).await;
-        let caps = MarkerCaps {
-            cells: params.max_marker_cells as usize,
-            arrows: params.max_marker_arrows as usize,
-        };
-        let markers = convert::q_markers(&map.frame, &map.grid, &plan.q_table, caps, header);
-        pubs.markers(markers).await;
-        if let JobKind::Replan { .. } = job.kind {
-            self.last_replan_episodes = plan.learning.episodes;
-        }
-        let what = match job.kind {
-            JobKind::Goal => "plan".to_string(),
-            JobKind::Replan {
-                new_obstacles,
-                changed,
-            } => {
-                if new_obstacles > 0 {
-                    format!("replan after {new_obstacles} new obstacle cells")
-                } else {
-                    format!("replan after {changed} changed cells")
-                }
-            }
-        };
-        let mut message = super::report::plan_line(&what, &plan, &path, &reference);
-        if self.report_times {
-            message.push_str(&format!(", {:.1} ms", out.learn_ms));
-        }
-        self.log.info(&message);
-        let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
-        super::report::fill(&mut st, &plan, &path, &reference);
-        self.plan = Some(PlanState {
-            query: job.query,
-            goal_yaw: job.goal_yaw,
-            converged: plan.learning.converged(),
-            q_table: plan.q_table,
-            path: path.cells().to_vec(),
-        });
-        pubs.status(st).await;
     }
 
     /// The query of a `get_plan` request: its start if it names a frame, else the robot's.
