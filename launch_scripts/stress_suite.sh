@@ -30,6 +30,7 @@ case "$LOAD" in burn | cargo | none) ;; *) echo "stress_suite.sh: --load takes b
 
 cargo build --release --bins
 bash launch_scripts/setup_interfaces.sh >/dev/null
+bash launch_scripts/setup_browser.sh
 source launch_scripts/ros_env.sh
 mkdir -p "$OUT"
 rm -f "$OUT"/run_*.xml

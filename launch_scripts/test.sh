@@ -30,7 +30,9 @@ phase_done "the map-count check and cargo test"
 # .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
 # nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
 bash launch_scripts/setup_interfaces.sh
-phase_done "the venv and interfaces"
+# Debian's Chromium, for the live view's browser test.
+bash launch_scripts/setup_browser.sh
+phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 .venv/bin/python -m pytest -p no:cacheprovider -q tests/ros

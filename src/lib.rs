@@ -7,12 +7,15 @@
 //! - [`settings`]: every tunable by name, shared by the CLI's config files and the node's parameters.
 //! - [`io`]: reading maps and scenario files from disk.
 //! - [`cli`]: the `tql_planner` command line.
+//! - `live` (feature `live`, on by default): the live view, a Foxglove WebSocket server.
 //! - `ros` (feature `ros`, on by default): the `tql_planner_node` ROS 2 node.
 #![forbid(missing_docs)]
 
 pub mod cli;
 pub mod core;
 pub mod io;
+#[cfg(feature = "live")]
+pub mod live;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod settings;

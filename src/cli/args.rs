@@ -71,6 +71,34 @@ pub struct LearnArgs {
     pub set: Vec<String>,
 }
 
+/// Flags of the live view (`plan`, `experiment`).
+#[derive(Debug, Args, Clone)]
+pub struct LiveArgs {
+    /// Serve the live view (Foxglove WebSocket protocol) on PORT while learning: open
+    /// ws://HOST:PORT in Foxglove or Lichtblick (PORT defaults to 8765; 0 picks a free one).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, default_missing_value = "8765")]
+    pub live: Option<u16>,
+    /// Address the live view listens on: 127.0.0.1 keeps it on this machine, 0.0.0.0 opens it to
+    /// the network (the protocol has no authentication).
+    #[arg(long, value_name = "HOST", default_value = "127.0.0.1")]
+    pub live_host: String,
+    /// Before learning, wait up to this many seconds for a viewer to subscribe to the values.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    pub live_wait: f64,
+    /// After learning, keep serving this many seconds instead of waiting for Enter.
+    #[arg(long, value_name = "SECONDS")]
+    pub live_hold: Option<f64>,
+    /// Wait this many seconds after each episode, so that fast learning can be watched.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    pub live_pace: f64,
+    /// Most grid messages a second while learning.
+    #[arg(long, value_name = "HZ", default_value_t = 5.0)]
+    pub live_rate: f64,
+    /// Most cells a grid message shows (larger maps are thinned).
+    #[arg(long, value_name = "CELLS", default_value_t = 262_144)]
+    pub live_max_cells: usize,
+}
+
 /// Flags of `plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -88,6 +116,9 @@ pub struct PlanArgs {
     /// Goal cell X,Y.
     #[arg(long, requires = "start", allow_hyphen_values = true)]
     pub goal: Option<String>,
+    /// The live view.
+    #[command(flatten)]
+    pub live: LiveArgs,
     /// Moving AI scenario file to take the query from.
     #[arg(long, requires = "query")]
     pub scen: Option<PathBuf>,
@@ -219,6 +250,9 @@ pub struct ExperimentArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// The live view (each run in turn).
+    #[command(flatten)]
+    pub live: LiveArgs,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -15,8 +15,9 @@ use super::error::CliError;
 use super::plots::{self, Curves};
 use super::progress::Progress;
 use super::setup;
+use super::setup::{Deadline, Watched};
 use crate::core::cell::Coord;
-use crate::core::episodes::{Learner, Learning, Unmonitored};
+use crate::core::episodes::{EpisodeView, Learner, Learning};
 use crate::core::grid::Grid;
 use crate::core::params::{LearningParams, Method};
 use crate::core::planner::{resolve, Query};
@@ -28,6 +29,13 @@ use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
+
+/// The live view of an experiment, when built with it.
+#[cfg(feature = "live")]
+type Session = super::live::LiveSession;
+/// Without the live view there is never a session.
+#[cfg(not(feature = "live"))]
+type Session = std::convert::Infallible;
 
 /// One curve of an experiment: a paper method on the experiment's settings, or the defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,13 +97,36 @@ pub fn run(args: &ExperimentArgs) -> Result<(Value, String), CliError> {
     };
     let mut base = setup::settings_over(paper, &args.learn)?;
     base.set("max_episodes", &ParamValue::Integer(args.episodes.into()))?;
-    let (_map, grid) = setup::map_and_grid(&args.learn, &base)?;
+    let (map, grid) = setup::map_and_grid(&args.learn, &base)?;
     let start = setup::parse_coord("start", &args.start)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CliError::new("output_failed", format!("{}: {e}", args.out.display()), 9))?;
+    #[cfg(feature = "live")]
+    let session = super::live::LiveSession::start(&args.live, &map, &grid)?;
+    #[cfg(not(feature = "live"))]
+    let session: Option<Session> = {
+        super::live_unavailable(&args.live)?;
+        let _ = &map;
+        None
+    };
+    let out = experiment(args, &grid, &base, start, session.as_ref());
+    #[cfg(feature = "live")]
+    if let Some(s) = &session {
+        s.hold();
+    }
+    out
+}
+
+fn experiment(
+    args: &ExperimentArgs,
+    grid: &Grid,
+    base: &Settings,
+    start: Coord,
+    session: Option<&Session>,
+) -> Result<(Value, String), CliError> {
     if let Some(n) = args.random_goals {
         let methods = parse_curves(args.methods.as_deref().unwrap_or("tql_rwkt,tql"))?;
-        random_goals(args, &grid, &base, start, n, &methods)
+        random_goals(args, grid, base, start, n, &methods, session)
     } else {
         let goal = args
             .goal
@@ -107,24 +138,51 @@ pub fn run(args: &ExperimentArgs) -> Result<(Value, String), CliError> {
                 .as_deref()
                 .unwrap_or("q_boltzmann,q_egreedy,tql,tql_rwkt,default"),
         )?;
-        curves(args, &grid, &base, Query { start, goal }, &methods)
+        curves(args, grid, base, Query { start, goal }, &methods, session)
     }
 }
 
-/// One learning run of `curve`, timed.
+/// One learning run of `curve`, timed, watched by the live view when there is one.
 fn learn(
     grid: &Grid,
     query: Query,
     settings: &Settings,
     curve: Curve,
+    session: Option<&Session>,
 ) -> Result<(Learning, f64), CliError> {
+    #[cfg(feature = "live")]
+    if let Some(session) = session {
+        let name = format!("{} seed {}", curve.name(), settings.seed);
+        let mut watch = session.watch(&name);
+        let (learning, ms, q) =
+            learn_watched(grid, query, settings, curve, Some(&mut |v| watch.seen(v)))?;
+        watch.finish(grid, &q, learning.path.as_ref().map(|p| p.cells()));
+        return Ok((learning, ms));
+    }
+    #[cfg(not(feature = "live"))]
+    let _ = session;
+    learn_watched(grid, query, settings, curve, None).map(|(l, ms, _)| (l, ms))
+}
+
+fn learn_watched(
+    grid: &Grid,
+    query: Query,
+    settings: &Settings,
+    curve: Curve,
+    view: Option<&mut dyn FnMut(&EpisodeView<'_>)>,
+) -> Result<(Learning, f64, crate::core::qtable::QTable), CliError> {
     let s = curve.settings(settings)?;
     let (start, goal) = resolve(grid, query)?;
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     let mut learner = Learner::new(grid, start, goal, s.learning.clone());
+    let mut monitor = Watched {
+        deadline: Deadline::after(0.0),
+        view,
+    };
     let t0 = Instant::now();
-    let learning = learner.run(&mut rng, &mut Unmonitored);
-    Ok((learning, t0.elapsed().as_secs_f64() * 1e3))
+    let learning = learner.run(&mut rng, &mut monitor);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok((learning, ms, learner.into_q_table()))
 }
 
 fn optimal(grid: &Grid, query: Query) -> Result<usize, CliError> {
@@ -145,6 +203,7 @@ fn curves(
     base: &Settings,
     query: Query,
     methods: &[Curve],
+    session: Option<&Session>,
 ) -> Result<(Value, String), CliError> {
     let mut settings = base.clone();
     settings.set("stop_on_convergence", &ParamValue::Bool(false))?;
@@ -159,7 +218,7 @@ fn curves(
             progress.step(method.name());
             let mut s = settings.clone();
             s.seed = base.seed + run as u64;
-            let (learning, ms) = learn(grid, query, &s, method)?;
+            let (learning, ms) = learn(grid, query, &s, method, session)?;
             for (e, steps) in learning.episode_lengths.iter().enumerate() {
                 let _ = writeln!(csv, "{},{run},{},{steps}", method.name(), e + 1);
             }
@@ -267,6 +326,7 @@ fn random_goals(
     start: Coord,
     n: usize,
     methods: &[Curve],
+    session: Option<&Session>,
 ) -> Result<(Value, String), CliError> {
     let start_cell = grid
         .cell(start)
@@ -300,7 +360,7 @@ fn random_goals(
         optimal_lengths.push(opt);
         for (m, &method) in methods.iter().enumerate() {
             progress.step(method.name());
-            let (learning, _) = learn(grid, query, base, method)?;
+            let (learning, _) = learn(grid, query, base, method, session)?;
             let len = learning.path.as_ref().map(|p| p.moves());
             let _ = writeln!(
                 csv,

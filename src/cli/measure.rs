@@ -1,11 +1,13 @@
 //! One measured query: learning timed, and the tuned A* on the same query as the reference.
 
 use super::error::CliError;
-use super::setup::Deadline;
+use super::setup::{Deadline, Watched};
 use crate::core::astar;
+use crate::core::episodes::EpisodeView;
 use crate::core::episodes::Learning;
 use crate::core::grid::Grid;
 use crate::core::planner::{self, Query};
+use crate::core::qtable::QTable;
 use crate::core::reference;
 use crate::settings::Settings;
 use rand::SeedableRng;
@@ -63,10 +65,24 @@ pub fn measure(
     settings: &Settings,
     scratch: &mut astar::Scratch,
 ) -> Result<Measured, CliError> {
+    measure_watched(grid, query, settings, scratch, None).map(|(m, _)| m)
+}
+
+/// [`measure`], showing each episode to `view` (the live view); also returns the final table.
+pub fn measure_watched(
+    grid: &Grid,
+    query: Query,
+    settings: &Settings,
+    scratch: &mut astar::Scratch,
+    view: Option<&mut dyn FnMut(&EpisodeView<'_>)>,
+) -> Result<(Measured, QTable), CliError> {
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let mut deadline = Deadline::after(settings.time_budget_s);
+    let mut monitor = Watched {
+        deadline: Deadline::after(settings.time_budget_s),
+        view,
+    };
     let t0 = Instant::now();
-    let plan = planner::plan(grid, query, &settings.learning, &mut rng, &mut deadline)?;
+    let plan = planner::plan(grid, query, &settings.learning, &mut rng, &mut monitor)?;
     let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
     let (start, goal) = planner::resolve(grid, query)?;
     let (astar_ms, found) = timed(|| astar::search(grid, start, goal, scratch));
@@ -89,7 +105,7 @@ pub fn measure(
             1,
         ));
     }
-    Ok(Measured {
+    let measured = Measured {
         path_cost: plan.learning.path.as_ref().map(|p| p.cost(grid)),
         learning: plan.learning,
         learn_ms,
@@ -99,5 +115,6 @@ pub fn measure(
         astar_ms,
         generic_astar_ms,
         q_table_bytes: plan.q_table.bytes(),
-    })
+    };
+    Ok((measured, plan.q_table))
 }

@@ -5,6 +5,8 @@ mod bench;
 mod costmap;
 mod error;
 mod experiment;
+#[cfg(feature = "live")]
+mod live;
 mod map_changes;
 mod map_info;
 mod measure;
@@ -86,5 +88,16 @@ fn report(result: Result<(Value, String), CliError>, json: bool) -> i32 {
             eprintln!("tql_planner: error [{}]: {}", e.code, e.message);
             e.exit_status
         }
+    }
+}
+
+/// `--live` in a build without the live view: a clear error rather than a silent no-op.
+#[cfg(not(feature = "live"))]
+fn live_unavailable(args: &args::LiveArgs) -> Result<(), CliError> {
+    match args.live {
+        Some(_) => Err(CliError::usage(
+            "--live needs the live view, and this build has it off (cargo feature `live`)",
+        )),
+        None => Ok(()),
     }
 }

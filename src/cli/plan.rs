@@ -2,7 +2,7 @@
 
 use super::args::PlanArgs;
 use super::error::CliError;
-use super::measure::measure;
+use super::measure::measure_watched;
 use super::setup;
 use crate::core::cell::Coord;
 use crate::core::planner::{self, Query};
@@ -13,13 +13,31 @@ use serde_json::{json, Value};
 pub fn run(args: &PlanArgs) -> Result<(Value, String), CliError> {
     let settings = setup::settings(&args.learn)?;
     let query = query(args)?;
-    let (_map, grid) = setup::map_and_grid(&args.learn, &settings)?;
-    let m = measure(
-        &grid,
-        query,
-        &settings,
-        &mut crate::core::astar::Scratch::default(),
-    )?;
+    let (map, grid) = setup::map_and_grid(&args.learn, &settings)?;
+    let mut scratch = crate::core::astar::Scratch::default();
+    #[cfg(feature = "live")]
+    let m = match super::live::LiveSession::start(&args.live, &map, &grid)? {
+        Some(session) => {
+            let mut watch = session.watch(settings.learning.method.name());
+            let (m, q) = measure_watched(
+                &grid,
+                query,
+                &settings,
+                &mut scratch,
+                Some(&mut |v| watch.seen(v)),
+            )?;
+            watch.finish(&grid, &q, m.learning.path.as_ref().map(|p| p.cells()));
+            session.hold();
+            m
+        }
+        None => measure_watched(&grid, query, &settings, &mut scratch, None)?.0,
+    };
+    #[cfg(not(feature = "live"))]
+    let m = {
+        super::live_unavailable(&args.live)?;
+        let _ = &map;
+        measure_watched(&grid, query, &settings, &mut scratch, None)?.0
+    };
     let (learning, learn_ms, astar_ms) = (&m.learning, m.learn_ms, m.astar_ms);
     let path = learning
         .path

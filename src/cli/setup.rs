@@ -3,7 +3,7 @@
 use super::args::LearnArgs;
 use super::error::CliError;
 use crate::core::cell::Coord;
-use crate::core::episodes::Monitor;
+use crate::core::episodes::{EpisodeView, Monitor};
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
 use crate::io;
@@ -107,6 +107,30 @@ impl Deadline {
 impl Monitor for Deadline {
     fn should_stop(&mut self) -> bool {
         self.0.is_some_and(|d| Instant::now() >= d)
+    }
+}
+
+/// A [`Deadline`] that also shows each episode to a viewer (the live view), when there is one.
+pub struct Watched<'a> {
+    /// The wall-time budget.
+    pub deadline: Deadline,
+    /// The viewer, if any.
+    pub view: Option<&'a mut dyn FnMut(&EpisodeView<'_>)>,
+}
+
+impl Monitor for Watched<'_> {
+    fn should_stop(&mut self) -> bool {
+        self.deadline.should_stop()
+    }
+
+    fn watches(&self) -> bool {
+        self.view.is_some()
+    }
+
+    fn episode_seen(&mut self, view: &EpisodeView<'_>) {
+        if let Some(f) = self.view.as_mut() {
+            f(view);
+        }
     }
 }
 

@@ -55,6 +55,32 @@ pub trait Monitor {
     }
     /// Told after each episode.
     fn episode_done(&mut self, _report: &EpisodeReport) {}
+    /// Whether to be shown the learning state after each episode ([`Monitor::episode_seen`]).
+    /// Asked once a run: a watched run also records the cells its deep tests expand.
+    fn watches(&self) -> bool {
+        false
+    }
+    /// The learning state after an episode, for a monitor that [`Monitor::watches`]; called
+    /// after [`Monitor::episode_done`]. A viewer keeps what it shows at its own rate.
+    fn episode_seen(&mut self, _view: &EpisodeView<'_>) {}
+}
+
+/// What a watching [`Monitor`] is shown after an episode: the table as it stands, the episode's
+/// walk and its tests, and the greedy path.
+#[derive(Clone, Copy, Debug)]
+pub struct EpisodeView<'a> {
+    /// The episode's report, as given to [`Monitor::episode_done`].
+    pub report: &'a EpisodeReport,
+    /// The grid learned on.
+    pub grid: &'a Grid,
+    /// The Q-table after the episode.
+    pub q: &'a QTable,
+    /// The episode's walk, loop-erased (empty when it did not reach the goal).
+    pub walked: &'a [CellId],
+    /// The cells the episode's deep tentative tests expanded (empty without `lookahead`).
+    pub tested: &'a [CellId],
+    /// The greedy path after the episode, if valid.
+    pub greedy: Option<&'a Path>,
 }
 
 /// A monitor that never stops learning and ignores progress.
@@ -254,6 +280,7 @@ impl<'g> Learner<'g> {
         let tql = matches!(p.method, Method::Tql | Method::TqlRwkt);
         let scratch = Scratch::take(self.grid);
         let mut greedy_scratch = scratch.greedy;
+        let watched = monitor.watches();
         let mut runner = EpisodeRunner {
             lookahead: match scratch.lookahead {
                 _ if !(tql && p.lookahead > 0) => None,
@@ -262,7 +289,11 @@ impl<'g> Learner<'g> {
                     Some(la)
                 }
                 None => Some(Lookahead::new(p.lookahead, p.gamma, p.window_update, cells)),
-            },
+            }
+            .map(|mut la| {
+                la.record_tested(watched);
+                la
+            }),
             env,
             rule: TqlRule::from_params(&p),
             cap,
@@ -335,13 +366,34 @@ impl<'g> Learner<'g> {
                 }
                 (None, _) => stable_for = 0,
             }
-            monitor.episode_done(&EpisodeReport {
+            let report = EpisodeReport {
                 episode,
                 steps: trace.steps,
                 reached: trace.reached,
                 greedy_length: greedy.as_ref().map(Path::moves),
                 stable_for,
-            });
+            };
+            monitor.episode_done(&report);
+            if watched {
+                let tested: Vec<CellId> = runner
+                    .lookahead
+                    .as_ref()
+                    .map(|la| la.episode_tested().collect())
+                    .unwrap_or_default();
+                let walked = if trace.reached {
+                    runner.recorder.path()
+                } else {
+                    &[]
+                };
+                monitor.episode_seen(&EpisodeView {
+                    report: &report,
+                    grid: self.grid,
+                    q: &self.q,
+                    walked,
+                    tested: &tested,
+                    greedy: greedy.as_ref(),
+                });
+            }
             last_greedy = greedy;
             let settled_at = match p.convergence {
                 Convergence::StablePath => {

@@ -3,7 +3,7 @@
 
 use crate::core::astar;
 use crate::core::cell::Coord;
-use crate::core::episodes::{EpisodeReport, Monitor};
+use crate::core::episodes::{EpisodeReport, EpisodeView, Monitor};
 use crate::core::grid::Grid;
 use crate::core::planner::{plan, replan, resolve, Kept, Plan, PlanError, Query};
 use crate::settings::Settings;
@@ -48,6 +48,7 @@ struct JobMonitor<'a> {
     cancel: &'a AtomicBool,
     deadline: Option<Instant>,
     progress: &'a mut dyn FnMut(&EpisodeReport),
+    view: Option<&'a mut dyn FnMut(&EpisodeView<'_>)>,
 }
 
 impl Monitor for JobMonitor<'_> {
@@ -58,6 +59,16 @@ impl Monitor for JobMonitor<'_> {
     fn episode_done(&mut self, report: &EpisodeReport) {
         (self.progress)(report);
     }
+
+    fn watches(&self) -> bool {
+        self.view.is_some()
+    }
+
+    fn episode_seen(&mut self, view: &EpisodeView<'_>) {
+        if let Some(f) = self.view.as_mut() {
+            f(view);
+        }
+    }
 }
 
 /// Runs one job to its end (convergence, budget, or `cancel`).
@@ -65,6 +76,16 @@ pub fn run(
     input: JobInput,
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&EpisodeReport),
+) -> JobOutput {
+    run_watched(input, cancel, progress, None)
+}
+
+/// [`run`], showing each episode to `view` (the live view).
+pub fn run_watched<'a>(
+    input: JobInput,
+    cancel: &'a AtomicBool,
+    progress: &'a mut dyn FnMut(&EpisodeReport),
+    view: Option<&'a mut dyn FnMut(&EpisodeView<'_>)>,
 ) -> JobOutput {
     let s = &input.settings;
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
@@ -74,6 +95,7 @@ pub fn run(
         cancel,
         deadline,
         progress,
+        view,
     };
     let t0 = Instant::now();
     let result = match input.warm {

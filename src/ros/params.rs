@@ -22,6 +22,10 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("expected_planner_frequency", ParamType::Double),
     ("lifecycle", ParamType::Bool),
     ("bond_heartbeat_period", ParamType::Double),
+    ("foxglove_port", ParamType::Integer),
+    ("foxglove_host", ParamType::String),
+    ("foxglove_rate", ParamType::Double),
+    ("foxglove_max_cells", ParamType::Integer),
 ];
 
 /// Planner settings the node does not expose (it takes `robot_radius` in metres instead).
@@ -113,6 +117,15 @@ pub struct NodeParams {
     pub lifecycle: bool,
     /// Seconds between bond heartbeats to the lifecycle manager while ACTIVE (0: no bond).
     pub bond_heartbeat_period: f64,
+    /// TCP port of the live view, a Foxglove WebSocket server (0: off). Read at start.
+    pub foxglove_port: i64,
+    /// Address the live view listens on: `127.0.0.1` (this machine), `0.0.0.0` to open it to the
+    /// network (the protocol has no authentication). Read at start.
+    pub foxglove_host: String,
+    /// Most grid messages a second the live view sends while learning.
+    pub foxglove_rate: f64,
+    /// Most cells a live grid message shows (larger maps are thinned).
+    pub foxglove_max_cells: i64,
     /// Stamp with the time on `/clock` (`rosgraph_msgs/Clock`); declared by ros2-client itself.
     pub use_sim_time: bool,
 }
@@ -137,6 +150,10 @@ impl Default for NodeParams {
             planner_plugins: vec!["GridBased".into()],
             lifecycle: false,
             bond_heartbeat_period: 0.1,
+            foxglove_port: 0,
+            foxglove_host: "127.0.0.1".into(),
+            foxglove_rate: 5.0,
+            foxglove_max_cells: 262_144, // the live view's default, 512 x 512
             use_sim_time: false,
         }
     }
@@ -162,6 +179,10 @@ impl NodeParams {
             "expected_planner_frequency" => Double(self.expected_planner_frequency),
             "lifecycle" => Bool(self.lifecycle),
             "bond_heartbeat_period" => Double(self.bond_heartbeat_period),
+            "foxglove_port" => Integer(self.foxglove_port),
+            "foxglove_host" => String(self.foxglove_host.clone()),
+            "foxglove_rate" => Double(self.foxglove_rate),
+            "foxglove_max_cells" => Integer(self.foxglove_max_cells),
             "use_sim_time" => Bool(self.use_sim_time),
             n if HIDDEN.contains(&n) => return None,
             n => return self.settings.get(n),
@@ -243,6 +264,31 @@ impl NodeParams {
                 _ => return Err(wrong(ParamType::Bool)),
             },
             "bond_heartbeat_period" => self.bond_heartbeat_period = non_negative(value)?,
+            "foxglove_port" => {
+                self.foxglove_port = match value {
+                    ParamValue::Integer(i) if (0..=65535).contains(i) => *i,
+                    ParamValue::Integer(_) => {
+                        return Err(invalid("must be a TCP port, 0..=65535 (0: off)"))
+                    }
+                    _ => return Err(wrong(ParamType::Integer)),
+                }
+            }
+            "foxglove_host" => match value {
+                ParamValue::String(s)
+                    if !s.trim().is_empty() && !s.contains(char::is_whitespace) =>
+                {
+                    self.foxglove_host = s.clone()
+                }
+                ParamValue::String(_) => {
+                    return Err(invalid("must be an address such as 127.0.0.1"))
+                }
+                _ => return Err(wrong(ParamType::String)),
+            },
+            "foxglove_rate" => match non_negative(value)? {
+                r if r > 0.0 => self.foxglove_rate = r,
+                _ => return Err(invalid("must be a rate > 0 (messages a second)")),
+            },
+            "foxglove_max_cells" => self.foxglove_max_cells = count(value, 1)?,
             "use_sim_time" => match value {
                 ParamValue::Bool(b) => self.use_sim_time = *b,
                 _ => return Err(wrong(ParamType::Bool)),

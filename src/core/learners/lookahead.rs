@@ -150,6 +150,10 @@ pub struct Lookahead {
     pub windows: u64,
     /// Cells tested in all windows so far.
     pub tested: u64,
+    /// Whether the windows' cells are kept per episode (a watched run).
+    record: bool,
+    /// The cells of the episode's earlier windows, when recording.
+    episode_cells: Vec<CellId>,
 }
 
 impl Lookahead {
@@ -169,7 +173,22 @@ impl Lookahead {
             powers: vec![1.0],
             windows: 0,
             tested: 0,
+            record: false,
+            episode_cells: Vec::new(),
         }
+    }
+
+    /// Keeps (or stops keeping) the cells each episode's windows test, for
+    /// [`Lookahead::episode_tested`].
+    pub fn record_tested(&mut self, on: bool) {
+        self.record = on;
+        self.episode_cells.clear();
+    }
+
+    /// The cells this episode's windows tested so far (only while recording).
+    pub fn episode_tested(&self) -> impl Iterator<Item = CellId> + '_ {
+        let current = if self.record { &self.inside[..] } else { &[] };
+        self.episode_cells.iter().chain(current).copied()
     }
 
     /// Takes up a new learning run with `limit` and `gamma`, keeping the arrays (their stamps stay
@@ -194,10 +213,15 @@ impl Lookahead {
 
     /// Forgets the current window, so the next [`Lookahead::before_step`] rolls out a new one.
     pub fn new_episode(&mut self) {
+        self.inside.clear();
+        self.episode_cells.clear();
         self.next_window();
     }
 
     fn next_window(&mut self) {
+        if self.record {
+            self.episode_cells.extend_from_slice(&self.inside);
+        }
         self.window = self.window.wrapping_add(1);
         if self.window == 0 {
             self.cell.iter_mut().for_each(|c| c.stamp = 0);

@@ -27,7 +27,7 @@ use crate::core::path::Path as CellPath;
 use crate::core::planner::{Kept, PlanError};
 use crate::core::qtable::QTable;
 use crate::ros::convert::{self, MarkerCaps};
-use crate::ros::jobs::{self, JobInput, JobOutput};
+use crate::ros::jobs::{JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
 use crate::ros::msgs::geometry_msgs::PoseStamped;
 use crate::ros::msgs::nav2_msgs::{
@@ -373,11 +373,15 @@ impl NodeState {
         let goal_id = executing.goal_id();
         let events = self.events.clone();
         let log = self.log.clone();
+        let live = self.live.clone();
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
             let t0 = Instant::now();
-            let out =
-                tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
+            let out = tokio::task::spawn_blocking(move || {
+                let run = "compute_path_to_pose";
+                super::live::run_job(live.as_deref(), run, input, &cancel, &mut |_| {})
+            })
+            .await;
             let elapsed = t0.elapsed().as_secs_f64();
             let planning_time = duration_of(elapsed * 1e3);
             warn_if_slow(&log, expected_hz, elapsed);

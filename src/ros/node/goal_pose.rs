@@ -9,7 +9,7 @@ use super::state::{
 use crate::core::episodes::EpisodeReport;
 use crate::core::planner::{Kept, Query};
 use crate::ros::convert::{self, MarkerCaps};
-use crate::ros::jobs::{self, JobInput, JobOutput};
+use crate::ros::jobs::{JobInput, JobOutput};
 use crate::ros::msgs::geometry_msgs::PoseStamped;
 use crate::ros::msgs::tql_planner::PlannerStatus;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -42,6 +42,11 @@ impl NodeState {
         let events = self.events.clone();
         let flag = Arc::clone(&cancel);
         let every = params.status_every_episodes.max(1) as u32;
+        let live = self.live.clone();
+        let run = match kind {
+            JobKind::Goal => format!("goal cell {}", query.goal),
+            JobKind::Replan { .. } => format!("replan to cell {}", query.goal),
+        };
         tokio::task::spawn_blocking(move || {
             let progress_events = events.clone();
             // Every `every` episodes, and at most ten times a second, so that fast learners
@@ -54,7 +59,7 @@ impl NodeState {
                     let _ = progress_events.send(Event::Progress(id, r.clone()));
                 }
             };
-            let out = jobs::run(input, &flag, &mut progress);
+            let out = super::live::run_job(live.as_deref(), &run, input, &flag, &mut progress);
             let _ = events.send(Event::Done(id, Box::new(out)));
         });
         self.active = Some(ActiveJob {

@@ -114,6 +114,9 @@ impl NodeState {
             _ => None,
         };
         let grid = Arc::new(grid);
+        if let Some(live) = &self.live {
+            live.on_map(&frame, &grid);
+        }
         let received = format!("map {}x{} received", frame.width, frame.height);
         self.map = Some(MapState {
             frame,

@@ -6,7 +6,7 @@
 
 use crate::ros::args::{LogLevel, RosArgs};
 use crate::ros::convert::{self, MapFrame};
-use crate::ros::jobs::{self, JobOutput};
+use crate::ros::jobs::JobOutput;
 use crate::ros::msgs::bond::Status as BondStatus;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
@@ -33,6 +33,7 @@ mod action_server;
 mod bond;
 mod goal_pose;
 mod lifecycle;
+mod live;
 mod map_intake;
 pub mod replay;
 mod report;
@@ -56,6 +57,9 @@ pub enum NodeError {
     /// `map_yaml` could not be loaded.
     #[error("map_yaml: {0}")]
     MapYaml(String),
+    /// The live view (`foxglove_port`) could not start.
+    #[error("foxglove_port: {0}")]
+    Live(#[from] crate::live::LiveError),
 }
 
 fn setup<E: std::fmt::Debug>(e: E) -> NodeError {
@@ -282,10 +286,12 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         ("planner_status", "tql_planner", "PlannerStatus"),
         &qos(true, false, 20),
     )?;
+    let live = live::NodeLive::start(&params, &node_name).await?;
     let pubs = Publishers::Dds(Box::new(DdsPublishers {
         plan: node.create_publisher(&plan_topic, None).map_err(setup)?,
         markers: node.create_publisher(&markers_topic, None).map_err(setup)?,
         status: node.create_publisher(&status_topic, None).map_err(setup)?,
+        live: live.clone(),
     }));
     let map_pub: Option<Publisher<OccupancyGrid>> = if params.map_yaml.is_empty() {
         None
@@ -358,6 +364,14 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         log.clone(),
     );
     let mut state = NodeState::new(Arc::clone(&shared), log, use_sim_time, events_tx);
+    if let Some(l) = &live {
+        state.log.info(&format!(
+            "live view: ws://{}:{} (Foxglove WebSocket)",
+            params.foxglove_host,
+            l.port()
+        ));
+    }
+    state.live = live;
     if let Some(publisher) = &map_pub {
         let map = crate::io::load_map(std::path::Path::new(&params.map_yaml))
             .map_err(|e| NodeError::MapYaml(e.to_string()))?;
@@ -406,8 +420,8 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
                 },
                 Some(Ok((msg, _))) = inits.next() => state.on_initial_pose(&pubs, msg).await,
-                Some(Ok((msg, _))) = tfs.next() => { state.tf.insert(&msg.transforms, false); }
-                Some(Ok((msg, _))) = tf_statics.next() => { state.tf.insert(&msg.transforms, true); }
+                Some(Ok((msg, _))) = tfs.next() => state.on_tf(&msg.transforms, false),
+                Some(Ok((msg, _))) = tf_statics.next() => state.on_tf(&msg.transforms, true),
                 Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
                 Some(req) = requests.next() => {
                     let (req_id, req) = match req {
@@ -437,9 +451,12 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                             let final_approach = params.use_final_approach_orientation;
                             let server = Arc::clone(&server);
                             let log = state.log.clone();
+                            let live = state.live.clone();
                             tokio::spawn(async move {
                                 let grid = Arc::clone(&input.grid);
-                                let out = tokio::task::spawn_blocking(move || jobs::run(input, &cancel, &mut |_| {})).await;
+                                let out = tokio::task::spawn_blocking(move || {
+                                    live::run_job(live.as_deref(), "get_plan", input, &cancel, &mut |_| {})
+                                }).await;
                                 let poses = match out {
                                     Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
                                         convert::path_msg(&frame, &grid, p.cells(), header.clone(), yaw, final_approach).poses

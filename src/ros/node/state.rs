@@ -1,5 +1,6 @@
 //! The node's shared state (map, held plan, running job, poses, publishers) and the handlers that only read or set it; a job's life is in `goal_pose.rs`, map intake in `map_intake.rs`.
 
+use super::live::NodeLive;
 use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::grid::Grid;
@@ -145,6 +146,8 @@ pub(super) struct DdsPublishers {
     pub(super) plan: Publisher<Path>,
     pub(super) markers: Publisher<MarkerArray>,
     pub(super) status: Publisher<PlannerStatus>,
+    /// The live view, which shows every plan and status published.
+    pub(super) live: Option<Arc<NodeLive>>,
 }
 
 /// One message the node published.
@@ -178,6 +181,9 @@ impl Publishers {
     pub(super) async fn plan(&self, msg: Path) {
         match self {
             Publishers::Dds(p) => {
+                if let Some(live) = &p.live {
+                    live.on_plan(&msg);
+                }
                 let _ = p.plan.async_publish(msg).await;
             }
             _ => self.keep(Output::Plan(msg)),
@@ -196,6 +202,9 @@ impl Publishers {
     pub(super) async fn status(&self, msg: PlannerStatus) {
         match self {
             Publishers::Dds(p) => {
+                if let Some(live) = &p.live {
+                    live.on_status(&msg);
+                }
                 let _ = p.status.async_publish(msg).await;
             }
             _ => self.keep(Output::Status(msg)),
@@ -259,6 +268,8 @@ pub(super) struct NodeState {
     /// The last map message, kept under `lifecycle` so that a configure after a cleanup takes it
     /// again (as a new transient-local subscription would be sent it).
     pub(super) last_map_msg: Option<crate::ros::msgs::nav_msgs::OccupancyGrid>,
+    /// The live view (`foxglove_port`), when on.
+    pub(super) live: Option<Arc<NodeLive>>,
 }
 
 pub(super) fn wall_time() -> Time {
@@ -299,6 +310,7 @@ impl NodeState {
                 Primary::Active
             }),
             last_map_msg: None,
+            live: None,
             announced,
             report_times: true,
         }
@@ -380,6 +392,27 @@ impl NodeState {
             })?;
         let q = t.apply([pose.x, pose.y, 0.0]);
         Ok((q[0], q[1], pose.yaw + t.yaw()))
+    }
+
+    /// TF samples: kept, and the robot's pose shown in the live view.
+    pub(super) fn on_tf(
+        &mut self,
+        transforms: &[crate::ros::msgs::geometry_msgs::TransformStamped],
+        is_static: bool,
+    ) {
+        self.tf.insert(transforms, is_static);
+        let Some(live) = &self.live else { return };
+        let p = self.params();
+        let now = self.now().as_secs_f64();
+        if let Ok(t) = self.tf.lookup(
+            &p.global_frame,
+            &p.robot_base_frame,
+            now,
+            p.transform_tolerance,
+        ) {
+            let o = t.apply([0.0; 3]);
+            live.on_robot(&p.robot_base_frame, (o[0], o[1], t.yaw()));
+        }
     }
 
     /// The robot's start: TF first, then the last `initialpose`.
@@ -518,10 +551,14 @@ impl NodeState {
                     Ok(g) => {
                         let frame = map.frame.clone();
                         let occupancy = map.occupancy.clone();
+                        let grid = Arc::new(g);
+                        if let Some(live) = &self.live {
+                            live.on_map(&frame, &grid);
+                        }
                         self.map = Some(MapState {
                             frame,
                             occupancy,
-                            grid: Arc::new(g),
+                            grid,
                         });
                         self.plan = None;
                     }

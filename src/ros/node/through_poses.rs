@@ -13,11 +13,12 @@ use super::action_server::{
     accept, action_qos, cancel, early_end, serve, start_running, warn_if_slow, ActionGoal,
     ResultSender, DEACTIVATED, RUNNING,
 };
+use super::live::NodeLive;
 use super::state::{ActionOutput, Event, NodeState};
 use super::{setup, NodeError};
 use crate::core::cell::CellId;
 use crate::ros::convert;
-use crate::ros::jobs::{self, JobInput};
+use crate::ros::jobs::JobInput;
 use crate::ros::msgs::nav2_msgs::{
     ComputePathThroughPosesFeedback, ComputePathThroughPosesGoal as Goal,
     ComputePathThroughPosesResult as Res,
@@ -227,10 +228,13 @@ impl NodeState {
         let expected_hz = params.expected_planner_frequency;
         let mut status = self.status(PlannerStatus::SUCCEEDED, "");
         let n_legs = legs.len();
+        let live = self.live.clone();
         tokio::spawn(async move {
             let grid = Arc::clone(&legs[0].grid);
             let t0 = Instant::now();
-            let out = tokio::task::spawn_blocking(move || plan_legs(legs, &cancel)).await;
+            let out =
+                tokio::task::spawn_blocking(move || plan_legs(legs, &cancel, live.as_deref()))
+                    .await;
             let elapsed = t0.elapsed().as_secs_f64();
             warn_if_slow(&log, expected_hz, elapsed);
             let mut learned = Vec::new();
@@ -323,6 +327,7 @@ impl NodeState {
 fn plan_legs(
     legs: Vec<JobInput>,
     cancel: &AtomicBool,
+    live: Option<&NodeLive>,
 ) -> Result<(Vec<CellId>, Vec<Learned>), Failure> {
     let mut cells: Vec<CellId> = Vec::new();
     let mut learned = Vec::with_capacity(legs.len());
@@ -330,7 +335,8 @@ fn plan_legs(
     for (i, leg) in legs.into_iter().enumerate() {
         let grid = Arc::clone(&leg.grid);
         let goal = leg.query.goal;
-        let out = jobs::run(leg, cancel, &mut |_| {});
+        let run = format!("compute_path_through_poses leg {}", i + 1);
+        let out = super::live::run_job(live, &run, leg, cancel, &mut |_| {});
         let plan = out
             .result
             .map_err(|e| through_code((code_of(&e), format!("leg {} of {n}: {e}", i + 1))))?;
