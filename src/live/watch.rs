@@ -108,9 +108,12 @@ impl<'a> LiveWatch<'a> {
         self.live.send_poses(Topic::Plan, &self.frame, &poses);
     }
 
-    /// The run's end: the final value field and plan, whatever the rate.
+    /// The run's end: the final value field and plan, whatever the rate (`/tested` keeps the
+    /// last episode it showed).
     pub fn finish(&mut self, grid: &Grid, q: &QTable, path: Option<&[CellId]>) {
-        self.grids(grid, q, &[]);
+        let cap = self.live.config().max_cells;
+        let (values, _) = value_grid(&self.frame, grid, q, cap, Timestamp::now());
+        self.live.send(Topic::Values, &values);
         if let Some(cells) = path {
             self.path(grid, cells);
         }
