@@ -59,15 +59,25 @@ fn a_watched_default_run_shows_each_episode_its_tests_and_learns_what_an_unwatch
     )
     .unwrap();
     assert_eq!(watched.learning.path, plain.learning.path);
-    assert_eq!(watched.learning.episode_lengths, plain.learning.episode_lengths);
-    assert_eq!(seen.episodes, (1..=watched.learning.episodes).collect::<Vec<_>>());
+    assert_eq!(
+        watched.learning.episode_lengths,
+        plain.learning.episode_lengths
+    );
+    assert_eq!(
+        seen.episodes,
+        (1..=watched.learning.episodes).collect::<Vec<_>>()
+    );
     // The default profile's deep tests expand cells; the per-episode lists add up to the total.
     assert!(seen.tested.iter().all(|&n| n > 0), "{:?}", seen.tested);
     assert_eq!(
         seen.tested.iter().sum::<usize>() as u64,
         watched.learning.lookahead_tested
     );
-    assert!(seen.held.windows(2).all(|w| w[0] <= w[1]), "{:?}", seen.held);
+    assert!(
+        seen.held.windows(2).all(|w| w[0] <= w[1]),
+        "{:?}",
+        seen.held
+    );
     assert!(*seen.held.last().unwrap() > 0);
 }
 

@@ -1,5 +1,6 @@
 """Shared fixtures for the node's tests: the node binary, an rclpy peer (Fast DDS), a Cyclone DDS
 peer, small maps and path checks. Every test runs in its own ROS domain."""
+import fcntl
 import itertools
 import math
 import os
@@ -7,6 +8,7 @@ import pathlib
 import re
 import signal
 import subprocess
+import tempfile
 import threading
 import time
 from collections import deque
@@ -21,10 +23,26 @@ NODE_BIN = ROOT / "target" / "release" / "tql_planner_node"
 CLI_BIN = ROOT / "target" / "release" / "tql_planner"
 MAPS = ROOT / "config" / "maps"
 
-# Each test its own DDS domain, from a per-run offset (runs side by side do not share domains),
-# wrapped into 20..=231: ROS 2 domains stop at 232, and an offset near the top once ran the
-# suite's last tests out of range.
-_domains = (20 + (i % 212) for i in itertools.count((os.getpid() % 40) * 5))
+# Each test its own DDS domain in 20..=231 (ROS 2 domains stop at 232), walked forward from a
+# per-run offset so that a run never reuses a domain it just left, and held with a lock file for
+# the test's duration: suites running side by side (two checkouts, a stress run beside CI) skip
+# the domains another holds instead of meeting its nodes.
+_DOMAIN_LOCKS = pathlib.Path(tempfile.gettempdir()) / "tql_planner_dds_domains"
+_next_domain = itertools.count((os.getpid() % 40) * 5)
+
+
+def _take_domain():
+    """A domain no other test on this machine holds, and its lock (held until closed)."""
+    _DOMAIN_LOCKS.mkdir(exist_ok=True)
+    for _ in range(212):
+        d = 20 + next(_next_domain) % 212
+        lock = open(_DOMAIN_LOCKS / str(d), "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return d, lock
+        except OSError:
+            lock.close()
+    raise RuntimeError("every DDS domain 20..231 is held by another test")
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
@@ -143,7 +161,12 @@ class Peer:
             self.executor.spin_once(timeout_sec=0.05)
 
     def call(self, srv_type, name, request, timeout=20.0):
-        client = self.node.create_client(srv_type, name)
+        # One client per service, kept: a new client waits for discovery (a second or more
+        # against the node), and a test that calls a service dozens of times need wait once.
+        clients = self.__dict__.setdefault("_clients", {})
+        client = clients.get((srv_type, name))
+        if client is None:
+            client = clients[(srv_type, name)] = self.node.create_client(srv_type, name)
         assert self.spin_until(client.service_is_ready, timeout), f"service {name} not available"
         future = client.call_async(request)
         assert self.spin_until(future.done, timeout), f"no answer from {name}"
@@ -157,7 +180,9 @@ class Peer:
 
 @pytest.fixture
 def domain():
-    return next(_domains)
+    d, lock = _take_domain()
+    yield d
+    lock.close()
 
 
 @pytest.fixture

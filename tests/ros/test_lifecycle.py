@@ -218,8 +218,9 @@ def test_the_lifecycle_manager_brings_the_node_up_keeps_the_bond_and_sees_the_no
         assert peer.spin_until(client.server_is_ready, 20)
         handle = action_goal(peer, client)
         assert handle.accepted
-        # The bond holds for 30 s: the manager never reports the server down.
-        assert manager.wait_for(r"CRITICAL FAILURE", 30) is None, manager.said()
+        # The bond holds for 12 s, three times its timeout: the manager never reports the server
+        # down.
+        assert manager.wait_for(r"CRITICAL FAILURE", 12) is None, manager.said()
         # Killed without a word, the node is noticed within the bond timeout (plus the manager's
         # 0.2 s check period).
         killed = time.monotonic()
