@@ -182,25 +182,24 @@ class Manager:
             bond.close()
         self.bonds.clear()
         for name in reversed(self.names):
-            state = self.state_of(name)
-            if state == State.PRIMARY_STATE_ACTIVE:
-                self.change_state(name, Transition.TRANSITION_DEACTIVATE)
-                state = self.state_of(name)
-            if state == State.PRIMARY_STATE_INACTIVE:
-                self.change_state(name, Transition.TRANSITION_CLEANUP)
+            self.take_down(name)
         say("managed nodes have been reset")
+
+    def take_down(self, name):
+        """Deactivates `name` if active, then cleans it up if inactive; returns its state."""
+        state = self.state_of(name)
+        if state == State.PRIMARY_STATE_ACTIVE:
+            self.change_state(name, Transition.TRANSITION_DEACTIVATE)
+            state = self.state_of(name)
+        if state == State.PRIMARY_STATE_INACTIVE:
+            self.change_state(name, Transition.TRANSITION_CLEANUP)
+            state = self.state_of(name)
+        return state
 
     def shutdown(self):
         say("shutting down managed nodes")
         for name in reversed(self.names):
-            state = self.state_of(name)
-            if state == State.PRIMARY_STATE_ACTIVE:
-                self.change_state(name, Transition.TRANSITION_DEACTIVATE)
-                state = self.state_of(name)
-            if state == State.PRIMARY_STATE_INACTIVE:
-                self.change_state(name, Transition.TRANSITION_CLEANUP)
-                state = self.state_of(name)
-            if state == State.PRIMARY_STATE_UNCONFIGURED:
+            if self.take_down(name) == State.PRIMARY_STATE_UNCONFIGURED:
                 self.change_state(name, Transition.TRANSITION_UNCONFIGURED_SHUTDOWN)
         for bond in self.bonds.values():
             bond.close()

@@ -9,7 +9,7 @@ import subprocess
 import time
 
 import pytest
-from conftest import CLI_BIN, LATCHED, MAPS, ROOT, grid_msg, pose_stamped
+from conftest import CLI_BIN, LATCHED, MAPS, ROOT, grid_msg, pose_stamped, scen_query
 from cyclone_peer import CyclonePeer, transform
 from geometry_msgs.msg import PoseStamped
 from live.foxglove_client import LiveClient, grid_cells, painted
@@ -112,6 +112,30 @@ def test_a_viewer_that_connects_while_the_command_holds_gets_the_map_values_and_
     assert len(client.messages["/plan"][-1].poses) > 1
 
 
+def test_experiment_live_shows_each_run_in_turn(tmp_path):
+    (sx, sy), (gx, gy) = scen_query(MAP + ".scen", 5)
+
+    async def run():
+        proc = subprocess.Popen(
+            [str(CLI_BIN), "experiment", "--map", str(MAPS / MAP), "--start", f"{sx},{sy}", "--goal", f"{gx},{gy}",
+             "--methods", "tql,tql_rwkt", "--runs", "1", "--episodes", "30", "--out", str(tmp_path),
+             "--json", "--live", "0", "--live-wait", "20", "--live-hold", "0.5"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        port = int(re.search(r":(\d+) ", proc.stderr.readline()).group(1))
+        client = await LiveClient.connect(port)
+        assert await client.until(lambda c: set(CHANNELS) <= set(c.channels), 10)
+        await client.subscribe("/episodes", "/q_values")
+        await client.pump(60)
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
+        return client
+
+    client = asyncio.run(run())
+    runs = [e["run"] for e in client.messages["/episodes"]]
+    assert runs[0] == "tql seed 1" and runs[-1] == "tql_rwkt seed 1", sorted(set(runs))
+    assert len(client.messages["/q_values"]) >= 2
+
+
 def test_a_port_in_use_is_a_clear_error_naming_it():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -194,6 +218,9 @@ def _node_view(start_node, peer, cyclone):
                                 r"new goal")
         ok = await client.until(lambda c: any(s.get("state") == 2 for s in c.messages.get("/planner_status", [])), 20)
         assert ok, client.messages.get("/planner_status")
+        # The view shows TF once it has a map: wait for the robot at its start, then move it.
+        at_start = lambda c: any(abs(m.transforms[0].translation.x - 0.15) < 1e-6 for m in c.messages.get("/tf", []))
+        assert await client.until(at_start, 5)
         robot[0] = 0.45  # the robot moves three cells on
         await client.pump(1.5)
         return client
@@ -212,6 +239,20 @@ def _node_view(start_node, peer, cyclone):
     assert abs(tf.translation.x - 0.45) < 1e-6 and abs(tf.translation.y - 0.15) < 1e-6
     driven = poses_xy(client.messages["/driven"][-1])
     assert driven[0] == (0.15, 0.15) and driven[-1] == (0.45, 0.15), driven
+
+    async def late_viewer():
+        late = await LiveClient.connect(port)
+        assert await late.until(lambda c: set(CHANNELS) <= set(c.channels), 10)
+        await late.subscribe("/map", "/q_values", "/plan", "/planner_status")
+        ok = await late.until(lambda c: all(c.messages.get(t) for t in
+                                            ("/map", "/q_values", "/plan", "/planner_status")), 5)
+        await late.close()
+        return ok, late
+
+    ok, late = asyncio.run(late_viewer())
+    assert ok, {t: len(m) for t, m in late.messages.items()}
+    assert poses_xy(late.messages["/plan"][-1]) == poses_xy(client.messages["/plan"][-1])
+    assert late.messages["/planner_status"][-1]["state"] == 2
 
     asyncio.run(_bad_clients(port))
     assert node.alive()

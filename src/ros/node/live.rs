@@ -25,6 +25,8 @@ struct Seen {
     driven: Vec<(f64, f64, f64)>,
     last_tf: Option<Instant>,
     last_driven: Option<Instant>,
+    /// How many driven poses the last `/driven` message held.
+    driven_sent: usize,
 }
 
 /// The node's live view.
@@ -132,9 +134,12 @@ impl NodeLive {
         if moved && seen.driven.len() < MAX_DRIVEN {
             seen.driven.push(pose);
         }
+        // New poses go out at the grid rate: a move between two sends is sent with the next.
         let every = Duration::from_secs_f64(1.0 / self.live.config().grid_hz);
-        if moved && seen.last_driven.is_none_or(|t| now - t >= every) {
+        if seen.driven.len() > seen.driven_sent && seen.last_driven.is_none_or(|t| now - t >= every)
+        {
             seen.last_driven = Some(now);
+            seen.driven_sent = seen.driven.len();
             self.live.send_poses(Topic::Driven, &frame, &seen.driven);
         }
     }
