@@ -272,11 +272,6 @@ impl Live {
         &self.config
     }
 
-    /// Clients connected now.
-    pub fn clients(&self) -> usize {
-        self.server.as_ref().map_or(0, |s| s.client_count())
-    }
-
     /// Sends an encoded message on `topic` and keeps it as the channel's newest.
     pub fn send_bytes(&self, topic: Topic, bytes: Vec<u8>) {
         let i = topic as usize;
@@ -340,11 +335,6 @@ impl Live {
             std::thread::sleep(std::time::Duration::from_millis(20));
         }
         true
-    }
-
-    /// Whether `topic` has sent a message yet.
-    pub fn has_sent(&self, topic: Topic) -> bool {
-        self.shared.latest()[topic as usize].is_some()
     }
 }
 
