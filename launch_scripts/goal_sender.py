@@ -180,6 +180,14 @@ def main():
         return sequence(node, a, goals)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         return 130  # Ctrl-C
+    except Exception:
+        # rclpy's SIGINT handler shuts the context down under the executor: one building its wait
+        # set at that moment raises RCLError ("the given context is not valid"), one starting
+        # after it RuntimeError, not ExternalShutdownException. Seen once under load: the demo
+        # then reported an unreached goal instead of stopping on Ctrl-C.
+        if rclpy.ok():
+            raise
+        return 130  # Ctrl-C
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
