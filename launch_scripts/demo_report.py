@@ -50,17 +50,29 @@ def offline(cli, map_yaml, config, start, goal):
         return {"status": "error", "error": {"message": out.stderr.strip()}}
 
 
-def path_check(grid, cells, starts, goal):
-    """Why `cells` is not a valid 8-connected path (no corner cutting) through free cells from one of `starts` (where
-    the robot was around the request) to goal; None if it is."""
+def segment_distance(p, a, b):
+    """The distance from point `p` to the segment `a`-`b`."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = dx * dx + dy * dy
+    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n))
+    return math.dist(p, (a[0] + t * dx, a[1] + t * dy))
+
+
+def path_check(grid, cells, start, track, goal):
+    """Why `cells` is not a valid 8-connected path (no corner cutting) through free cells from
+    near `start` or the robot's `track` around the request (cells, in time order) to goal; None
+    if it is."""
     if not cells or None in cells:
         return "path leaves the map"
     # The node reads the robot's pose from its own TF a moment before or after the navigator
     # did, and the robot drives on: the path must start within START_SLACK_M of where the robot
-    # was within START_WINDOW_S of the request.
+    # was within START_WINDOW_S of the request. Where it was is the track's samples joined by
+    # straight segments: under load the trajectory is sampled sparsely (0.18 s and 0.45 m apart
+    # once in a stress run, the node's start between the two and 0.23 m from each).
     slack = START_SLACK_M / grid["resolution"]
-    if not any(math.dist(cells[0], s) <= slack for s in starts) or cells[-1] != goal:
-        return f"path runs {cells[0]} -> {cells[-1]}, not from near {starts[0]} -> {goal}"
+    segments = [(c, c) for c in [start, *track] if c] + list(zip(track, track[1:]))
+    if not any(segment_distance(cells[0], a, b) <= slack for a, b in segments) or cells[-1] != goal:
+        return f"path runs {cells[0]} -> {cells[-1]}, not from near {start} -> {goal}"
     for a, b in zip(cells, cells[1:]):
         dx, dy = b[0] - a[0], b[1] - a[1]
         if (dx, dy) == (0, 0) or max(abs(dx), abs(dy)) != 1:
@@ -135,8 +147,8 @@ def main():
             grid = changed if after else base
             cells = [cell_of(grid, x, y) for x, y in p["path"]]
             traj = (g["result"] or {}).get("trajectory") or []
-            near = [cell_of(grid, q[0], q[1]) for q in traj if abs(q[2] - p["t"]) <= START_WINDOW_S]
-            why = path_check(grid, cells, [cell_of(grid, *p["start"])] + near, gcell)
+            track = [cell_of(grid, q[0], q[1]) for q in traj if abs(q[2] - p["t"]) <= START_WINDOW_S]
+            why = path_check(grid, cells, cell_of(grid, *p["start"]), [c for c in track if c], gcell)
             if why:
                 problems.append(f"goal {i}, {p['reason']} plan: {why}")
             if after and wall & set(cells):
