@@ -117,8 +117,11 @@ class Navigator:
             return None, NavigateToPose.Result.TIMEOUT, "compute_path_to_pose did not answer"
         res = rf.result().result
         rtt_ms = (time.time() - sent) * 1e3
-        status = self.status_after(sent)
         path = [(p.pose.position.x, p.pose.position.y) for p in res.path.poses]
+        # The status describes a learning run; a query the node refuses (no transform for the
+        # robot, a start outside) publishes none, and waiting the full second for it delayed the
+        # retry: once under load the map-change replan then came after the robot had arrived.
+        status = self.status_after(sent) if res.error_code == 0 and path else None
         self.log(event="plan", goal_index=index, t=sent, reason=reason, start=list(pose[:2]),
                  error_code=res.error_code, error_msg=res.error_msg,
                  planning_ms=res.planning_time.sec * 1e3 + res.planning_time.nanosec / 1e6,
