@@ -139,13 +139,14 @@ if [ "$MANAGED" = 1 ]; then
 else
   start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
 fi
-# The wall goes at least 0.6 s of driving ahead: the injector's pose and the map's way to the
-# planner both lag under load (once 0.15 s each, and a wall 0.4 m ahead of a robot at 1.5 m/s
-# was under it by the replan). Under Nav2's way the wall reaches the planner through the
-# costmap server (a few hundred ms): it goes further ahead, so that the robot is not inside its
-# inflation by then (a start in an inscribed cell is START_OCCUPIED).
+# The wall goes far enough ahead that the robot is not at it (nor, under Nav2's way, inside its
+# inflation: a start in an inscribed cell is START_OCCUPIED) by the time the planner has it.
+# Under load the injector's pose and the map's way to the planner each lagged 0.15 s (a wall
+# 0.4 m ahead of a robot at 1.5 m/s was under it by the replan); under Nav2's way the costmap
+# server's patch and a replan refused for a late transform took 1.3 s. So: 0.6 s of driving
+# ahead (at least 0.4 m), under Nav2's way 1.2 s (at least 0.9 m).
 AHEAD=$(awk -v speed="$SPEED" -v managed="$MANAGED" 'BEGIN {
-  least = managed == 1 ? 0.9 : 0.4; ahead = 0.6 * speed
+  least = managed == 1 ? 0.9 : 0.4; ahead = (managed == 1 ? 1.2 : 0.6) * speed
   if (ahead < least) ahead = least; printf "%.2f", ahead }')
 start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --ahead "$AHEAD" --save "$OUT"
 if [ "$HEADLESS" = 0 ]; then

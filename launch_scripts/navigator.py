@@ -157,7 +157,7 @@ class Navigator:
         self.log(event="goal", goal_index=index, t=t0, goal=[gx, gy])
         self.node.get_logger().info(f"goal {index}: ({gx:.2f}, {gy:.2f})")
         trajectory = []
-        path, seen_version, last_plan, failures, recoveries = None, None, 0.0, 0, 0
+        path, seen_version, last_plan, retry_at, failures, recoveries = None, None, 0.0, 0.0, 0, 0
         waypoints = []
         result = NavigateToPose.Result()
 
@@ -193,23 +193,30 @@ class Navigator:
             if remaining <= self.a.goal_tolerance:
                 return end("succeeded")
             reason = None
-            if path is None:
-                reason = "new goal" if now - last_plan >= RETRY_S else None
+            if now < retry_at:
+                pass
+            elif path is None:
+                reason = "new goal"
             elif version != seen_version:
                 reason = "map changed"
             elif now - last_plan >= self.a.replan_period:
                 reason = "periodic"
             if reason:
-                seen_version, last_plan = version, now
+                last_plan = now
                 new_path, code, message = self.plan(goal, index, reason, pose)
                 if new_path is None:
                     # As Nav2's tree retries the planner before giving up (e.g. the planner has
-                    # no transform for the robot yet): keep the last path and ask again.
+                    # no transform for the robot yet): keep the last path and ask again after
+                    # RETRY_S. A map change stays owed until a plan for it succeeds: waiting for
+                    # the next periodic plan instead let the robot, under load, drive past the
+                    # new obstacle before the planner saw it.
+                    retry_at = now + RETRY_S
                     failures += 1
                     if failures >= MAX_PLAN_FAILURES:
                         return end("aborted", code or NavigateToPose.Result.UNKNOWN, message)
                     recoveries += 1
                 else:
+                    seen_version = version
                     failures = 0
                     path = new_path
                     waypoints = [(p.pose.position.x, p.pose.position.y) for p in path.poses]

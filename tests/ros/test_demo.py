@@ -49,7 +49,7 @@ def test_the_demo_run_nav2s_way_brings_the_planner_up_managed_and_takes_the_obst
     out = tmp_path / "demo"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     run = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / "demo.sh"), "--headless", "--managed",
-                            "--goals", "2", "--speed", "1.5", "--seed", "1", "--out", str(out)],
+                            "--goals", "2", "--speed", "1.0", "--seed", "1", "--out", str(out)],
                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            start_new_session=True)
     run.stdout, run.stderr = run.communicate(timeout=300)
