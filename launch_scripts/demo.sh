@@ -173,6 +173,15 @@ if [ "$MANAGED" = 1 ]; then
     { echo "demo.sh: planner_server not active within 60 s (see $OUT/logs)" >&2; exit 1; }
   echo "    $(grep "managed nodes are active" "$OUT/logs/lifecycle_manager.log")"
 fi
+# Goals go out once the planner has its map (under Nav2's way the costmap server's first costmap,
+# which once came 3.2 s after the map; goals sent before it were refused "no map received yet").
+for _ in $(seq 600); do
+  grep -q "]: map [0-9]*x[0-9]* at" "$OUT/logs/node.log" 2>/dev/null && break
+  kill -0 "${PIDS[0]}" 2>/dev/null || { echo "demo.sh: the planner exited (see $OUT/logs/node.log)" >&2; exit 1; }
+  sleep 0.1
+done
+grep -q "]: map [0-9]*x[0-9]* at" "$OUT/logs/node.log" ||
+  { echo "demo.sh: the planner had no map within 60 s (see $OUT/logs)" >&2; exit 1; }
 ok=0
 step 5/5 "driving $GOALS goals (seed $SEED), an obstacle on the way to goal $INJECT_AT"
 "$PY" goal_sender.py --random "$GOALS" --seed "$SEED" --timeout 120 || ok=$?

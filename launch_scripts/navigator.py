@@ -28,8 +28,11 @@ from ros_common import LATCHED, RELIABLE, Tf2d, set_yaw, stop_on_signals
 
 PLAN_TIMEOUT_S = 30.0
 TF_TIMEOUT_S = 5.0
-MAX_PLAN_FAILURES = 4
 RETRY_S = 0.5
+# A goal is given up once its plans have been refused this long (Nav2's default tree retries too,
+# with recoveries between, one of them a 5 s wait). Four refusals 0.5 s apart (1.5 s) once gave
+# up before the managed demo's costmap server had published its first costmap (3.2 s after the map).
+GIVE_UP_S = 5.0
 
 
 class Navigator:
@@ -157,7 +160,7 @@ class Navigator:
         self.log(event="goal", goal_index=index, t=t0, goal=[gx, gy])
         self.node.get_logger().info(f"goal {index}: ({gx:.2f}, {gy:.2f})")
         trajectory = []
-        path, seen_version, last_plan, retry_at, failures, recoveries = None, None, 0.0, 0.0, 0, 0
+        path, seen_version, last_plan, retry_at, failing_since, recoveries = None, None, 0.0, 0.0, None, 0
         waypoints = []
         result = NavigateToPose.Result()
 
@@ -211,13 +214,13 @@ class Navigator:
                     # the next periodic plan instead let the robot, under load, drive past the
                     # new obstacle before the planner saw it.
                     retry_at = now + RETRY_S
-                    failures += 1
-                    if failures >= MAX_PLAN_FAILURES:
+                    failing_since = now if failing_since is None else failing_since
+                    if now - failing_since >= GIVE_UP_S:
                         return end("aborted", code or NavigateToPose.Result.UNKNOWN, message)
                     recoveries += 1
                 else:
                     seen_version = version
-                    failures = 0
+                    failing_since = None
                     path = new_path
                     waypoints = [(p.pose.position.x, p.pose.position.y) for p in path.poses]
                     self.cmd.publish(path)
