@@ -39,8 +39,15 @@ tql_planner:
     # tail (README "Replanning"); a change of more than this share of the cells starts afresh.
     replan_repair: true
     replan_fallback_share: 0.05
-    # After costs fell (obstacles removed) a fresh plan measured cheaper than the repair.
-    replan_repair_lowered: false
+    # After costs fell (obstacles removed, people walked on) the repair raises exactly the
+    # kept values the change made too low (LPA*'s over-consistent states).
+    replan_repair_lowered: true
+    replan_propagate_lowered: true
+    # A replan that would test more than this many times a fresh plan's estimated cells plans
+    # afresh instead (planner_status.fell_back); 0 sets no bound.
+    replan_work_bound: 1.0
+    # The kept path comes back unchanged when it still costs what the replan found.
+    replan_keep_path: true
     time_budget_s: 10.0
     seed: 1
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free

@@ -115,6 +115,9 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("replan_repair", ParamType::Bool),
     ("replan_fallback_share", ParamType::Double),
     ("replan_repair_lowered", ParamType::Bool),
+    ("replan_propagate_lowered", ParamType::Bool),
+    ("replan_work_bound", ParamType::Double),
+    ("replan_keep_path", ParamType::Bool),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -159,6 +162,9 @@ impl Settings {
             "replan_repair" => Bool(l.replan_repair),
             "replan_fallback_share" => Double(l.replan_fallback_share),
             "replan_repair_lowered" => Bool(l.replan_repair_lowered),
+            "replan_propagate_lowered" => Bool(l.replan_propagate_lowered),
+            "replan_work_bound" => Double(l.replan_work_bound),
+            "replan_keep_path" => Bool(l.replan_keep_path),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -279,6 +285,9 @@ impl Settings {
             "replan_repair" => l.replan_repair = boolean()?,
             "replan_fallback_share" => l.replan_fallback_share = double()?,
             "replan_repair_lowered" => l.replan_repair_lowered = boolean()?,
+            "replan_propagate_lowered" => l.replan_propagate_lowered = boolean()?,
+            "replan_work_bound" => l.replan_work_bound = double()?,
+            "replan_keep_path" => l.replan_keep_path = boolean()?,
             "convergence" => {
                 l.convergence =
                     Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?

@@ -70,6 +70,7 @@ fn compare(params: &LearningParams, work: fn(&Learning) -> u64) -> Comparison {
             q_table: first.q_table.clone(),
             change: MapChange::between(&grid, &new_grid).unwrap(),
             previous: None,
+            fresh_work: first.fresh_work,
         };
         let warm = replan(
             &new_grid,
@@ -193,6 +194,7 @@ fn under_the_default_profile_a_replan_after_a_wall_tests_a_fraction_of_what_a_fr
             q_table: first.q_table.clone(),
             change: MapChange::between(&grid, &g).unwrap(),
             previous: Some(path),
+            fresh_work: first.fresh_work,
         };
         let again = replan(
             &g,

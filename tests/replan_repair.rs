@@ -1,7 +1,9 @@
 //! Replans with the kept Q-table after the map changed (obstacles appear or go, costs rise or
-//! fall): under the default profile, with the repair after falling costs switched on, every
+//! fall, both in one update): under the default profile (values raised by propagation where
+//! costs fell, the work bound, the kept path kept) and with the earlier lifting repair, every
 //! converged replan costs what the tuned A* finds on the changed map, from the robot's cell part
-//! of the way along the previous path.
+//! of the way along the previous path; over a chain of updates too, and the kept path comes back
+//! unchanged whenever it still costs the optimum.
 
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -13,7 +15,8 @@ use tql_planner::core::change::MapChange;
 use tql_planner::core::episodes::Unmonitored;
 use tql_planner::core::grid::Grid;
 use tql_planner::core::params::LearningParams;
-use tql_planner::core::planner::{plan, replan, resolve, Kept, Query};
+use tql_planner::core::path::Path;
+use tql_planner::core::planner::{plan, replan, resolve, Kept, Query, KEEP_TOLERANCE};
 use tql_planner::settings::Settings;
 
 /// Width, height, blocked mask, cost values, start, goal, where along the path the robot is,
@@ -72,7 +75,8 @@ fn grid_of(w: u32, h: u32, blocked: Vec<bool>, costs: &[u8]) -> Grid {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
-    /// Pins: a converged replan after any change is optimal on the changed map.
+    /// Pins: a converged replan after any change is optimal on the changed map, with the
+    /// earlier lifting repair after costs fell (`replan_propagate_lowered` off).
     #[test]
     fn a_converged_replan_after_any_change_costs_the_optimum(case in cases()) {
         let Case { width, height, mut blocked, mut costs, start, goal, along, flips, recosts, seed } = case;
@@ -82,8 +86,7 @@ proptest! {
         let at = |i: u32| grid.coord(CellId(i));
         let query = Query { start: at(start), goal: at(goal) };
         prop_assume!(start != goal && resolve(&grid, query).is_ok());
-        // The lifting repair after costs fell is on, to pin it too (the default plans afresh then).
-        let params = LearningParams { replan_repair_lowered: true, ..Settings::default().learning };
+        let params = LearningParams { replan_propagate_lowered: false, ..Settings::default().learning };
         let first = plan(&grid, query, &params, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored).unwrap();
         prop_assume!(first.learning.converged());
         let path = first.learning.path.clone().unwrap();
@@ -111,7 +114,7 @@ proptest! {
         let q = Query { start: grid.coord(robot), goal: query.goal };
         let Ok((s, g)) = resolve(&changed, q) else { return Ok(()); };
         let change = MapChange::between(&grid, &changed).unwrap();
-        let kept = Kept { q_table: first.q_table.clone(), change, previous: Some(path) };
+        let kept = Kept { q_table: first.q_table.clone(), change, previous: Some(path), fresh_work: first.fresh_work };
         let again = replan(&changed, q, &params, kept, &mut ChaCha8Rng::seed_from_u64(seed + 1), &mut Unmonitored).unwrap();
         let best = astar::search(&changed, s, g, &mut astar::Scratch::default()).unwrap();
         let p = again.learning.path.as_ref().unwrap();
@@ -121,6 +124,92 @@ proptest! {
             prop_assert!((cost - best.cost).abs() <= 1e-6 * best.cost.max(1.0),
                 "replan cost {} against the optimum {} (repair {:?}), path {:?}", cost, best.cost, again.repair,
                 p.cells().iter().map(|c| changed.coord(*c)).collect::<Vec<Coord>>());
+        }
+    }
+}
+
+/// A random update of `blocked` and `costs`: some cells flipped (never `keep`), a 3x3 block
+/// cleared around the first, some re-costed, so that costs rise and fall in one update.
+fn update(grid: &Grid, blocked: &mut [bool], costs: &mut [u8], keep: &[CellId], rng: &mut ChaCha8Rng) {
+    use rand::Rng;
+    let n = blocked.len() as u32;
+    let flips: Vec<u32> = (0..rng.random_range(0..6)).map(|_| rng.random_range(0..n)).collect();
+    for &f in &flips {
+        if !keep.contains(&CellId(f)) {
+            blocked[f as usize] = !blocked[f as usize];
+        }
+    }
+    if let Some(&f) = flips.first() {
+        let c = grid.coord(CellId(f));
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if let Some(id) = grid.cell(Coord::new(c.x + dx, c.y + dy)) {
+                    blocked[id.index()] = false;
+                }
+            }
+        }
+    }
+    for _ in 0..rng.random_range(0..8) {
+        costs[rng.random_range(0..n) as usize] = rng.random_range(0..90);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// Pins, over a chain of four mixed updates with the defaults, each replan starting from the
+    /// last one's table a few cells on: every converged replan costs the optimum; no replan's
+    /// work passes its bound by more than the last cell's moves (one that does not fall back
+    /// stays within it); and where the kept path from the robot's cell still costs the
+    /// optimum, the replan returns it unchanged.
+    #[test]
+    fn a_chain_of_mixed_updates_replans_optimally_within_the_bound_and_keeps_optimal_paths(case in cases()) {
+        let Case { width, height, mut blocked, mut costs, start, goal, seed, .. } = case;
+        blocked[start as usize] = false;
+        blocked[goal as usize] = false;
+        let mut grid = grid_of(width, height, blocked.clone(), &costs);
+        let at = |i: u32| grid.coord(CellId(i));
+        let query = Query { start: at(start), goal: at(goal) };
+        prop_assume!(start != goal && resolve(&grid, query).is_ok());
+        let params = Settings::default().learning;
+        let mut current = plan(&grid, query, &params, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored).unwrap();
+        prop_assume!(current.learning.converged());
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+        for _ in 0..4 {
+            let path = current.learning.path.clone().unwrap();
+            let robot = path.cells()[(path.cells().len() - 1).min(2)];
+            update(&grid, &mut blocked, &mut costs, &[robot, CellId(goal)], &mut rng);
+            let changed = grid_of(width, height, blocked.clone(), &costs);
+            let q = Query { start: grid.coord(robot), goal: query.goal };
+            let Ok((s, g)) = resolve(&changed, q) else { return Ok(()); };
+            let at_robot = path.cells().iter().position(|&c| c == robot).unwrap();
+            let suffix = Path::new(path.cells()[at_robot..].to_vec());
+            let kept = Kept {
+                q_table: current.q_table,
+                change: MapChange::between(&grid, &changed).unwrap(),
+                previous: current.learning.converged().then_some(path),
+                fresh_work: current.fresh_work,
+            };
+            let again = replan(&changed, q, &params, kept, &mut ChaCha8Rng::seed_from_u64(seed + 1), &mut Unmonitored).unwrap();
+            let best = astar::search(&changed, s, g, &mut astar::Scratch::default()).unwrap();
+            let p = again.learning.path.clone().unwrap();
+            p.validate(&changed, s, g).unwrap();
+            let repair = again.repair.clone().unwrap();
+            prop_assert!(repair.work <= repair.bound.saturating_add(9), "work {} over the bound {}", repair.work, repair.bound);
+            if !repair.fell_back {
+                prop_assert!(repair.work <= repair.bound, "work {} over the bound {} without falling back", repair.work, repair.bound);
+            }
+            if again.learning.converged() {
+                let cost = p.cost(&changed);
+                prop_assert!((cost - best.cost).abs() <= 1e-6 * best.cost.max(1.0),
+                    "replan cost {} against the optimum {} (repair {:?})", cost, best.cost, repair);
+            }
+            let kept_cost = suffix.cost(&changed);
+            if kept_cost.is_finite() && kept_cost <= best.cost + KEEP_TOLERANCE * best.cost.max(1.0) {
+                prop_assert_eq!(p.cells(), suffix.cells());
+            }
+            grid = changed;
+            current = again;
         }
     }
 }

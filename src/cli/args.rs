@@ -213,7 +213,8 @@ pub struct BenchArgs {
     /// and a fresh tuned A* on the changed map (one thread; `--methods` and `--jobs` ignored).
     #[arg(long)]
     pub replan: bool,
-    /// With --replan: comma-separated changes among appear, cost, remove (default: all three).
+    /// With --replan: comma-separated changes among appear, cost, remove (default: these three)
+    /// and people (2, 5 and 10 people walking while the robot drives and replans each second).
     #[arg(long, requires = "replan")]
     pub changes: Option<String>,
     /// Print JSON on stdout.

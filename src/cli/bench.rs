@@ -24,11 +24,11 @@ use std::sync::Mutex;
 /// Runs the benchmark and reports a table and JSON.
 pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
     let base = setup::settings(&args.learn)?;
-    let (_map, grid) = setup::map_and_grid(&args.learn, &base)?;
+    let (map, grid) = setup::map_and_grid(&args.learn, &base)?;
     let methods = parse_methods(args.methods.as_deref())?;
     let queries = sample_queries(args, &grid, base.seed)?;
     if args.replan {
-        return super::replan_bench::run(args, &base, &grid, &queries);
+        return super::replan_bench::run(args, &base, &map, &grid, &queries);
     }
     let progress = Mutex::new(Progress::new(methods.len() * queries.len(), args.json));
     let jobs = args

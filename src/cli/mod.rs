@@ -13,6 +13,7 @@ mod measure;
 mod plan;
 mod plots;
 mod progress;
+mod people;
 mod replan_bench;
 #[cfg(feature = "ros")]
 mod replay;

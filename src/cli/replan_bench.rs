@@ -12,6 +12,7 @@ use crate::core::astar;
 use crate::core::change::MapChange;
 use crate::core::episodes::Unmonitored;
 use crate::core::grid::Grid;
+use crate::core::maps::OccupancyMap;
 use crate::core::planner::{self, Kept, Query};
 use crate::settings::Settings;
 use rand::SeedableRng;
@@ -23,32 +24,40 @@ use std::time::Instant;
 const FRACTIONS: [f64; 3] = [0.1, 0.3, 0.6];
 
 /// One replan, measured three ways.
-#[derive(Clone, Debug)]
-struct Replan {
-    transfer_ms: f64,
-    fresh_learner_ms: f64,
+#[derive(Clone, Debug, Default)]
+pub(super) struct Replan {
+    pub(super) transfer_ms: f64,
+    pub(super) fresh_learner_ms: f64,
     /// The tuned A* repeated to a millisecond (warm caches), as the plain bench times it.
-    astar_ms: f64,
+    pub(super) astar_ms: f64,
     /// The tuned A* once, right after the map intake as the transfer runs.
-    astar_once_ms: f64,
+    pub(super) astar_once_ms: f64,
     /// Comparing the grids and preparing the new one (the map intake, the same for all three).
-    intake_ms: f64,
-    transfer_tested: u64,
-    fresh_tested: u64,
-    astar_expanded: usize,
-    transfer_episodes: u32,
-    fresh_episodes: u32,
-    converged: bool,
-    optimal: bool,
-    fell_back: bool,
-    reused_cells: usize,
-    changed_cells: usize,
+    pub(super) intake_ms: f64,
+    pub(super) transfer_tested: u64,
+    pub(super) fresh_tested: u64,
+    pub(super) astar_expanded: usize,
+    pub(super) transfer_episodes: u32,
+    pub(super) fresh_episodes: u32,
+    pub(super) converged: bool,
+    pub(super) optimal: bool,
+    pub(super) fell_back: bool,
+    pub(super) reused_cells: usize,
+    pub(super) changed_cells: usize,
+    /// The replan's work (repair and cells tested) and its bound (`replan_work_bound`).
+    pub(super) work: u64,
+    pub(super) bound: u64,
+    /// The kept path from the robot's cell still cost the optimum on the changed map.
+    pub(super) kept_optimal: Option<bool>,
+    /// The replan returned a path other than the kept one although that was still optimal.
+    pub(super) flip: bool,
 }
 
 /// Runs the replanning benchmark over `queries` and reports a table and JSON.
 pub fn run(
     args: &BenchArgs,
     settings: &Settings,
+    map: &OccupancyMap,
     grid: &Grid,
     queries: &[Query],
 ) -> Result<(Value, String), CliError> {
@@ -105,6 +114,7 @@ pub fn run(
                     q_table: first.q_table.clone(),
                     change: change.clone(),
                     previous: previous.clone(),
+                    fresh_work: first.fresh_work,
                 };
                 let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
                 let mut deadline = Deadline::after(settings.time_budget_s);
@@ -152,83 +162,29 @@ pub fn run(
                     fell_back: repair.fell_back,
                     reused_cells: repair.tail.len(),
                     changed_cells: change.len(),
+                    work: repair.work,
+                    bound: repair.bound,
+                    kept_optimal: None,
+                    flip: false,
                 });
             }
         }
     }
     let mut rows = Vec::new();
-    let mut table = String::from(
-        "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n",
-    );
+    let mut table = String::from(TABLE_HEADER);
     for (kind, runs, skipped) in &by_kind {
-        let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
-        let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
-        let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
-        let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
-        let share = |f: fn(&Replan) -> bool| {
-            if runs.is_empty() {
-                0.0
-            } else {
-                runs.iter().filter(|r| f(r)).count() as f64 / runs.len() as f64
-            }
-        };
-        let converged: Vec<&Replan> = runs.iter().filter(|r| r.converged).collect();
-        let optimal_share = if converged.is_empty() {
-            0.0
-        } else {
-            converged.iter().filter(|r| r.optimal).count() as f64 / converged.len() as f64
-        };
-        let med = |f: fn(&Replan) -> f64| percentile(&ratio(f), 0.5);
-        let row = json!({
-            "map": args.learn.map.display().to_string(),
-            "change": kind.name(),
-            "replans": runs.len(),
-            "skipped": skipped,
-            "converged_share": share(|r| r.converged),
-            "optimal_share": optimal_share,
-            "fallbacks": runs.iter().filter(|r| r.fell_back).count(),
-            "median_over_fresh_astar": percentile(&over_astar, 0.5),
-            "p95_over_fresh_astar": percentile(&over_astar, 0.95),
-            "median_over_warm_astar": percentile(&over_warm_astar, 0.5),
-            "p95_over_warm_astar": percentile(&over_warm_astar, 0.95),
-            "median_over_fresh_learner": percentile(&over_learner, 0.5),
-            "p95_over_fresh_learner": percentile(&over_learner, 0.95),
-            "median_transfer_ms": med(|r| r.transfer_ms),
-            "median_fresh_learner_ms": med(|r| r.fresh_learner_ms),
-            "median_astar_ms": med(|r| r.astar_once_ms),
-            "median_warm_astar_ms": med(|r| r.astar_ms),
-            "median_intake_ms": med(|r| r.intake_ms),
-            "median_transfer_cells_tested": med(|r| r.transfer_tested as f64),
-            "median_fresh_learner_cells_tested": med(|r| r.fresh_tested as f64),
-            "median_astar_expanded": med(|r| r.astar_expanded as f64),
-            "median_transfer_episodes": med(|r| r.transfer_episodes as f64),
-            "median_fresh_learner_episodes": med(|r| r.fresh_episodes as f64),
-            "transfer_episodes": runs.iter().map(|r| r.transfer_episodes as u64).sum::<u64>(),
-            "fresh_learner_episodes": runs.iter().map(|r| r.fresh_episodes as u64).sum::<u64>(),
-            "median_reused_cells": med(|r| r.reused_cells as f64),
-            "median_changed_cells": med(|r| r.changed_cells as f64),
-        });
-        let f = |k: &str| row[k].as_f64().unwrap_or(f64::NAN);
-        table.push_str(&format!(
-            "{:<8} {:>7} {:>8} {:>5.2} {:>8.2} {:>10} {:>12.3} {:>12.3} {:>11.3} {:>14.3} {:>7.2} {:>9.2} {:>8.0}/{:<8.0} {:>6.0} ({:.0})\n",
-            kind.name(),
-            runs.len(),
-            skipped,
-            f("converged_share"),
-            f("optimal_share"),
-            row["fallbacks"],
-            f("median_over_fresh_astar"),
-            f("p95_over_fresh_astar"),
-            f("median_over_warm_astar"),
-            f("median_over_fresh_learner"),
-            f("median_transfer_ms"),
-            f("median_astar_ms"),
-            f("median_transfer_cells_tested"),
-            f("median_astar_expanded"),
-            f("transfer_episodes"),
-            f("fresh_learner_episodes"),
-        ));
+        let (row, line) = summarize(args, kind.name(), runs, *skipped);
+        table.push_str(&line);
         rows.push(row);
+    }
+    if kinds_people(args.changes.as_deref()) {
+        for k in super::people::COUNTS {
+            let (runs, skipped) = super::people::run(args, settings, map, grid, queries, k)?;
+            let (mut row, line) = summarize(args, "people", &runs, skipped);
+            row["people"] = json!(k);
+            table.push_str(&line.replacen("people  ", &format!("people{k:<2}"), 1));
+            rows.push(row);
+        }
     }
     let report = json!({
         "rows": rows,
@@ -247,14 +203,107 @@ fn parse_kinds(list: Option<&str>) -> Result<Vec<ChangeKind>, CliError> {
         None => Ok(ChangeKind::ALL.to_vec()),
         Some(l) => l
             .split(',')
+            .filter(|n| n.trim() != "people")
             .map(|n| {
                 ChangeKind::from_name(n.trim()).ok_or_else(|| {
                     CliError::usage(format!(
-                        "--changes: unknown change '{}' (expected appear, cost or remove)",
+                        "--changes: unknown change '{}' (expected appear, cost, remove or people)",
                         n.trim()
                     ))
                 })
             })
             .collect(),
     }
+}
+
+/// The table's header line.
+const TABLE_HEADER: &str = "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n";
+
+/// The JSON row and the table line of one change kind's replans.
+pub(super) fn summarize(args: &BenchArgs, name: &str, runs: &[Replan], skipped: usize) -> (Value, String) {
+    let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
+    let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
+    let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
+    let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
+    let share = |f: fn(&Replan) -> bool| {
+        if runs.is_empty() {
+            0.0
+        } else {
+            runs.iter().filter(|r| f(r)).count() as f64 / runs.len() as f64
+        }
+    };
+    let converged: Vec<&Replan> = runs.iter().filter(|r| r.converged).collect();
+    let optimal_share = if converged.is_empty() {
+        0.0
+    } else {
+        converged.iter().filter(|r| r.optimal).count() as f64 / converged.len() as f64
+    };
+    let med = |f: fn(&Replan) -> f64| percentile(&ratio(f), 0.5);
+    let mut row = json!({
+        "map": args.learn.map.display().to_string(),
+        "change": name,
+        "replans": runs.len(),
+        "skipped": skipped,
+        "converged_share": share(|r| r.converged),
+        "optimal_share": optimal_share,
+        "fallbacks": runs.iter().filter(|r| r.fell_back).count(),
+        "median_over_fresh_astar": percentile(&over_astar, 0.5),
+        "p95_over_fresh_astar": percentile(&over_astar, 0.95),
+        "median_over_warm_astar": percentile(&over_warm_astar, 0.5),
+        "p95_over_warm_astar": percentile(&over_warm_astar, 0.95),
+        "median_over_fresh_learner": percentile(&over_learner, 0.5),
+        "p95_over_fresh_learner": percentile(&over_learner, 0.95),
+        "median_transfer_ms": med(|r| r.transfer_ms),
+        "median_fresh_learner_ms": med(|r| r.fresh_learner_ms),
+        "median_astar_ms": med(|r| r.astar_once_ms),
+        "median_warm_astar_ms": med(|r| r.astar_ms),
+        "median_intake_ms": med(|r| r.intake_ms),
+        "median_transfer_cells_tested": med(|r| r.transfer_tested as f64),
+        "median_fresh_learner_cells_tested": med(|r| r.fresh_tested as f64),
+        "median_astar_expanded": med(|r| r.astar_expanded as f64),
+        "median_transfer_episodes": med(|r| r.transfer_episodes as f64),
+        "median_fresh_learner_episodes": med(|r| r.fresh_episodes as f64),
+        "transfer_episodes": runs.iter().map(|r| r.transfer_episodes as u64).sum::<u64>(),
+        "fresh_learner_episodes": runs.iter().map(|r| r.fresh_episodes as u64).sum::<u64>(),
+        "median_reused_cells": med(|r| r.reused_cells as f64),
+        "median_changed_cells": med(|r| r.changed_cells as f64),
+    });
+    let kept_optimal = runs.iter().filter(|r| r.kept_optimal == Some(true)).count();
+    let kept_worse = runs.iter().filter(|r| r.kept_optimal == Some(false)).count();
+    row["flips"] = json!(runs.iter().filter(|r| r.flip).count());
+    row["kept_path_optimal"] = json!(kept_optimal);
+    row["kept_path_worse"] = json!(kept_worse);
+    row["fell_back_share"] = json!(share(|r| r.fell_back));
+    row["work_over_bound_max"] = json!(runs
+        .iter()
+        .filter(|r| r.bound != u64::MAX && r.bound > 0)
+        .map(|r| r.work as f64 / r.bound as f64)
+        .fold(0.0, f64::max));
+    let f = |k: &str| row[k].as_f64().unwrap_or(f64::NAN);
+    let line = format!(
+        "{:<8} {:>7} {:>8} {:>5.2} {:>8.2} {:>10} {:>12.3} {:>12.3} {:>11.3} {:>14.3} {:>7.2} {:>9.2} {:>8.0}/{:<8.0} {:>6.0} ({:.0})\n",
+        name,
+        runs.len(),
+        skipped,
+        f("converged_share"),
+        f("optimal_share"),
+        row["fallbacks"],
+        f("median_over_fresh_astar"),
+        f("p95_over_fresh_astar"),
+        f("median_over_warm_astar"),
+        f("median_over_fresh_learner"),
+        f("median_transfer_ms"),
+        f("median_astar_ms"),
+        f("median_transfer_cells_tested"),
+        f("median_astar_expanded"),
+        f("transfer_episodes"),
+        f("fresh_learner_episodes"),
+    );
+    (row, line)
+}
+
+/// Whether `--changes` asks for the people runs (`people`; not among the defaults, which
+/// are the single changes).
+fn kinds_people(list: Option<&str>) -> bool {
+    list.is_some_and(|l| l.split(',').any(|n| n.trim() == "people"))
 }

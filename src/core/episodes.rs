@@ -104,6 +104,9 @@ pub enum StopReason {
     MaxEpisodes,
     /// The monitor asked to stop (time budget, preemption, shutdown).
     Cancelled,
+    /// A replan's deep tests reached the work bound set with [`Learner::limit_work`]: the
+    /// replan plans afresh instead ([`crate::core::planner::replan`]).
+    WorkBound,
 }
 
 /// The outcome of a learning run.
@@ -148,6 +151,8 @@ pub struct Learner<'g> {
     /// A kept path's exact tail ([`crate::core::repair`]): an episode that ends on one of its
     /// cells is spliced onto the rest of it.
     tail: Vec<CellId>,
+    /// Cells the deep tests may test in all, when bounded ([`Learner::limit_work`]).
+    work_limit: Option<u64>,
 }
 
 impl<'g> Learner<'g> {
@@ -171,6 +176,7 @@ impl<'g> Learner<'g> {
             q,
             warm: false,
             tail: Vec::new(),
+            work_limit: None,
         }
     }
 
@@ -202,13 +208,15 @@ impl<'g> Learner<'g> {
             q,
             warm: true,
             tail: Vec::new(),
+            work_limit: None,
         })
     }
 
     /// [`Learner::warm`] after `change`, with the table repaired for it
     /// ([`crate::core::repair`]); `previous` is the converged path of the last plan, if any.
     /// Formula 5 is applied to the moves into the change's new obstacles first. Returns `None`
-    /// when `q` does not fit the grid.
+    /// when `q` does not fit the grid; the repair falls back when its work passes `budget`.
+    #[allow(clippy::too_many_arguments)]
     pub fn repaired(
         grid: &'g Grid,
         start: CellId,
@@ -217,6 +225,7 @@ impl<'g> Learner<'g> {
         mut q: QTable,
         change: &MapChange,
         previous: Option<&Path>,
+        budget: u64,
     ) -> Option<(Self, Repair)> {
         if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
             return None;
@@ -225,11 +234,13 @@ impl<'g> Learner<'g> {
         let mut learner = Learner::warm(grid, start, goal, params, q)?;
         let repair = repair::repair(
             grid,
+            start,
             goal,
             &learner.params,
             &mut learner.q,
             change,
             previous,
+            budget,
         );
         learner.tail = repair.tail.clone();
         Some((learner, repair))
@@ -249,6 +260,12 @@ impl<'g> Learner<'g> {
             },
             _ => path,
         }
+    }
+
+    /// Bounds the cells the deep tests may test over the whole run: past it the run stops with
+    /// [`StopReason::WorkBound`] (a replan that would cost more than a fresh plan).
+    pub fn limit_work(&mut self, cells: u64) {
+        self.work_limit = Some(cells);
     }
 
     /// The Q-table as learned so far.
@@ -292,6 +309,7 @@ impl<'g> Learner<'g> {
             }
             .map(|mut la| {
                 la.record_tested(watched);
+                la.set_budget(self.work_limit.unwrap_or(u64::MAX));
                 la
             }),
             env,
@@ -339,7 +357,12 @@ impl<'g> Learner<'g> {
                 keep_shorter(&mut best, runner.recorder.path());
             }
             if trace.cancelled {
-                out.stop = StopReason::Cancelled;
+                let bounded = runner.lookahead.as_ref().is_some_and(|la| la.exhausted());
+                out.stop = if bounded {
+                    StopReason::WorkBound
+                } else {
+                    StopReason::Cancelled
+                };
                 break;
             }
             let (greedy, consistent) = match p.convergence {
@@ -409,7 +432,9 @@ impl<'g> Learner<'g> {
                 }
             }
         }
-        if out.converged_at_episode.is_some() && out.stop != StopReason::Cancelled {
+        if out.converged_at_episode.is_some()
+            && !matches!(out.stop, StopReason::Cancelled | StopReason::WorkBound)
+        {
             out.stop = StopReason::Converged;
         }
         out.path = match (out.converged_at_episode, last_greedy) {

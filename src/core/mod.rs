@@ -18,6 +18,7 @@ pub mod planner;
 pub mod prior;
 pub mod qtable;
 pub mod reference;
+pub mod relax;
 pub mod repair;
 pub mod transfer;
 pub mod validity;

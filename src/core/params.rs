@@ -247,9 +247,20 @@ pub struct LearningParams {
     /// Extension: a replan whose change touches more than this share of the map's cells starts
     /// afresh instead, in [0, 1].
     pub replan_fallback_share: f64,
-    /// Extension: a replan after costs fell (obstacles removed) repairs the kept table too; off,
-    /// it starts afresh, which measured cheaper (README "Replanning").
+    /// Extension: a replan after costs fell (obstacles removed, people walked on) repairs the
+    /// kept table too; off, it starts afresh.
     pub replan_repair_lowered: bool,
+    /// Extension: after costs fell, raise exactly the kept values the change makes too low
+    /// ([`crate::core::relax`], LPA*'s over-consistent states); off, lift every kept value to a
+    /// bound through the lowered cells' boxes (the earlier repair).
+    pub replan_propagate_lowered: bool,
+    /// Extension: a replan's work (values repaired and cells tested) may reach this many times
+    /// what a fresh plan from the robot's cell is estimated to test; past it the replan plans
+    /// afresh (`fell_back`). 0 sets no bound.
+    pub replan_work_bound: f64,
+    /// Extension: when the kept path from the robot's cell costs what the replan found (to
+    /// 1e-6 relative), the replan returns the kept path, so equally cheap paths never flip.
+    pub replan_keep_path: bool,
 }
 
 impl Default for LearningParams {
@@ -296,6 +307,9 @@ impl Default for LearningParams {
             replan_repair: false,
             replan_fallback_share: DEFAULT_FALLBACK_SHARE,
             replan_repair_lowered: false,
+            replan_propagate_lowered: false,
+            replan_work_bound: 0.0,
+            replan_keep_path: false,
         }
     }
 }
@@ -322,10 +336,17 @@ impl LearningParams {
             reverse_backups: false,
             convergence: Convergence::BellmanResidual,
             replan_repair: true,
+            replan_repair_lowered: true,
+            replan_propagate_lowered: true,
+            replan_work_bound: DEFAULT_WORK_BOUND,
+            replan_keep_path: true,
             ..LearningParams::default()
         }
     }
 }
+
+/// The scaled profile's `replan_work_bound`, chosen by measurement (README "Replanning").
+pub const DEFAULT_WORK_BOUND: f64 = 1.0;
 
 /// The share of changed cells past which a replan starts afresh (`replan_fallback_share`).
 pub const DEFAULT_FALLBACK_SHARE: f64 = 0.05;
@@ -367,6 +388,9 @@ pub enum ParamError {
     /// A named choice (`value_prior`, `convergence`) got a name it does not know.
     #[error("unknown {0} '{1}'")]
     UnknownName(&'static str, String),
+    /// `replan_work_bound` negative or not finite.
+    #[error("replan_work_bound must be a finite number >= 0, got {0}")]
+    WorkBound(f64),
     /// `replan_fallback_share` outside [0, 1].
     #[error("replan_fallback_share must be in [0, 1], got {0}")]
     FallbackShare(f64),
@@ -389,6 +413,9 @@ impl LearningParams {
         ];
         if let Some((name, _)) = finite.iter().find(|(_, v)| !v.is_finite()) {
             return Err(ParamError::NotFinite(name));
+        }
+        if !(self.replan_work_bound.is_finite() && self.replan_work_bound >= 0.0) {
+            return Err(ParamError::WorkBound(self.replan_work_bound));
         }
         if !(0.0..=1.0).contains(&self.replan_fallback_share) {
             return Err(ParamError::FallbackShare(self.replan_fallback_share));

@@ -2,12 +2,13 @@
 
 use crate::core::cell::{CellId, Coord};
 use crate::core::change::MapChange;
-use crate::core::episodes::{Learner, Learning, Monitor};
+use crate::core::episodes::{Learner, Learning, Monitor, StopReason};
 use crate::core::grid::Grid;
 use crate::core::params::{LearningParams, ParamError};
 use crate::core::path::Path;
 use crate::core::qtable::QTable;
 use crate::core::reference;
+use crate::core::relax;
 use crate::core::repair::{self, Repair};
 use rand::Rng;
 
@@ -101,6 +102,45 @@ pub struct Plan {
     pub q_table: QTable,
     /// For a replan: how the kept table was repaired, or that it fell back to a fresh plan.
     pub repair: Option<Repair>,
+    /// What the last fresh plan to this goal tested (this one's, when it was fresh): keep it
+    /// with the table ([`Kept::fresh_work`]) to bound the next replan's work.
+    pub fresh_work: Option<FreshWork>,
+}
+
+/// What a fresh plan to a goal tested, and from how far: a replan's work bound is estimated
+/// from it (`replan_work_bound`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreshWork {
+    /// Cells its deep tests tested.
+    pub tested: u64,
+    /// The octile (or Manhattan) distance from its start to the goal, in moves.
+    pub distance: f64,
+}
+
+impl FreshWork {
+    /// The cells a fresh plan from `distance` moves away is estimated to test: this plan's in
+    /// proportion to the distance (a search's frontier grows with it on these maps), and never
+    /// fewer than the distance itself.
+    pub fn estimate(&self, distance: f64) -> u64 {
+        let scaled = self.tested as f64 * distance / self.distance.max(1.0);
+        scaled.max(distance).ceil() as u64
+    }
+}
+
+/// Fewest cells a replan's work bound allows: below it a fresh plan costs little more than the
+/// bookkeeping of deciding, and falling back would only add its cost.
+const MIN_WORK_BOUND: u64 = 64;
+
+/// The distance in moves from `a` to `b` ignoring obstacles: octile on 8-connected grids,
+/// Manhattan on 4-connected ones.
+fn free_distance(grid: &Grid, a: CellId, b: CellId) -> f64 {
+    let (p, q) = (grid.coord(a), grid.coord(b));
+    let (dx, dy) = ((p.x - q.x).abs() as f64, (p.y - q.y).abs() as f64);
+    if grid.connectivity().action_count() == 8 {
+        dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
+    } else {
+        dx + dy
+    }
 }
 
 /// What a replan keeps from the last plan to the same goal on a grid of the same shape.
@@ -112,6 +152,9 @@ pub struct Kept {
     pub change: MapChange,
     /// That plan's path, when it converged (the scaled learner's values are then exact along it).
     pub previous: Option<Path>,
+    /// What the last fresh plan to this goal tested ([`Plan::fresh_work`]), if known; without
+    /// it a replan's work is not bounded.
+    pub fresh_work: Option<FreshWork>,
 }
 
 /// Checks `params` and `query`, then learns a path.
@@ -124,15 +167,34 @@ pub fn plan(
 ) -> Result<Plan, PlanError> {
     params.validate()?;
     let (start, goal) = resolve(grid, query)?;
+    fresh(grid, start, goal, params, rng, monitor)
+}
+
+/// A fresh learner's plan, with what it tested.
+fn fresh(
+    grid: &Grid,
+    start: CellId,
+    goal: CellId,
+    params: &LearningParams,
+    rng: &mut impl Rng,
+    monitor: &mut dyn Monitor,
+) -> Result<Plan, PlanError> {
     let mut learner = Learner::new(grid, start, goal, params.clone());
-    finish(learner.run(rng, monitor), learner.into_q_table())
+    let mut plan = finish(learner.run(rng, monitor), learner.into_q_table())?;
+    plan.fresh_work = Some(FreshWork {
+        tested: plan.learning.lookahead_tested,
+        distance: free_distance(grid, start, goal),
+    });
+    Ok(plan)
 }
 
 /// Re-learns `query` from what was kept of the last plan to its goal: formula 5 on the moves
-/// into new obstacles, the repair of [`crate::core::repair`] (lifted values where costs fell, the
-/// unchanged tail of the previous path reused), then learning from the robot's cell. A change
-/// past `replan_fallback_share` of the map, or a table that does not fit the grid, plans afresh
-/// (`repair.fell_back`).
+/// into new obstacles, the repair of [`crate::core::repair`] (values raised where costs fell,
+/// the unchanged tail of the previous path reused), then learning from the robot's cell. A
+/// change past `replan_fallback_share` of the map, a table that does not fit the grid, or work
+/// past `replan_work_bound` times a fresh plan's estimate plans afresh (`repair.fell_back`).
+/// With `replan_keep_path`, a kept path from the robot's cell that costs what the replan found
+/// comes back unchanged.
 pub fn replan(
     grid: &Grid,
     query: Query,
@@ -143,7 +205,25 @@ pub fn replan(
 ) -> Result<Plan, PlanError> {
     params.validate()?;
     let (start, goal) = resolve(grid, query)?;
-    let warm = (!repair::falls_back(grid, &kept.change, params))
+    let estimate = kept
+        .fresh_work
+        .map(|f| f.estimate(free_distance(grid, start, goal)));
+    let bound = match estimate {
+        Some(e) if params.replan_repair && params.replan_work_bound > 0.0 => {
+            ((params.replan_work_bound * e as f64).ceil() as u64).max(MIN_WORK_BOUND)
+        }
+        _ => u64::MAX,
+    };
+    let kept_suffix = params
+        .replan_keep_path
+        .then(|| suffix_from(kept.previous.as_ref(), start, goal))
+        .flatten();
+    let fresh_work = kept.fresh_work;
+    // Formula 5 and the propagation take at least a unit per new obstacle and lowered cell:
+    // a change that large against the bound falls back before any of it is done.
+    let touched = kept.change.lowered().len() + kept.change.new_obstacles().len();
+    let too_large = touched as u64 > bound;
+    let warm = (!too_large && !repair::falls_back(grid, &kept.change, params))
         .then(|| {
             Learner::repaired(
                 grid,
@@ -153,23 +233,115 @@ pub fn replan(
                 kept.q_table,
                 &kept.change,
                 kept.previous.as_ref(),
+                bound,
             )
         })
         .flatten();
-    let (mut learner, repair) = match warm {
-        Some(w) => w,
-        None => (
-            Learner::new(grid, start, goal, params.clone()),
-            Repair {
-                fell_back: true,
-                ..Repair::default()
-            },
-        ),
+    let mut repair = match warm {
+        Some((mut learner, mut repair)) if !repair.fell_back => {
+            learner.limit_work(bound.saturating_sub(repair.work));
+            let learning = learner.run(rng, monitor);
+            repair.work = repair.work.saturating_add(learning.lookahead_tested);
+            if learning.stop != StopReason::WorkBound {
+                let mut plan = finish(learning, learner.into_q_table())?;
+                repair.fresh_estimate = estimate.unwrap_or(0);
+                keep_unchanged(grid, params, &mut plan, kept_suffix, &mut repair);
+                plan.repair = Some(repair);
+                plan.fresh_work = fresh_work;
+                return Ok(plan);
+            }
+            repair.fell_back = true;
+            repair
+        }
+        Some((_, repair)) => repair,
+        None => Repair {
+            fell_back: true,
+            bound,
+            ..Repair::default()
+        },
     };
-    let mut plan = finish(learner.run(rng, monitor), learner.into_q_table())?;
+    repair.fresh_estimate = estimate.unwrap_or(0);
+    let mut plan = fresh(grid, start, goal, params, rng, monitor)?;
+    keep_unchanged(grid, params, &mut plan, kept_suffix, &mut repair);
     plan.repair = Some(repair);
     Ok(plan)
 }
+
+/// The part of `previous` from `start` on, when it passes `start` and ends at `goal`.
+fn suffix_from(previous: Option<&Path>, start: CellId, goal: CellId) -> Option<Path> {
+    let cells = previous?.cells();
+    let at = cells.iter().position(|&c| c == start)?;
+    (cells.last() == Some(&goal)).then(|| Path::new(cells[at..].to_vec()))
+}
+
+/// Puts the kept path in place of the plan's when it is as cheap on `grid` (to
+/// [`KEEP_TOLERANCE`] relative): among equally cheap paths the robot keeps the one it drives.
+///
+/// The next replan reuses the returned path's tail as exact, so its cells must carry their
+/// exact returns: a suffix of an optimal path is optimal, so each cell's return along it is
+/// its value, and cells whose kept value differs (optimistic cells the search did not expand)
+/// are set to it. That keeps the table consistent only where no move out of the cell promises
+/// more; where one does, the found path is returned instead.
+fn keep_unchanged(
+    grid: &Grid,
+    params: &LearningParams,
+    plan: &mut Plan,
+    suffix: Option<Path>,
+    repair: &mut Repair,
+) {
+    let (Some(suffix), Some(path)) = (suffix, plan.learning.path.as_ref()) else {
+        return;
+    };
+    if path.cells() == suffix.cells() {
+        repair.kept_path = true;
+        return;
+    }
+    let (kept, found) = (suffix.cost(grid), path.cost(grid));
+    if !(kept.is_finite() && kept <= found + KEEP_TOLERANCE * found.max(1.0)) {
+        return;
+    }
+    let cells = suffix.cells();
+    let Some(&goal) = cells.last() else {
+        return;
+    };
+    let env = crate::core::env::Env::new(grid, goal, params);
+    let q = &mut plan.q_table;
+    // Returns along the suffix, from the goal back.
+    let mut returns = vec![0.0; cells.len()];
+    for i in (0..cells.len() - 1).rev() {
+        let Some(t) = (0..env.actions())
+            .map(|a| env.step(cells[i], a))
+            .find(|t| !t.bumped && t.next == cells[i + 1])
+        else {
+            return;
+        };
+        returns[i] = if t.terminal {
+            t.reward
+        } else {
+            t.reward + returns[i + 1]
+        };
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= KEEP_TOLERANCE * a.abs().max(1.0);
+    let mut set = Vec::new();
+    for (i, &c) in cells[..cells.len() - 1].iter().enumerate() {
+        if close(q.state_value(c), returns[i]) {
+            continue;
+        }
+        if relax::backup(&env, q, c) > returns[i] + KEEP_TOLERANCE * returns[i].abs().max(1.0) {
+            return;
+        }
+        set.push((c, returns[i]));
+    }
+    for (c, v) in set {
+        q.set_state_value(c, v);
+        q.forget_row(c);
+    }
+    plan.learning.path = Some(suffix);
+    repair.kept_path = true;
+}
+
+/// Relative cost difference within which the kept path counts as still optimal.
+pub const KEEP_TOLERANCE: f64 = 1e-6;
 
 fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
     if learning.path.is_none() {
@@ -181,5 +353,6 @@ fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
         learning,
         q_table,
         repair: None,
+        fresh_work: None,
     })
 }

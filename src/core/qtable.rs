@@ -49,6 +49,10 @@ pub struct QTable {
     near_exact: Vec<u64>,
     /// The cells marked in `exact` or `near_exact`.
     marked: Vec<CellId>,
+    /// Cells whose value a repair raised without yet carrying the raise to their predecessors
+    /// (it could not matter to that replan's query; [`crate::core::relax`] takes them up when
+    /// it may matter to a later one).
+    unrelaxed: Vec<CellId>,
 }
 
 /// Sets `cell`'s bit in `bits`; false when `bits` does not cover it (a table without a prior).
@@ -104,6 +108,7 @@ impl QTable {
             exact: Vec::new(),
             near_exact: Vec::new(),
             marked: Vec::new(),
+            unrelaxed: Vec::new(),
         }
     }
 
@@ -124,6 +129,7 @@ impl QTable {
             exact: vec![0; cells.div_ceil(64)],
             near_exact: vec![0; cells.div_ceil(64)],
             marked: Vec::new(),
+            unrelaxed: Vec::new(),
         }
     }
 
@@ -281,6 +287,12 @@ impl QTable {
         }
     }
 
+    /// Whether `cell`'s row holds values of its own (tables with a prior; zero tables always).
+    #[inline]
+    pub fn is_written(&self, cell: CellId) -> bool {
+        self.pending(cell).is_none()
+    }
+
     /// Marks `cell`'s value exact (see the `exact` field); tables with a prior only.
     pub fn mark_exact(&mut self, cell: CellId) {
         if set_bit(&mut self.exact, cell) {
@@ -305,6 +317,21 @@ impl QTable {
     #[inline]
     pub fn is_near_exact(&self, cell: CellId) -> bool {
         bit(&self.near_exact, cell)
+    }
+
+    /// Takes the cells whose raised values are still to be carried to their predecessors.
+    pub fn take_unrelaxed(&mut self) -> Vec<CellId> {
+        std::mem::take(&mut self.unrelaxed)
+    }
+
+    /// Whether raised values wait to be carried to their predecessors.
+    pub fn has_unrelaxed(&self) -> bool {
+        !self.unrelaxed.is_empty()
+    }
+
+    /// Leaves `cells` to be carried to their predecessors by a later repair.
+    pub fn put_unrelaxed(&mut self, cells: Vec<CellId>) {
+        self.unrelaxed = cells;
     }
 
     /// Drops every exact and near-exact mark (values stay).

@@ -41,6 +41,7 @@ use crate::core::grid::Grid;
 use crate::core::params::LearningParams;
 use crate::core::path::Path;
 use crate::core::qtable::QTable;
+use crate::core::relax;
 
 /// Side of the tiles the lowered cells are grouped in, one bounding box per tile.
 const LOWERED_TILE: i64 = 32;
@@ -57,8 +58,18 @@ const EXACT_MARKED: usize = 1024;
 /// What a repair did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Repair {
-    /// The change was too large (or the table unusable): the replan starts afresh.
+    /// The change was too large, the table unusable, or the replan's work passed its bound:
+    /// the replan starts afresh.
     pub fell_back: bool,
+    /// Cells the repair and the replan's search worked on (the propagation's values and
+    /// backups, then the cells tested), against `bound`.
+    pub work: u64,
+    /// The work bound (`replan_work_bound` times the fresh estimate; `u64::MAX` when unbounded).
+    pub bound: u64,
+    /// What a fresh plan from the robot's cell was estimated to test (0 when unknown).
+    pub fresh_estimate: u64,
+    /// The kept path from the robot's cell came back unchanged (`replan_keep_path`).
+    pub kept_path: bool,
     /// Kept values lifted because costs fell.
     pub values_raised: usize,
     /// Written rows let go.
@@ -77,16 +88,24 @@ pub fn falls_back(grid: &Grid, change: &MapChange, params: &LearningParams) -> b
 }
 
 /// Repairs `q` (already bound to `grid`'s prior, formula 5 applied) for a replan to `goal` after
-/// `change`; `previous` is the converged path of the last plan, if any.
+/// `change`, for a robot at `start`; `previous` is the converged path of the last plan, if
+/// any. The propagation after costs fell stops past `budget` cells of work and the repair
+/// falls back.
+#[allow(clippy::too_many_arguments)]
 pub fn repair(
     grid: &Grid,
+    start: CellId,
     goal: CellId,
     params: &LearningParams,
     q: &mut QTable,
     change: &MapChange,
     previous: Option<&Path>,
+    budget: u64,
 ) -> Repair {
-    let mut out = Repair::default();
+    let mut out = Repair {
+        bound: budget,
+        ..Repair::default()
+    };
     q.clear_exact();
     let applies = params.replan_repair
         && q.has_prior()
@@ -98,18 +117,24 @@ pub fn repair(
     }
     let eight = grid.connectivity().action_count() == 8;
     let goal_at = grid.coord(goal);
+    let propagate =
+        params.replan_propagate_lowered && (!change.lowered().is_empty() || q.has_unrelaxed());
     // Grown by a cell: a lowered cell also opens the diagonals past it (corner cutting), whose
     // ends are its neighbours, so every path a lowered cell shortens passes a grown box.
-    let boxes: Vec<(Coord, Coord)> = change
-        .lowered_boxes(grid, LOWERED_TILE)
-        .into_iter()
-        .map(|(lo, hi)| {
-            (
-                Coord::new(lo.x - 1, lo.y - 1),
-                Coord::new(hi.x + 1, hi.y + 1),
-            )
-        })
-        .collect();
+    let boxes: Vec<(Coord, Coord)> = if propagate {
+        Vec::new()
+    } else {
+        change
+            .lowered_boxes(grid, LOWERED_TILE)
+            .into_iter()
+            .map(|(lo, hi)| {
+                (
+                    Coord::new(lo.x - 1, lo.y - 1),
+                    Coord::new(hi.x + 1, hi.y + 1),
+                )
+            })
+            .collect()
+    };
     let (r, reward_goal) = (params.reward_step, params.reward_goal);
     // The value of the cheapest path through a lowered cell: a lower bound of its cost is the
     // distance to a box plus the box's distance to the goal.
@@ -130,7 +155,20 @@ pub fn repair(
         reward_goal - r + r * d.max(direct)
     };
     let mut disturbed: Vec<CellId> = Vec::new();
-    if !boxes.is_empty() {
+    if propagate {
+        let env = crate::core::env::Env::new(grid, goal, params);
+        let floor = previous.map_or(f64::NEG_INFINITY, |p| return_from(&env, p.cells(), start));
+        let relaxed = relax::propagate_lowered(&env, q, change, start, floor, budget);
+        out.work = relaxed.work;
+        out.values_raised = relaxed.raised.len();
+        if relaxed.exhausted {
+            out.fell_back = true;
+            return out;
+        }
+        // A tail cell whose value did not rise is still exact: the consistent values never
+        // undervalue it, and its unchanged tail still earns what it did.
+        disturbed = relaxed.raised;
+    } else if !boxes.is_empty() {
         let raised = q.raise_state_values(|c, v| if c == goal { v } else { bound(grid.coord(c)) });
         out.values_raised = raised.len();
         // Rows that read a lifted value, or an old move into a lowered cell, or whose entries
@@ -217,6 +255,28 @@ pub fn repair(
     }
     out.tail = cells[first..].to_vec();
     out
+}
+
+/// What the part of `path` from `start` on earns on `env`'s map: `NEG_INFINITY` when `start`
+/// is not on it, it does not end at the goal, or a move of it is no longer legal.
+fn return_from(env: &crate::core::env::Env<'_>, path: &[CellId], start: CellId) -> f64 {
+    let Some(at) = path.iter().position(|&c| c == start) else {
+        return f64::NEG_INFINITY;
+    };
+    if path.last() != Some(&env.goal) {
+        return f64::NEG_INFINITY;
+    }
+    let mut total = 0.0;
+    for pair in path[at..].windows(2) {
+        let Some(t) = (0..env.actions())
+            .map(|a| env.step(pair[0], a))
+            .find(|t| !t.bumped && t.next == pair[1])
+        else {
+            return f64::NEG_INFINITY;
+        };
+        total += t.reward;
+    }
+    total
 }
 
 /// The bounding box of every changed cell, if any.

@@ -95,6 +95,52 @@ def test_a_costmap_blocks_inscribed_and_lethal_cells_and_an_update_on_the_path_r
         s.close()
 
 
+def person_patch(base, old, new, value=98):
+    """A costmap_updates patch over the 2x2 person at `old` (its cells back to `base`) and at
+    `new`: one update that lowers some cells and raises others, as a person walking past."""
+    xs = [c[0] + d for c in (old, new) if c for d in (0, 1)]
+    ys = [c[1] + d for c in (old, new) if c for d in (0, 1)]
+    x0, y0, x1, y1 = max(0, min(xs)), max(0, min(ys)), min(W - 1, max(xs)), min(H - 1, max(ys))
+    u = patch(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+    person = {(new[0] + dx, new[1] + dy) for dx in (0, 1) for dy in (0, 1)}
+    u.data = [value if (x, y) in person else base.data[y * W + x]
+              for y in range(y0, y1 + 1) for x in range(x0, x1 + 1)]
+    return u
+
+
+def test_a_person_walking_across_the_path_replans_each_patch_from_the_kept_table_optimally(peer, start_node, domain):
+    # Each patch moves a 2x2 "person" of cost 98 (dearer, not blocked) a cell on: the cells it
+    # leaves get cheaper and the ones it enters dearer in one update. Under the held goal each
+    # update replans from the kept Q-table (the values the move makes too low raised by
+    # propagation), not afresh, and every plan costs the optimum of the patched costmap.
+    s = CostmapSession(peer, start_node, domain)
+    try:
+        s.peer.send(s.node, PoseStamped, "/goal_pose", pose_stamped(*centre(s.m, *GOAL)), r"new goal")
+        s.next_status(SUCCEEDED)
+        assert s.peer.spin_until(lambda: s.plans, 10)
+        cells = assert_valid_path(s.m, s.plans[-1], START, GOAL)
+        on_path = [c for c in cells if 11 <= c[0] <= 12 and 1 <= c[1] <= H - 3]
+        assert on_path, cells
+        old, (x, y) = None, on_path[0]
+        current = costmap()
+        for step in range(4):
+            new = (x, max(1, y - 1 + step))
+            u = person_patch(s.m, old, new)
+            for i, v in enumerate(u.data):
+                current.data[(u.y + i // u.width) * W + u.x + i % u.width] = v
+            n_plans, mark = len(s.plans), len(s.status.poll())
+            s.update_pub.publish(u)
+            st = s.next_status(SUCCEEDED, after=mark)
+            assert st.is_replan and not st.fell_back, st.message
+            assert "against a fresh plan's estimate" in st.message, st.message
+            assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message
+            assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
+            assert_valid_path(current, s.plans[-1], START, GOAL)
+            old = new
+    finally:
+        s.close()
+
+
 def test_updates_outside_the_grid_of_the_wrong_size_or_before_a_costmap_are_refused_and_the_grid_kept(peer, start_node, domain):
     s = CostmapSession(peer, start_node, domain, send_costmap=False)
     try:

@@ -96,8 +96,8 @@ def test_obstacles_on_the_path_are_replanned_with_transfer_in_fewer_episodes_tha
 def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_says_so(peer, start_node, domain):
     # A wall on the path, then the wall taken away again: each map update under the held goal
     # replans, and planner_status reports it as a replan, optimal on the changed map, beside the
-    # fresh A*'s expansions: after the wall from the kept Q-table (the tail of the old path
-    # reused), after its removal afresh (replan_repair_lowered is off by default).
+    # fresh A*'s expansions: after the wall and after its removal from the kept Q-table (the
+    # values the removal makes too low raised by propagation), neither falling back.
     m = moving_ai_msg("random-32-32-10.map")
     start, goal = scen_query("random-32-32-10.map.scen", QUERY)
     s = Session(peer, start_node, domain, m, start=centre(m, *start))
@@ -111,7 +111,7 @@ def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_
         blocked = moving_ai_msg("random-32-32-10.map")
         blocked.data[blocked_cell[1] * 32 + blocked_cell[0]] = 100
         for changed, why, afresh in ((blocked, "replan after 1 new obstacle cells", False),
-                                     (m, "replan after 1 changed cells", True)):
+                                     (m, "replan after 1 changed cells", False)):
             n_plans, mark = len(s.plans), len(s.status.poll())
             s.map_pub.publish(changed)
             st = s.next_status(SUCCEEDED, after=mark)
@@ -120,6 +120,7 @@ def test_under_the_default_profile_a_map_change_replans_with_the_kept_table_and_
             assert st.astar_expanded > 0, st.message
             if not afresh:
                 assert "a fresh A*" in st.message and "kept cells reused" in st.message, st.message
+                assert "against a fresh plan's estimate" in st.message, st.message
             else:
                 assert "planned afresh" in st.message, st.message
             assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message

@@ -154,7 +154,15 @@ pub struct Lookahead {
     record: bool,
     /// The cells of the episode's earlier windows, when recording.
     episode_cells: Vec<CellId>,
+    /// Cells all windows of the run may test ([`Lookahead::set_budget`]).
+    budget: u64,
+    /// A window stopped at `budget`: the episode ends ([`END_EPISODE`]).
+    exhausted: bool,
 }
+
+/// What [`Lookahead::before_step`] names once the work budget is spent: the episode ends there
+/// ([`crate::core::learners::tql::run_episode`]).
+pub const END_EPISODE: usize = usize::MAX;
 
 impl Lookahead {
     /// Windows of up to `limit` cells (at least 1) on a grid of `cells` cells.
@@ -175,7 +183,21 @@ impl Lookahead {
             tested: 0,
             record: false,
             episode_cells: Vec::new(),
+            budget: u64::MAX,
+            exhausted: false,
         }
+    }
+
+    /// Bounds the cells all windows of this run may test together; a window that reaches the
+    /// bound stops, and the episode ends ([`END_EPISODE`]).
+    pub fn set_budget(&mut self, cells: u64) {
+        self.budget = cells;
+        self.exhausted = false;
+    }
+
+    /// Whether a window stopped at the budget.
+    pub fn exhausted(&self) -> bool {
+        self.exhausted
     }
 
     /// Keeps (or stops keeping) the cells each episode's windows test, for
@@ -200,6 +222,8 @@ impl Lookahead {
         self.powers.truncate(1);
         self.windows = 0;
         self.tested = 0;
+        self.budget = u64::MAX;
+        self.exhausted = false;
         self.next_window();
     }
 
@@ -254,8 +278,14 @@ impl Lookahead {
     /// instead of stepping through a tie onto the border and rolling out a window at every step.
     #[inline]
     pub fn before_step(&mut self, env: &Env<'_>, q: &mut QTable, cell: CellId) -> Option<usize> {
+        if self.exhausted {
+            return Some(END_EPISODE);
+        }
         if !self.contains(cell) {
             self.roll_out(env, q, cell);
+            if self.exhausted {
+                return Some(END_EPISODE);
+            }
         }
         let &(at, action) = self.route.get(self.route_next)?;
         (at == cell).then(|| {
@@ -367,6 +397,10 @@ impl Lookahead {
             // A cell marked exact (a kept path's tail after a map change) ends the search as
             // the goal does: its key is the optimal return through it (path reuse).
             if c == env.goal || self.inside.len() >= self.limit || q.is_exact(c) {
+                break;
+            }
+            if self.tested + self.inside.len() as u64 >= self.budget {
+                self.exhausted = true;
                 break;
             }
             self.heap.pop();

@@ -228,6 +228,13 @@ pub fn run_episode(
             };
         }
         let prefer = before_step(q, s);
+        if prefer == Some(super::lookahead::END_EPISODE) {
+            return EpisodeTrace {
+                steps,
+                reached: false,
+                cancelled: true,
+            };
+        }
         let t = rule.step_preferring(env, q, s, rng, prefer);
         steps += 1;
         s = t.next;

@@ -24,7 +24,7 @@ use crate::core::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::params::Method;
 use crate::core::path::Path as CellPath;
-use crate::core::planner::{Kept, PlanError};
+use crate::core::planner::{FreshWork, Kept, PlanError};
 use crate::core::qtable::QTable;
 use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{JobInput, JobOutput};
@@ -65,6 +65,8 @@ pub(super) struct Learned {
     pub(super) q_table: QTable,
     /// The path, when it converged (a replan may reuse it).
     pub(super) path: Option<CellPath>,
+    /// What the last fresh plan to this goal tested (bounds a replan's work).
+    pub(super) fresh_work: Option<FreshWork>,
 }
 
 impl Learned {
@@ -100,6 +102,7 @@ impl Learned {
             q_table: self.q_table.clone(),
             change,
             previous: self.path.clone(),
+            fresh_work: self.fresh_work,
         };
         Some((kept, why, changed))
     }
@@ -426,6 +429,7 @@ impl NodeState {
                                 grid: Arc::clone(&grid),
                                 goal: goal_cell,
                                 path: plan.learning.converged().then(|| p.clone()),
+                                fresh_work: plan.fresh_work,
                                 q_table: plan.q_table,
                             }));
                         }

@@ -206,6 +206,7 @@ impl NodeState {
             query: job.query,
             goal_yaw: job.goal_yaw,
             converged: plan.learning.converged(),
+            fresh_work: plan.fresh_work,
             q_table: plan.q_table,
             path: path.cells().to_vec(),
         });

@@ -165,6 +165,7 @@ impl NodeState {
             q_table: plan.q_table.clone(),
             previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
             change,
+            fresh_work: plan.fresh_work,
         };
         let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
         let start = self

@@ -44,18 +44,41 @@ pub(super) fn plan_line(what: &str, plan: &Plan, path: &Path, out: &Reference) -
         l.episodes,
     );
     if let Some(r) = &plan.repair {
+        let estimate = if r.fresh_estimate > 0 {
+            format!("{}", r.fresh_estimate)
+        } else {
+            "unknown".into()
+        };
         if r.fell_back {
-            line.push_str(", planned afresh (a large change, or costs fell)");
+            line.push_str(&format!(
+                ", planned afresh (a large change, or the repair's work {} passed its bound {}; a fresh plan's estimate {})",
+                r.work,
+                bound_text(r.bound),
+                estimate
+            ));
         } else {
             line.push_str(&format!(
-                ", {} cells tested (a fresh A*: {}), {} kept cells reused",
+                ", {} cells tested (a fresh A*: {}), {} kept cells reused, work {} against a fresh plan's estimate {} (bound {}){}",
                 l.lookahead_tested,
                 out.astar_expanded.map_or("?".into(), |e| e.to_string()),
-                r.tail.len()
+                r.tail.len(),
+                r.work,
+                estimate,
+                bound_text(r.bound),
+                if r.kept_path { ", the kept path kept" } else { "" }
             ));
         }
     }
     line
+}
+
+/// A work bound for the log: `none` when unbounded.
+fn bound_text(bound: u64) -> String {
+    if bound == u64::MAX {
+        "none".into()
+    } else {
+        bound.to_string()
+    }
 }
 
 /// Fills `st` with a finished plan's figures.

@@ -5,7 +5,7 @@ use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
-use crate::core::planner::Query;
+use crate::core::planner::{FreshWork, Query};
 use crate::core::qtable::QTable;
 use crate::ros::args::LogLevel;
 use crate::ros::convert::MapFrame;
@@ -73,6 +73,8 @@ pub(super) struct PlanState {
     pub(super) path: Vec<CellId>,
     /// Whether the path converged: its values are then exact along it, and a replan may reuse it.
     pub(super) converged: bool,
+    /// What the last fresh plan to this goal tested (bounds a replan's work).
+    pub(super) fresh_work: Option<FreshWork>,
 }
 
 /// What a running job is for.

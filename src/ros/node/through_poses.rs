@@ -351,6 +351,7 @@ fn plan_legs(
             grid,
             goal,
             path: plan.learning.converged().then(|| path.clone()),
+            fresh_work: plan.fresh_work,
             q_table: plan.q_table,
         });
     }

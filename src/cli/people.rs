@@ -1,0 +1,340 @@
+//! `bench --replan --changes people`: a live costmap's workload. A robot drives its plan at
+//! 0.5 m/s; each simulated second, K people (discs of 0.3 m, walking 1 m/s on random walks over
+//! free space) are stamped into the costmap with Nav2's inflation ([`crate::core::costmap`]) and
+//! taken away from where they were, and the robot replans from its cell to the same goal with
+//! the table kept from its last plan, beside a fresh tuned A* and a fresh learner on the same
+//! changed map. Every update raises some costs and lowers others.
+//!
+//! # Interpretations
+//!
+//! - **Scale.** Moving AI maps carry no scale (read at 1 m a cell); people and the robot then
+//!   walk them at [`UNSCALED_RESOLUTION`] m a cell, so a person covers a few cells as on a
+//!   robot's map.
+//! - **Keeping cells free.** A person's move that would block the robot's cell or the goal, or
+//!   cut the goal off, is drawn again (up to [`TRIES`] times; then the people stand still).
+//! - **Length.** At most [`SECONDS`] replans per query: the robot may not reach the goal.
+
+use super::args::BenchArgs;
+use super::error::CliError;
+use super::replan_bench::Replan;
+use super::setup::Deadline;
+use crate::core::astar;
+use crate::core::cell::{CellId, Coord};
+use crate::core::change::MapChange;
+use crate::core::costmap::{inflation_cost, translate, Inflation};
+use crate::core::grid::Grid;
+use crate::core::maps::OccupancyMap;
+use crate::core::path::Path;
+use crate::core::planner::{self, Kept, Query, KEEP_TOLERANCE};
+use crate::core::reference;
+use crate::settings::Settings;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// The numbers of people the bench runs with.
+pub const COUNTS: [usize; 3] = [2, 5, 10];
+
+/// Metres a cell of a map without a scale (Moving AI's placeholder 1 m) is walked at.
+pub const UNSCALED_RESOLUTION: f64 = 0.1;
+
+/// Simulated seconds (replans) per query at most.
+pub const SECONDS: usize = 30;
+
+/// Draws of the people's moves before they stand still for a second.
+const TRIES: usize = 5;
+
+const ROBOT_SPEED: f64 = 0.5;
+const PERSON_SPEED: f64 = 1.0;
+const PERSON_RADIUS: f64 = 0.3;
+
+/// One walking person, in cells.
+#[derive(Clone, Copy, Debug)]
+struct Person {
+    x: f64,
+    y: f64,
+    heading: f64,
+}
+
+/// The static map's costs and the people walking over it.
+struct World {
+    values: Vec<u8>,
+    resolution: f64,
+    threshold: i16,
+    multiplier: f64,
+    inflation: Inflation,
+    people: Vec<Person>,
+}
+
+impl World {
+    /// `k` people on free cells of `base` at least 1 m from `keep`.
+    fn new(
+        base: &Grid,
+        resolution: f64,
+        settings: &Settings,
+        k: usize,
+        keep: &[CellId],
+        rng: &mut impl Rng,
+    ) -> World {
+        let mut people = Vec::new();
+        for _ in 0..k * 200 {
+            if people.len() == k {
+                break;
+            }
+            let c = CellId(rng.random_range(0..base.len() as u32));
+            let at = base.coord(c);
+            let far = keep.iter().all(|&s| {
+                let p = base.coord(s);
+                (((p.x - at.x).pow(2) + (p.y - at.y).pow(2)) as f64).sqrt() * resolution > 1.0
+            });
+            if !base.is_blocked(c) && far {
+                people.push(Person {
+                    x: at.x as f64,
+                    y: at.y as f64,
+                    heading: rng.random_range(0.0..std::f64::consts::TAU),
+                });
+            }
+        }
+        World {
+            values: (0..base.len() as u32)
+                .map(|i| base.cost_value(CellId(i)))
+                .collect(),
+            resolution,
+            threshold: settings.grid.occupied_threshold,
+            multiplier: settings.grid.cost_travel_multiplier,
+            inflation: Inflation::default(),
+            people,
+        }
+    }
+
+    /// `base` with the people stamped in: lethal within their radius, inflated around it as
+    /// Nav2's inflation layer does, the larger of the map's and the person's value kept.
+    fn stamp(&self, base: &Grid, people: &[Person]) -> Option<Grid> {
+        let mut values = self.values.clone();
+        let mut blocked = Vec::new();
+        let r = self.resolution;
+        let reach = ((PERSON_RADIUS + self.inflation.inflation_radius) / r).ceil() as i64;
+        for p in people {
+            let (cx, cy) = (p.x.round() as i64, p.y.round() as i64);
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    let Some(c) = base.cell(Coord::new(cx + dx, cy + dy)) else {
+                        continue;
+                    };
+                    let d = (((cx + dx) as f64 - p.x).powi(2) + ((cy + dy) as f64 - p.y).powi(2))
+                        .sqrt();
+                    let edge = d - PERSON_RADIUS / r;
+                    let cost = if edge <= 0.0 {
+                        crate::core::costmap::LETHAL
+                    } else if edge * r > self.inflation.inflation_radius {
+                        continue;
+                    } else {
+                        inflation_cost(edge, r, &self.inflation)
+                    };
+                    let v = translate(cost).max(0) as u8;
+                    if i16::from(v) >= self.threshold {
+                        blocked.push(c);
+                    } else {
+                        values[c.index()] = values[c.index()].max(v);
+                    }
+                }
+            }
+        }
+        let mut g = base.with_costs(&values, self.multiplier.max(1.0)).ok()?;
+        for c in blocked {
+            g.set_blocked(c, true);
+        }
+        Some(g)
+    }
+
+    /// Walks every person for a second: the heading turns a little, and a step into a wall
+    /// turns them round instead.
+    fn walk(&self, base: &Grid, people: &mut [Person], rng: &mut impl Rng) {
+        let cells = PERSON_SPEED / self.resolution;
+        for p in people {
+            p.heading += rng.random_range(-0.6..0.6);
+            let steps = cells.ceil() as usize;
+            for _ in 0..steps {
+                let (nx, ny) = (
+                    p.x + p.heading.cos() * cells / steps as f64,
+                    p.y + p.heading.sin() * cells / steps as f64,
+                );
+                match base.cell(Coord::new(nx.round() as i64, ny.round() as i64)) {
+                    Some(c) if !base.is_blocked(c) => {
+                        p.x = nx;
+                        p.y = ny;
+                    }
+                    _ => {
+                        p.heading = rng.random_range(0.0..std::f64::consts::TAU);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Where the robot is after driving a second along `path` from index `at`.
+fn drive(grid: &Grid, path: &[CellId], at: usize, resolution: f64) -> usize {
+    let mut metres = 0.0;
+    let mut i = at;
+    while i + 1 < path.len() && metres < ROBOT_SPEED {
+        let (a, b) = (grid.coord(path[i]), grid.coord(path[i + 1]));
+        let step = if a.x != b.x && a.y != b.y {
+            std::f64::consts::SQRT_2
+        } else {
+            1.0
+        };
+        metres += step * resolution;
+        i += 1;
+    }
+    i
+}
+
+/// Runs the people bench with `k` people over `queries`; returns the replans and how many
+/// queries could not start.
+pub fn run(
+    args: &BenchArgs,
+    settings: &Settings,
+    map: &OccupancyMap,
+    base: &Grid,
+    queries: &[Query],
+    k: usize,
+) -> Result<(Vec<Replan>, usize), CliError> {
+    let _ = args;
+    let resolution = if map.resolution >= 0.5 {
+        UNSCALED_RESOLUTION
+    } else {
+        map.resolution
+    };
+    let learning = &settings.learning;
+    let mut scratch = astar::Scratch::default();
+    let mut out = Vec::new();
+    let mut skipped = 0;
+    for (qi, &query) in queries.iter().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ ((qi * 131 + k) as u64) << 24);
+        let (Some(s0), Some(goal)) = (base.cell(query.start), base.cell(query.goal)) else {
+            skipped += 1;
+            continue;
+        };
+        let mut world = World::new(base, resolution, settings, k, &[s0, goal], &mut rng);
+        let Some(mut grid) = world.stamp(base, &world.people) else {
+            skipped += 1;
+            continue;
+        };
+        grid.prepare();
+        let mut learn_rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        let mut deadline = Deadline::after(settings.time_budget_s);
+        let Ok(mut plan) = planner::plan(&grid, query, learning, &mut learn_rng, &mut deadline)
+        else {
+            skipped += 1;
+            continue;
+        };
+        for _ in 0..SECONDS {
+            let Some(path) = plan.learning.path.clone() else {
+                break;
+            };
+            let at = drive(&grid, path.cells(), 0, resolution);
+            let robot = path.cells()[at];
+            if robot == goal {
+                break;
+            }
+            // The people walk; a second whose moves would block the robot or the goal is drawn
+            // again.
+            let mut next = None;
+            for _ in 0..TRIES {
+                let mut people = world.people.clone();
+                world.walk(base, &mut people, &mut rng);
+                if let Some(g) = world.stamp(base, &people).filter(|g| {
+                    !g.is_blocked(robot)
+                        && !g.is_blocked(goal)
+                        && reference::reachable(g, robot, goal)
+                }) {
+                    world.people = people;
+                    next = Some(g);
+                    break;
+                }
+            }
+            let Some(changed) = next else {
+                continue;
+            };
+            let t0 = Instant::now();
+            let change = MapChange::between(&grid, &changed)
+                .map_err(|e| CliError::new("internal", e.to_string(), 1))?;
+            changed.prepare();
+            let intake_ms = t0.elapsed().as_secs_f64() * 1e3;
+            changed.adopt_scratch(&grid);
+            let q = Query {
+                start: grid.coord(robot),
+                goal: query.goal,
+            };
+            let previous = plan
+                .learning
+                .converged()
+                .then(|| Path::new(path.cells()[at..].to_vec()));
+            let kept_suffix = previous.clone();
+            let fresh_work = plan.fresh_work;
+            let kept = Kept {
+                q_table: plan.q_table,
+                change: change.clone(),
+                previous,
+                fresh_work,
+            };
+            let mut rng1 = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+            let mut deadline = Deadline::after(settings.time_budget_s);
+            let t0 = Instant::now();
+            let transfer = planner::replan(&changed, q, learning, kept, &mut rng1, &mut deadline);
+            let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let (s, g) = planner::resolve(&changed, q)?;
+            let t0 = Instant::now();
+            let found = astar::search(&changed, s, g, &mut scratch);
+            let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let mut rng2 = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+            let mut deadline = Deadline::after(settings.time_budget_s);
+            let t0 = Instant::now();
+            let fresh = planner::plan(&changed, q, learning, &mut rng2, &mut deadline);
+            let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let (astar_ms, _) =
+                super::measure::timed(|| astar::search(&changed, s, g, &mut scratch));
+            let (Ok(transfer), Some(found)) = (transfer, found) else {
+                break;
+            };
+            let new_path = transfer.learning.path.clone();
+            let cost = new_path.as_ref().map(|p| p.cost(&changed));
+            let close = |c: f64| (c - found.cost).abs() <= KEEP_TOLERANCE * found.cost.max(1.0);
+            let optimal = cost.is_some_and(close);
+            let kept_optimal = kept_suffix.as_ref().map(|p| {
+                let c = p.cost(&changed);
+                c.is_finite() && c <= found.cost + KEEP_TOLERANCE * found.cost.max(1.0)
+            });
+            let flip = kept_optimal == Some(true)
+                && kept_suffix.as_ref().map(Path::cells) != new_path.as_ref().map(Path::cells);
+            let repair = transfer.repair.clone().unwrap_or_default();
+            let fresh = fresh.ok();
+            out.push(Replan {
+                transfer_ms,
+                fresh_learner_ms,
+                astar_ms,
+                astar_once_ms,
+                intake_ms,
+                transfer_tested: transfer.learning.lookahead_tested,
+                fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
+                astar_expanded: found.expanded,
+                transfer_episodes: transfer.learning.episodes,
+                fresh_episodes: fresh.as_ref().map_or(0, |p| p.learning.episodes),
+                converged: transfer.learning.converged(),
+                optimal,
+                fell_back: repair.fell_back,
+                reused_cells: repair.tail.len(),
+                changed_cells: change.len(),
+                work: repair.work,
+                bound: repair.bound,
+                kept_optimal,
+                flip,
+            });
+            grid = changed;
+            plan = transfer;
+        }
+    }
+    Ok((out, skipped))
+}
