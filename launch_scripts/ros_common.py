@@ -1,5 +1,6 @@
 """What the parts of the simulated stack share: QoS profiles, map_server YAML loading, poses and
 a small 2-D TF buffer fed by /tf and /tf_static. No part imports another part."""
+import collections
 import importlib
 import math
 import pathlib
@@ -157,11 +158,15 @@ def compose(a, b):
 class Tf2d:
     """The latest planar transforms from /tf and /tf_static, looked up through the tree."""
 
-    def __init__(self, node):
+    def __init__(self, node, history=0):
         from tf2_msgs.msg import TFMessage
 
         self._lock = threading.Lock()
         self._parent = {}  # child -> (parent, (x, y, yaw))
+        # With history > 0, each child's last `history` samples as (stamp s, parent, pose), for
+        # lookups at a sensor message's stamp (the robot moves on between a scan and its use).
+        self._history = history
+        self._samples = {}
         node.create_subscription(TFMessage, "/tf", self._on_tf, TF)
         node.create_subscription(TFMessage, "/tf_static", self._on_tf, LATCHED)
 
@@ -169,18 +174,30 @@ class Tf2d:
         with self._lock:
             for t in msg.transforms:
                 tr = t.transform.translation
-                self._parent[t.child_frame_id] = (t.header.frame_id,
-                                                  (tr.x, tr.y, yaw_of(t.transform.rotation)))
+                link = (t.header.frame_id, (tr.x, tr.y, yaw_of(t.transform.rotation)))
+                self._parent[t.child_frame_id] = link
+                if self._history:
+                    stamp = t.header.stamp.sec + t.header.stamp.nanosec * 1e-9
+                    self._samples.setdefault(t.child_frame_id, collections.deque(maxlen=self._history)).append(
+                        (stamp, *link))
 
-    def lookup(self, target, source):
-        """The pose of frame `source` in `target` as (x, y, yaw), or None when not connected."""
+    def _link(self, frame, stamp):
+        if stamp is None or frame not in self._samples:
+            return self._parent.get(frame)
+        # The sample nearest `stamp` (a static transform has one).
+        _, parent, pose = min(self._samples[frame], key=lambda s: abs(s[0] - stamp))
+        return parent, pose
+
+    def lookup(self, target, source, stamp=None):
+        """The pose of frame `source` in `target` as (x, y, yaw), or None when not connected; at
+        `stamp` (s, each link's sample nearest it) when given and history is kept."""
         with self._lock:
             pose = (0.0, 0.0, 0.0)
             frame = source
             for _ in range(32):
                 if frame == target:
                     return pose
-                link = self._parent.get(frame)
+                link = self._link(frame, stamp)
                 if link is None:
                     return None
                 frame, t = link
