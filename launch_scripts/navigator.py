@@ -4,8 +4,10 @@
 bt_navigator does (RViz's "2D Goal Pose"). For each goal it asks `compute_path_to_pose` for a
 path from the robot's pose (TF: map -> base_link), hands the path to the robot on `cmd_path`,
 and asks again once a second and whenever the map changes, until the robot is within the goal
-tolerance. A newer goal preempts the running one. With --record it writes one JSON line per
-goal, plan and result (what demo_report.py reads).
+tolerance. A refused plan is retried after clearing the global costmap's obstacle layer
+(`global_costmap/clear_entirely_global_costmap`, when served), as Nav2's recovery tree does. A
+newer goal preempts the running one. With --record it writes one JSON line per goal, plan and
+result (what demo_report.py reads).
 
   navigator.py [--replan-period 1.0] [--goal-tolerance 0.1] [--record FILE]
 """
@@ -17,6 +19,7 @@ import time
 
 import rclpy
 from nav2_msgs.action import ComputePathToPose, NavigateToPose
+from nav2_msgs.srv import ClearEntireCostmap
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -57,6 +60,7 @@ class Navigator:
         self.planner = ActionClient(node, ComputePathToPose, "compute_path_to_pose",
                                     callback_group=group)
         self.own = ActionClient(node, NavigateToPose, "navigate_to_pose", callback_group=group)
+        self.clear = node.create_client(ClearEntireCostmap, a.clear_service, callback_group=group)
         self.server = ActionServer(node, NavigateToPose, "navigate_to_pose", self.execute,
                                    goal_callback=lambda _: GoalResponse.ACCEPT,
                                    handle_accepted_callback=self.on_accepted,
@@ -93,6 +97,14 @@ class Navigator:
         with self.lock:
             self.current = handle  # the running goal sees it is no longer current and stops
         handle.execute()
+
+    def clear_costmap(self):
+        """As the recovery of Nav2's tree around ComputePathToPose (ClearGlobalCostmap-Context):
+        asks the global costmap to clear its obstacle layer before the retry, when it serves that
+        (a mark the laser no longer reaches, a person's ghost, can block the goal for good)."""
+        if self.clear.service_is_ready():
+            self.clear.call_async(ClearEntireCostmap.Request())
+            self.node.get_logger().info("plan refused: clearing the global costmap")
 
     def robot_pose(self, frame):
         return self.tf.lookup(frame, self.a.base_frame)
@@ -145,7 +157,8 @@ class Navigator:
                                     optimal_length=s.optimal_length, path_cost=s.path_cost,
                                     optimal_cost=s.optimal_cost, converged=s.converged,
                                     replan_episodes=s.replan_episodes, cells_tested=s.cells_tested,
-                                    message=s.message)
+                                    is_replan=s.is_replan, fell_back=s.fell_back,
+                                    astar_expanded=s.astar_expanded, message=s.message)
             time.sleep(0.005)
         return None
 
@@ -215,6 +228,7 @@ class Navigator:
                     # new obstacle before the planner saw it.
                     retry_at = now + RETRY_S
                     failing_since = now if failing_since is None else failing_since
+                    self.clear_costmap()
                     if now - failing_since >= GIVE_UP_S:
                         return end("aborted", code or NavigateToPose.Result.UNKNOWN, message)
                     recoveries += 1
@@ -257,6 +271,8 @@ def main():
     ap.add_argument("--map-topic", default="map",
                     help="the planner's input, whose changes trigger a replan (global_costmap/costmap under Nav2)")
     ap.add_argument("--record", help="append one JSON line per goal, plan and result to this file")
+    ap.add_argument("--clear-service", default="global_costmap/clear_entirely_global_costmap",
+                    help="called (when served) after a refused plan, as Nav2's recovery does")
     a = ap.parse_args()
     stop = threading.Event()
     stop_on_signals(stop)
