@@ -8,11 +8,14 @@
 #
 #   launch_scripts/demo.sh [--map YAML] [--goals N] [--seed N] [--out DIR] [--headless]
 #                          [--start X,Y] [--speed M_PER_S] [--config PARAMS] [--managed]
+#                          [--people N]
 #
 # --managed runs it Nav2's way: the node as planner_server (lifecycle: true, Nav2's
 # nav2_params.yaml after PARAMS, whose section must then be `planner_server` or `/**`) planning
 # on the global costmap of a costmap server (the injected obstacle arrives as a costmap_updates
-# patch), brought up and bonded by a lifecycle manager.
+# patch), brought up and bonded by a lifecycle manager. The robot's laser sees --people people
+# (default 3, seeded by --seed; 0: none) walking at 1 m/s, and the costmap's obstacle layer
+# sends what it marks and clears as costmap_updates patches, up to 5 a second.
 #
 # Without --headless, RViz is started with config/tql_planner.rviz when rviz2 is on the PATH.
 # Sets up what it needs on first use (cargo build, .venv, the typed interfaces). Ctrl-C stops
@@ -33,8 +36,9 @@ HEADLESS=0
 START=""
 SPEED=0.5
 CONFIG=$ROOT/config/tql_planner.yaml
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 MANAGED=0
+PEOPLE=3
 while [ $# -gt 0 ]; do
   case "$1" in
     --map) MAP=$(from_caller "${2:?--map needs a file}"); shift 2 ;;
@@ -46,12 +50,14 @@ while [ $# -gt 0 ]; do
     --config) CONFIG=$(from_caller "${2:?--config needs a file}"); shift 2 ;;
     --headless) HEADLESS=1; shift ;;
     --managed) MANAGED=1; shift ;;
+    --people) PEOPLE=${2:?--people needs N}; shift 2 ;;
     -h|--help) usage 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
   esac
 done
 case "$GOALS" in ''|*[!0-9]*|0) echo "demo.sh: --goals needs a whole number >= 1" >&2; exit 2 ;; esac
 case "$SEED" in ''|*[!0-9]*) echo "demo.sh: --seed needs a whole number" >&2; exit 2 ;; esac
+case "$PEOPLE" in ''|*[!0-9]*) echo "demo.sh: --people needs a whole number" >&2; exit 2 ;; esac
 [ -f "$MAP" ] || { echo "demo.sh: no map file '$MAP'" >&2; exit 2; }
 [ -f "$CONFIG" ] || { echo "demo.sh: no parameters file '$CONFIG'" >&2; exit 2; }
 
@@ -133,7 +139,13 @@ fi
 cd launch_scripts
 start recorder "$PY" recorder.py "$OUT/bag" plan planner_status q_value_markers map
 start map_server "$PY" map_server.py "$MAP"
-start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED"
+if [ "$MANAGED" = 1 ]; then
+  # The laser (and the people it sees) feeds the costmap server's obstacle layer.
+  start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED" --people "$PEOPLE" --seed "$SEED" \
+    --save "$OUT"
+else
+  start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED" --scan-rate 0
+fi
 if [ "$MANAGED" = 1 ]; then
   start navigator "$PY" navigator.py --record "$OUT/record.jsonl" --map-topic global_costmap/costmap
 else
@@ -183,7 +195,11 @@ done
 grep -q "]: map [0-9]*x[0-9]* at" "$OUT/logs/node.log" ||
   { echo "demo.sh: the planner had no map within 60 s (see $OUT/logs)" >&2; exit 1; }
 ok=0
-step 5/5 "driving $GOALS goals (seed $SEED), an obstacle on the way to goal $INJECT_AT"
+if [ "$MANAGED" = 1 ]; then
+  step 5/5 "driving $GOALS goals (seed $SEED) among $PEOPLE people, an obstacle on the way to goal $INJECT_AT"
+else
+  step 5/5 "driving $GOALS goals (seed $SEED), an obstacle on the way to goal $INJECT_AT"
+fi
 "$PY" goal_sender.py --random "$GOALS" --seed "$SEED" --timeout 120 || ok=$?
 # A goal sender stopped by Ctrl-C exits 130 by itself, so bash does not run the INT trap.
 [ "$ok" = 130 ] && interrupted

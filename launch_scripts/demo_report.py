@@ -6,23 +6,31 @@ DIR/learning.png (learning curves per goal), then prints a table. For comparison
 offline planner (`tql_planner plan`, same settings as the node) on the same queries: a fresh
 learner on the changed map (`cold_episodes`) and both profiles' learning curves.
 
+Under Nav2's way with people (the costmap server's DIR/costmap.npz and costmap_updates.jsonl),
+each goal's replans (every plan after its first, from where the robot then was) are summed up
+by the median and p95 of their planning time, beside fresh plans (`tql_planner plan`) on the
+costmap the planner had at up to FRESH_SAMPLES of those replans, from the same cells.
+
   demo_report.py DIR --map YAML --cli tql_planner --config PARAMS [--paper-config PARAMS]
 
 Exits 0 when every goal was reached on valid paths and every path after the obstacle avoids it.
 """
 import argparse
+import base64
 import json
 import math
 import re
 import pathlib
 import subprocess
 import sys
+import tempfile
 
 from ros_common import cell_of, is_free, load_map_yaml
 
 
 START_SLACK_M = 0.2
 START_WINDOW_S = 1.0
+FRESH_SAMPLES = 8  # replans per goal planned afresh offline (each a CLI run on the costmap)
 
 
 def read_record(path):
@@ -131,13 +139,23 @@ def main():
     # Under Nav2's way (demo.sh --managed) the planner has the obstacle once the costmap server's
     # patch went out: plans are judged against the costmap the planner had.
     updates = out / "costmap_updates.jsonl"
-    if obstacle and updates.exists():
-        times = [json.loads(line)["t"] for line in updates.read_text().splitlines() if line.strip()]
+    patches = [json.loads(line) for line in updates.read_text().splitlines() if line.strip()] \
+        if updates.exists() else []
+    if obstacle and patches:
+        # The map's patch, not the obstacle layer's (a scan's patch can go out first).
+        times = [p["t"] for p in patches if p.get("source", "map") == "map"]
         later = [t for t in times if t >= obstacle["t"]]
         if later:
             obstacle["t"] = later[0]
     goals = read_record(out / "record.jsonl")
     rows, problems, curves = [], [], []
+    # With the obstacle layer's patches (people) every goal replans on map changes: the wall's
+    # replan is then the first after its patch, on the goal it went in on. Without them it is the
+    # one map-change replan (which can be sent before the injector has written its record).
+    layered = any(p.get("source") == "scan" for p in patches)
+    walled = obstacle and max((i for i, g in enumerate(goals, 1) if g["t"] is not None and g["t"] <= obstacle["t"]),
+                              default=None)
+    fresh = FreshPlanner(a.cli, a.config, out) if (out / "costmap.npz").exists() else None
     for i, g in enumerate(goals, 1):
         ok_plans = [p for p in g["plans"] if p["error_code"] == 0 and p["path"]]
         first = ok_plans[0] if ok_plans else None
@@ -153,7 +171,8 @@ def main():
                 problems.append(f"goal {i}, {p['reason']} plan: {why}")
             if after and wall & set(cells):
                 problems.append(f"goal {i}, {p['reason']} plan runs through the injected obstacle")
-        replan = next((p for p in ok_plans if p["reason"] == "map changed"), None)
+        replan = next((p for p in ok_plans if p["reason"] == "map changed" and (
+            not layered or (i == walled and p["t"] >= obstacle["t"]))), None)
         st = (first or {}).get("status") or {}
         row = dict(goal=g["goal"], arrived=bool(g["result"] and g["result"]["arrived"]),
                    planning_ms=first and round(first["planning_ms"], 3), episodes=st.get("episode"),
@@ -162,6 +181,7 @@ def main():
                    cells_tested=st.get("cells_tested"), replanned=replan is not None,
                    replan_episodes=None, cold_episodes=None, replan_ms=None, fresh_ms=None, plans=len(g["plans"]),
                    driven_m=None)
+        row.update(replan_stream(ok_plans[1:], gcell, base, fresh))
         traj = (g["result"] or {}).get("trajectory") or []
         row["driven_m"] = round(sum(math.dist(p[:2], q[:2]) for p, q in zip(traj, traj[1:])), 3)
         if not row["arrived"]:
@@ -173,8 +193,7 @@ def main():
             cold = offline(a.cli, out / "injected_map.yaml", a.config, start, gcell)
             if cold.get("status") != "ok":
                 problems.append(f"goal {i}: the fresh learner on the changed map failed: {cold.get('error')}")
-            took = re.search(r", ([0-9.]+) ms$", rs.get("message", ""))
-            row.update(replan_ms=took and float(took.group(1)), fresh_ms=cold.get("learn_ms") and round(cold["learn_ms"], 1),
+            row.update(replan_ms=learn_ms(replan), fresh_ms=cold.get("learn_ms") and round(cold["learn_ms"], 1),
                        replan_episodes=rs.get("episode"), replan_cells_tested=rs.get("cells_tested"),
                        replan_path_length=rs.get("path_length"), replan_optimal_length=rs.get("optimal_length"),
                        cold_episodes=cold.get("episodes"), cold_cells_tested=cold.get("lookahead_tested"),
@@ -190,13 +209,89 @@ def main():
         cells=obstacle["cells"], robot=obstacle["robot"]), problems=problems,
         all_arrived=bool(rows) and all(r["arrived"] for r in rows))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plot_run(out, base, goals, wall, last_markers(out / "bag", obstacle["t"] if obstacle else 0.0))
+    plot_run(out, base, goals, wall, last_markers(out / "bag", obstacle["t"] if obstacle else 0.0),
+             read_people(out / "people.jsonl"))
     plot_learning(out, curves)
     print_table(rows)
     for p in problems:
         print("problem:", p)
     print(f"wrote {out / 'summary.json'}, {out / 'run.png'}, {out / 'learning.png'}")
     return 0 if summary["all_arrived"] and not problems else 1
+
+
+def learn_ms(plan):
+    """The learner's time the node reported for `plan` (its status message ends ', X ms')."""
+    took = re.search(r", ([0-9.]+) ms$", (plan.get("status") or {}).get("message", ""))
+    return took and float(took.group(1))
+
+
+def percentile(values, q):
+    """The nearest-rank q-th percentile of `values`, None when empty."""
+    v = sorted(values)
+    return v[max(0, math.ceil(q / 100 * len(v)) - 1)] if v else None
+
+
+def replan_stream(replans, gcell, base, fresh):
+    """A goal's replans (each a plan from where the robot then was to the same goal): how many,
+    how many the node planned afresh, their planning time's median and p95, and, with the
+    costmap server's record, fresh plans' on the costmap each of up to FRESH_SAMPLES of them had."""
+    ms = [m for m in map(learn_ms, replans) if m is not None]
+    row = dict(replans=len(replans), replans_fell_back=sum(bool((p.get("status") or {}).get("fell_back"))
+                                                         for p in replans),
+               replans_ms_median=percentile(ms, 50), replans_ms_p95=percentile(ms, 95),
+               fresh_ms_median=None, fresh_ms_p95=None, fresh_samples=0)
+    if fresh and replans:
+        step = max(1, math.ceil(len(replans) / FRESH_SAMPLES))
+        took = [fresh.plan(p["t"], cell_of(base, *p["path"][0]), gcell) for p in replans[::step]]
+        took = [t for t in took if t is not None]
+        row.update(fresh_ms_median=percentile(took, 50), fresh_ms_p95=percentile(took, 95), fresh_samples=len(took))
+    return row
+
+
+class FreshPlanner:
+    """Fresh offline plans on the costmap the planner had at a moment: the costmap server's first
+    whole costmap (costmap.npz) with every patch sent before then applied."""
+
+    def __init__(self, cli, config, out):
+        import numpy as np
+
+        self.cli, self.config = cli, config
+        z = np.load(out / "costmap.npz")
+        self.values, self.res, self.origin = z["values"].copy(), float(z["resolution"]), tuple(z["origin"])
+        lines = (out / "costmap_updates.jsonl").read_text().splitlines()
+        self.patches = sorted((json.loads(l) for l in lines if l.strip()), key=lambda p: p["t"])
+        self.applied = 0
+        self.t = -math.inf
+        self.work = pathlib.Path(tempfile.mkdtemp(prefix="demo_report_"))
+
+    def advance(self, t):
+        """Applies the patches sent before `t` (times asked in order; an earlier one restarts)."""
+        import numpy as np
+
+        if t < self.t:
+            raise ValueError("FreshPlanner: times must not go back")
+        self.t = t
+        while self.applied < len(self.patches) and self.patches[self.applied]["t"] < t:
+            p = self.patches[self.applied]
+            patch = np.frombuffer(base64.b64decode(p["data"]), dtype=np.int8).reshape(p["height"], p["width"])
+            self.values[p["y"]:p["y"] + p["height"], p["x"]:p["x"] + p["width"]] = patch
+            self.applied += 1
+
+    def plan(self, t, start, goal):
+        """A fresh plan's learner ms from cell `start` to `goal` on the costmap at `t`, or None."""
+        import numpy as np
+
+        self.advance(t)
+        h, w = self.values.shape
+        # A raw map_server image as `tql_planner costmap` writes one: values as grey levels, 255
+        # unknown, the top row the map's last.
+        img = np.where(self.values < 0, 255, self.values).astype(np.uint8)[::-1]
+        (self.work / "costmap.pgm").write_bytes(b"P5\n%d %d\n255\n" % (w, h) + img.tobytes())
+        (self.work / "costmap.yaml").write_text(
+            f"image: costmap.pgm\nmode: raw\nresolution: {self.res}\norigin: [{self.origin[0]}, {self.origin[1]}, 0]\n"
+            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n")
+        res = offline(self.cli, self.work / "costmap.yaml", self.config, start, goal)
+        return round(res["learn_ms"], 3) if res.get("status") == "ok" and res.get("learn_ms") is not None else None
 
 
 def metres(cost, grid):
@@ -206,7 +301,8 @@ def metres(cost, grid):
 
 def print_table(rows):
     head = ["goal", "x, y", "arrived", "plan ms", "episodes", "moves", "cost m", "A* cost m", "replanned",
-            "replan ms", "fresh ms", "replan ep.", "cold ep.", "tested replan/cold"]
+            "replan ms", "fresh ms", "replan ep.", "cold ep.", "tested replan/cold",
+            "replans (fell back)", "replans ms med/p95", "fresh ms med/p95 (n)"]
     lines = []
     for i, r in enumerate(rows, 1):
         fmt = lambda v: "-" if v is None else str(v)
@@ -214,7 +310,11 @@ def print_table(rows):
                       fmt(r["planning_ms"]), fmt(r["episodes"]), fmt(r["path_length"]), fmt(r["path_cost_m"]), fmt(r["optimal_cost_m"]),
                       "yes" if r["replanned"] else "no", fmt(r["replan_ms"]), fmt(r["fresh_ms"]),
                       fmt(r["replan_episodes"]), fmt(r["cold_episodes"]),
-                      f"{r['replan_cells_tested']}/{r['cold_cells_tested']}" if r["replanned"] else "-"])
+                      f"{r['replan_cells_tested']}/{r['cold_cells_tested']}" if r["replanned"] else "-",
+                      f"{r['replans']} ({r['replans_fell_back']})",
+                      f"{fmt(r['replans_ms_median'])}/{fmt(r['replans_ms_p95'])}",
+                      f"{fmt(r['fresh_ms_median'])}/{fmt(r['fresh_ms_p95'])} ({r['fresh_samples']})"
+                      if r["fresh_samples"] else "-"])
     widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
     for l in lines:
@@ -231,7 +331,15 @@ def crop(grid, margin=10):
     return max(0, min(cs) - margin), min(w, max(cs) + margin), max(0, min(rs) - margin), min(h, max(rs) + margin)
 
 
-def plot_run(out, grid, goals, wall, markers):
+def read_people(path):
+    """Each person's track [(x, y), ...] from the robot's people.jsonl, [] without one."""
+    if not path.exists():
+        return []
+    rows = [json.loads(line)["people"] for line in path.read_text().splitlines() if line.strip()]
+    return [[r[k] for r in rows if k < len(r)] for k in range(max((len(r) for r in rows), default=0))]
+
+
+def plot_run(out, grid, goals, wall, markers, people=()):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -250,6 +358,10 @@ def plot_run(out, grid, goals, wall, markers):
         if pts:
             ax.scatter([p[0] for p in pts], [p[1] for p in pts], c=cols, s=6, marker="s", alpha=0.6,
                        label="max Q (q_value_markers after the obstacle)")
+    for k, track in enumerate(people):
+        ax.plot([p[0] for p in track], [p[1] for p in track], color="tab:purple", lw=0.8, ls=":", alpha=0.7,
+                label="people walking (the laser's)" if k == 0 else None)
+        ax.add_patch(plt.Circle(track[-1], 0.3, color="tab:purple", alpha=0.3))
     if wall:
         ax.scatter([ox + (c + 0.5) * res for c, _ in wall], [oy + (r + 0.5) * res for _, r in wall],
                    c="red", s=10, marker="s", label="injected obstacle")

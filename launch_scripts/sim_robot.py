@@ -12,9 +12,12 @@ obstacle layer sees what a robot among people sees. Each scan carries the stamp 
 sample it was taken at.
 
   sim_robot.py [--x -2.0] [--y -0.5] [--yaw 0] [--speed 0.5] [--turn-rate 2.0] [--rate 20]
-               [--people 0] [--seed 1] [--scan-rate 5] [--beams 360] [--range-max 3.5]
+               [--people 0] [--seed 1] [--scan-rate 5] [--beams 360] [--range-max 3.5] [--save DIR]
+
+With --save DIR, the people's places go to DIR/people.jsonl with each scan (the demo's plot).
 """
 import argparse
+import json
 import math
 import threading
 import time
@@ -153,6 +156,10 @@ class Robot:
         m.range_min, m.range_max = RANGE_MIN, self.a.range_max
         m.ranges = ranges.astype("float32").tolist()
         self.scan_pub.publish(m)
+        if self.a.save:
+            with open(f"{self.a.save}/people.jsonl", "a") as f:
+                f.write(json.dumps(dict(t=time.time(), people=[[round(x, 3), round(y, 3)]
+                                                              for x, y, _ in self.world.people])) + "\n")
 
 
 def main():
@@ -174,6 +181,7 @@ def main():
     ap.add_argument("--beams", type=int, default=360)
     ap.add_argument("--range-max", type=float, default=3.5, help="m")
     ap.add_argument("--map-topic", default="map", help="the static map the laser's world is made of")
+    ap.add_argument("--save", help="directory for people.jsonl")
     a = ap.parse_args()
     if not (a.speed > 0 and a.turn_rate > 0 and a.rate > 0):
         ap.error("--speed, --turn-rate and --rate must be positive")
