@@ -1,5 +1,7 @@
 """The simulated robot stack of launch_scripts/demo.sh, run for real in a shorter form: the
-node, map server, kinematic robot, navigator, obstacle injector, goal sender and recorder."""
+node, map server, kinematic robot, navigator, obstacle injector, goal sender and recorder; under
+Nav2's way also the costmap server (with the laser's obstacle layer, people walking), the
+lifecycle manager."""
 import json
 import os
 import signal
@@ -42,10 +44,11 @@ def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain
     assert_nothing_left(run.pid)
 
 
-def test_the_demo_run_nav2s_way_brings_the_planner_up_managed_and_takes_the_obstacle_as_a_costmap_patch(domain, tmp_path):
+def test_the_demo_with_people_run_nav2s_way_reaches_every_goal_replanning_on_costmap_patches(domain, tmp_path):
     # demo.sh --managed: the node as planner_server (lifecycle, Nav2's nav2_params.yaml) on the
     # global costmap of launch_scripts/costmap_server.py, brought up and bonded by
-    # launch_scripts/lifecycle_manager.py; the injected wall reaches it as a costmap_updates patch.
+    # launch_scripts/lifecycle_manager.py; the injected wall reaches it as a costmap_updates patch,
+    # and so, up to 5 times a second, what the robot's laser sees of 3 people walking about.
     out = tmp_path / "demo"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     run = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / "demo.sh"), "--headless", "--managed",
@@ -56,6 +59,7 @@ def test_the_demo_run_nav2s_way_brings_the_planner_up_managed_and_takes_the_obst
     print(run.stdout[-3000:])
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert "managed nodes are active (bring-up" in run.stdout
+    assert "among 3 people" in run.stdout
     summary = json.loads((out / "summary.json").read_text())
     goals = summary["goals"]
     assert len(goals) == 2 and all(g["arrived"] for g in goals), goals
@@ -63,12 +67,20 @@ def test_the_demo_run_nav2s_way_brings_the_planner_up_managed_and_takes_the_obst
     # Optimal on the costmap the planner had (its own tuned A* on the same grid).
     for g in goals:
         assert g["path_cost_m"] == g["optimal_cost_m"] > 0, g
-    assert len([g for g in goals if g["replanned"]]) == 1, goals
+    assert len([g for g in goals if g["replanned"]]) == 1, goals  # the wall's replan
+    # Every goal was replanned from the moving robot (1 Hz and on costmap changes) and the table
+    # has those replans' times beside fresh plans on the costmap each of them had.
+    for g in goals:
+        assert g["replans"] >= 1 and g["replans_ms_median"] is not None, g
+        assert g["fresh_samples"] >= 1 and g["fresh_ms_median"] is not None, g
+    assert "replans ms med/p95" in run.stdout
     node_log = (out / "logs" / "node.log").read_text()
     assert "bond 'planner_server': formed with the lifecycle manager" in node_log
     assert "lifecycle: inactive -> active" in node_log
     patch = (out / "logs" / "costmap_server.log").read_text()
     assert "costmap update:" in patch and "map update:" in node_log, node_log[-2000:]
+    assert "from the map" in patch and "from the scan" in patch, patch[-2000:]
+    assert len((out / "people.jsonl").read_text().splitlines()) > 10
     assert "managed nodes have been shut down" in (out / "logs" / "lifecycle_manager.log").read_text()
     assert_nothing_left(run.pid)
 
