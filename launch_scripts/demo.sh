@@ -208,8 +208,11 @@ kill -INT "${PIDS[1]}" 2>/dev/null || true
 for _ in $(seq 50); do kill -0 "${PIDS[1]}" 2>/dev/null || break; sleep 0.1; done
 cd "$ROOT"
 report=0
+MANAGED_REPORT=()
+[ "$MANAGED" = 1 ] && MANAGED_REPORT=(--nav2-params "$ROOT/config/nav2/nav2_params.yaml")
 (cd launch_scripts && "$PY" demo_report.py "$OUT" --map "$MAP" --cli "$ROOT/target/release/tql_planner" \
-  --config "$CONFIG" --paper-config "$ROOT/config/paper.yaml" --seed "$SEED") || report=$?
+  --config "$CONFIG" --paper-config "$ROOT/config/paper.yaml" --seed "$SEED" \
+  ${MANAGED_REPORT[@]+"${MANAGED_REPORT[@]}"}) || report=$?
 echo "demo took $(( $(date +%s) - t_start )) s"
 if [ "$ok" != 0 ] || [ "$report" != 0 ]; then
   echo "demo.sh: not every goal was reached on a valid path (see $OUT/logs)" >&2

@@ -12,8 +12,11 @@ by the median and p95 of their planning time, beside fresh plans (`tql_planner p
 costmap the planner had at up to FRESH_SAMPLES of those replans, from the same cells.
 
   demo_report.py DIR --map YAML --cli tql_planner --config PARAMS [--paper-config PARAMS]
+                [--nav2-params YAML]
 
 Exits 0 when every goal was reached on valid paths and every path after the obstacle avoids it.
+A path ends on the goal, or, with --nav2-params, within its planner's tolerance when the goal
+was blocked on the costmap the planner had (as Nav2's planner_server plans then).
 """
 import argparse
 import base64
@@ -31,6 +34,7 @@ from ros_common import cell_of, is_free, load_map_yaml
 START_SLACK_M = 0.2
 START_WINDOW_S = 1.0
 FRESH_SAMPLES = 8  # replans per goal planned afresh offline (each a CLI run on the costmap)
+OCCUPIED = 65  # the node's occupied_threshold (config/tql_planner.yaml)
 
 
 def read_record(path):
@@ -66,10 +70,10 @@ def segment_distance(p, a, b):
     return math.dist(p, (a[0] + t * dx, a[1] + t * dy))
 
 
-def path_check(grid, cells, start, track, goal):
+def path_check(grid, cells, start, track, goal, tolerance=0.0):
     """Why `cells` is not a valid 8-connected path (no corner cutting) through free cells from
-    near `start` or the robot's `track` around the request (cells, in time order) to goal; None
-    if it is."""
+    near `start` or the robot's `track` around the request (cells, in time order) to goal (or
+    within `tolerance` cells of it); None if it is."""
     if not cells or None in cells:
         return "path leaves the map"
     # The node reads the robot's pose from its own TF a moment before or after the navigator
@@ -79,7 +83,8 @@ def path_check(grid, cells, start, track, goal):
     # once in a stress run, the node's start between the two and 0.23 m from each).
     slack = START_SLACK_M / grid["resolution"]
     segments = [(c, c) for c in [start, *track] if c] + list(zip(track, track[1:]))
-    if not any(segment_distance(cells[0], a, b) <= slack for a, b in segments) or cells[-1] != goal:
+    if not any(segment_distance(cells[0], a, b) <= slack for a, b in segments) or \
+            math.dist(cells[-1], goal) > tolerance:
         return f"path runs {cells[0]} -> {cells[-1]}, not from near {start} -> {goal}"
     for a, b in zip(cells, cells[1:]):
         dx, dy = b[0] - a[0], b[1] - a[1]
@@ -130,6 +135,7 @@ def main():
     ap.add_argument("--config", required=True)
     ap.add_argument("--paper-config")
     ap.add_argument("--seed", type=int)
+    ap.add_argument("--nav2-params", help="Nav2's parameters the planner ran with (its goal tolerance)")
     a = ap.parse_args()
     out = pathlib.Path(a.dir)
     base = load_map_yaml(a.map)
@@ -155,7 +161,8 @@ def main():
     layered = any(p.get("source") == "scan" for p in patches)
     walled = obstacle and max((i for i, g in enumerate(goals, 1) if g["t"] is not None and g["t"] <= obstacle["t"]),
                               default=None)
-    fresh = FreshPlanner(a.cli, a.config, out) if (out / "costmap.npz").exists() else None
+    fresh = FreshPlanner(a.cli, a.config, CostmapHistory(out)) if (out / "costmap.npz").exists() else None
+    history = CostmapHistory(out) if fresh else None
     for i, g in enumerate(goals, 1):
         ok_plans = [p for p in g["plans"] if p["error_code"] == 0 and p["path"]]
         first = ok_plans[0] if ok_plans else None
@@ -166,7 +173,8 @@ def main():
             cells = [cell_of(grid, x, y) for x, y in p["path"]]
             traj = (g["result"] or {}).get("trajectory") or []
             track = [cell_of(grid, q[0], q[1]) for q in traj if abs(q[2] - p["t"]) <= START_WINDOW_S]
-            why = path_check(grid, cells, cell_of(grid, *p["start"]), [c for c in track if c], gcell)
+            why = path_check(grid, cells, cell_of(grid, *p["start"]), [c for c in track if c], gcell,
+                             goal_tolerance(history, p["t"], gcell, a.nav2_params, base))
             if why:
                 problems.append(f"goal {i}, {p['reason']} plan: {why}")
             if after and wall & set(cells):
@@ -248,44 +256,69 @@ def replan_stream(replans, gcell, base, fresh):
     return row
 
 
-class FreshPlanner:
-    """Fresh offline plans on the costmap the planner had at a moment: the costmap server's first
-    whole costmap (costmap.npz) with every patch sent before then applied."""
+def goal_tolerance(history, t, goal, nav2_params, grid):
+    """Cells a plan at `t` may end from the goal: Nav2's planner tolerance (the first planner
+    plugin's `tolerance` in `nav2_params`) when the goal cell was blocked on the costmap the
+    planner had then (a person, or a mark of one no beam has cleared since, on or by it), else 0."""
+    if history is None or not nav2_params:
+        return 0.0
+    if history.at(t)[goal[1], goal[0]] < OCCUPIED:
+        return 0.0
+    import yaml
 
-    def __init__(self, cli, config, out):
+    server = yaml.safe_load(pathlib.Path(nav2_params).read_text())["planner_server"]["ros__parameters"]
+    plugin = server.get(server.get("planner_plugins", ["GridBased"])[0], {})
+    return float(plugin.get("tolerance", 0.0)) / grid["resolution"]
+
+
+class CostmapHistory:
+    """The costmap the planner had at a moment: the costmap server's first whole costmap
+    (costmap.npz) with every patch sent before then applied."""
+
+    def __init__(self, out):
         import numpy as np
 
-        self.cli, self.config = cli, config
         z = np.load(out / "costmap.npz")
-        self.values, self.res, self.origin = z["values"].copy(), float(z["resolution"]), tuple(z["origin"])
+        self.first, self.res, self.origin = z["values"], float(z["resolution"]), tuple(z["origin"])
         lines = (out / "costmap_updates.jsonl").read_text().splitlines()
         self.patches = sorted((json.loads(l) for l in lines if l.strip()), key=lambda p: p["t"])
-        self.applied = 0
-        self.t = -math.inf
-        self.work = pathlib.Path(tempfile.mkdtemp(prefix="demo_report_"))
+        self.restart()
 
-    def advance(self, t):
-        """Applies the patches sent before `t` (times asked in order; an earlier one restarts)."""
+    def restart(self):
+        self.values, self.applied, self.t = self.first.copy(), 0, -math.inf
+
+    def at(self, t):
+        """The values (rows from the map's bottom) at `t`; cheapest asked in time order."""
         import numpy as np
 
         if t < self.t:
-            raise ValueError("FreshPlanner: times must not go back")
+            self.restart()
         self.t = t
         while self.applied < len(self.patches) and self.patches[self.applied]["t"] < t:
             p = self.patches[self.applied]
             patch = np.frombuffer(base64.b64decode(p["data"]), dtype=np.int8).reshape(p["height"], p["width"])
             self.values[p["y"]:p["y"] + p["height"], p["x"]:p["x"] + p["width"]] = patch
             self.applied += 1
+        return self.values
+
+
+class FreshPlanner:
+    """Fresh offline plans on the costmap the planner had at a moment (a CostmapHistory)."""
+
+    def __init__(self, cli, config, history):
+        self.cli, self.config, self.history = cli, config, history
+        self.res, self.origin = history.res, history.origin
+        self.work = pathlib.Path(tempfile.mkdtemp(prefix="demo_report_"))
 
     def plan(self, t, start, goal):
         """A fresh plan's learner ms from cell `start` to `goal` on the costmap at `t`, or None."""
         import numpy as np
 
-        self.advance(t)
-        h, w = self.values.shape
+        values = self.history.at(t)
+        h, w = values.shape
         # A raw map_server image as `tql_planner costmap` writes one: values as grey levels, 255
         # unknown, the top row the map's last.
-        img = np.where(self.values < 0, 255, self.values).astype(np.uint8)[::-1]
+        img = np.where(values < 0, 255, values).astype(np.uint8)[::-1]
         (self.work / "costmap.pgm").write_bytes(b"P5\n%d %d\n255\n" % (w, h) + img.tobytes())
         (self.work / "costmap.yaml").write_text(
             f"image: costmap.pgm\nmode: raw\nresolution: {self.res}\norigin: [{self.origin[0]}, {self.origin[1]}, 0]\n"
