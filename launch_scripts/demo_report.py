@@ -34,7 +34,8 @@ from ros_common import cell_of, is_free, load_map_yaml
 START_SLACK_M = 0.2
 START_WINDOW_S = 1.0
 FRESH_SAMPLES = 8  # replans per goal planned afresh offline (each a CLI run on the costmap)
-OCCUPIED = 65  # the node's occupied_threshold (config/tql_planner.yaml)
+# The node's occupied_threshold on a costmap input (unless set): inscribed (99) and lethal (100).
+COSTMAP_OCCUPIED = 99
 
 
 def read_record(path):
@@ -51,10 +52,12 @@ def read_record(path):
     return [goals[k] for k in sorted(goals)]
 
 
-def offline(cli, map_yaml, config, start, goal):
-    """`tql_planner plan --json` for cells `start` -> `goal`; the parsed JSON."""
+def offline(cli, map_yaml, config, start, goal, settings=()):
+    """`tql_planner plan --json` for cells `start` -> `goal` (with `--set` NAME=VALUE
+    `settings`); the parsed JSON."""
     out = subprocess.run([cli, "plan", "--map", str(map_yaml), "--config", str(config),
-                          "--start", f"{start[0]},{start[1]}", "--goal", f"{goal[0]},{goal[1]}", "--json"],
+                          "--start", f"{start[0]},{start[1]}", "--goal", f"{goal[0]},{goal[1]}", "--json",
+                          *[a for kv in settings for a in ("--set", kv)]],
                          capture_output=True, text=True)
     try:
         return json.loads(out.stdout.splitlines()[0])
@@ -161,8 +164,11 @@ def main():
     layered = any(p.get("source") == "scan" for p in patches)
     walled = obstacle and max((i for i, g in enumerate(goals, 1) if g["t"] is not None and g["t"] <= obstacle["t"]),
                               default=None)
-    fresh = FreshPlanner(a.cli, a.config, CostmapHistory(out)) if (out / "costmap.npz").exists() else None
-    history = CostmapHistory(out) if fresh else None
+    planner = nav2_planner(a.nav2_params)
+    history = CostmapHistory(out) if (out / "costmap.npz").exists() else None
+    # As the node planned on the costmap: the costmap's threshold, Nav2's allow_unknown.
+    fresh = history and FreshPlanner(a.cli, a.config, CostmapHistory(out), [
+        f"occupied_threshold={COSTMAP_OCCUPIED}", f"allow_unknown={str(planner.get('allow_unknown', False)).lower()}"])
     for i, g in enumerate(goals, 1):
         ok_plans = [p for p in g["plans"] if p["error_code"] == 0 and p["path"]]
         first = ok_plans[0] if ok_plans else None
@@ -174,7 +180,7 @@ def main():
             traj = (g["result"] or {}).get("trajectory") or []
             track = [cell_of(grid, q[0], q[1]) for q in traj if abs(q[2] - p["t"]) <= START_WINDOW_S]
             why = path_check(grid, cells, cell_of(grid, *p["start"]), [c for c in track if c], gcell,
-                             goal_tolerance(history, p["t"], gcell, a.nav2_params, base))
+                             goal_tolerance(history, p["t"], gcell, planner, base))
             if why:
                 problems.append(f"goal {i}, {p['reason']} plan: {why}")
             if after and wall & set(cells):
@@ -256,19 +262,23 @@ def replan_stream(replans, gcell, base, fresh):
     return row
 
 
-def goal_tolerance(history, t, goal, nav2_params, grid):
-    """Cells a plan at `t` may end from the goal: Nav2's planner tolerance (the first planner
-    plugin's `tolerance` in `nav2_params`) when the goal cell was blocked on the costmap the
-    planner had then (a person, or a mark of one no beam has cleared since, on or by it), else 0."""
-    if history is None or not nav2_params:
-        return 0.0
-    if history.at(t)[goal[1], goal[0]] < OCCUPIED:
-        return 0.0
+def nav2_planner(nav2_params):
+    """The first planner plugin's parameters in Nav2's parameters file ({} without one)."""
+    if not nav2_params:
+        return {}
     import yaml
 
     server = yaml.safe_load(pathlib.Path(nav2_params).read_text())["planner_server"]["ros__parameters"]
-    plugin = server.get(server.get("planner_plugins", ["GridBased"])[0], {})
-    return float(plugin.get("tolerance", 0.0)) / grid["resolution"]
+    return server.get(server.get("planner_plugins", ["GridBased"])[0], {})
+
+
+def goal_tolerance(history, t, goal, planner, grid):
+    """Cells a plan at `t` may end from the goal: Nav2's planner `tolerance` when the goal cell
+    was blocked on the costmap the planner had then (a person, or a mark of one no beam has
+    cleared since, on or by it), else 0."""
+    if history is None or history.at(t)[goal[1], goal[0]] < COSTMAP_OCCUPIED:
+        return 0.0
+    return float(planner.get("tolerance", 0.0)) / grid["resolution"]
 
 
 class CostmapHistory:
@@ -305,8 +315,8 @@ class CostmapHistory:
 class FreshPlanner:
     """Fresh offline plans on the costmap the planner had at a moment (a CostmapHistory)."""
 
-    def __init__(self, cli, config, history):
-        self.cli, self.config, self.history = cli, config, history
+    def __init__(self, cli, config, history, settings):
+        self.cli, self.config, self.history, self.settings = cli, config, history, settings
         self.res, self.origin = history.res, history.origin
         self.work = pathlib.Path(tempfile.mkdtemp(prefix="demo_report_"))
 
@@ -323,7 +333,7 @@ class FreshPlanner:
         (self.work / "costmap.yaml").write_text(
             f"image: costmap.pgm\nmode: raw\nresolution: {self.res}\norigin: [{self.origin[0]}, {self.origin[1]}, 0]\n"
             "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n")
-        res = offline(self.cli, self.work / "costmap.yaml", self.config, start, goal)
+        res = offline(self.cli, self.work / "costmap.yaml", self.config, start, goal, self.settings)
         return round(res["learn_ms"], 3) if res.get("status") == "ok" and res.get("learn_ms") is not None else None
 
 
