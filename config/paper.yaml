@@ -31,6 +31,12 @@ tql_planner:
     convergence: stable_path
     random_ties: true
     replan_repair: false
+    # The paper's replan: the kept table with formula 5, no repair, no work bound, the path
+    # as learned.
+    replan_repair_lowered: false
+    replan_propagate_lowered: false
+    replan_work_bound: 0.0
+    replan_keep_path: false
     # The paper's grid: 4-connected unit moves, every free cell costs the same.
     connectivity: 4
     cost_travel_multiplier: 0.0

@@ -130,10 +130,18 @@ proptest! {
 
 /// A random update of `blocked` and `costs`: some cells flipped (never `keep`), a 3x3 block
 /// cleared around the first, some re-costed, so that costs rise and fall in one update.
-fn update(grid: &Grid, blocked: &mut [bool], costs: &mut [u8], keep: &[CellId], rng: &mut ChaCha8Rng) {
+fn update(
+    grid: &Grid,
+    blocked: &mut [bool],
+    costs: &mut [u8],
+    keep: &[CellId],
+    rng: &mut ChaCha8Rng,
+) {
     use rand::Rng;
     let n = blocked.len() as u32;
-    let flips: Vec<u32> = (0..rng.random_range(0..6)).map(|_| rng.random_range(0..n)).collect();
+    let flips: Vec<u32> = (0..rng.random_range(0..6))
+        .map(|_| rng.random_range(0..n))
+        .collect();
     for &f in &flips {
         if !keep.contains(&CellId(f)) {
             blocked[f as usize] = !blocked[f as usize];
@@ -157,10 +165,10 @@ fn update(grid: &Grid, blocked: &mut [bool], costs: &mut [u8], keep: &[CellId], 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
-    /// Pins, over a chain of four mixed updates with the defaults, each replan starting from the
+    /// Pins, over a chain of eight mixed updates with the defaults, each replan starting from the
     /// last one's table a few cells on: every converged replan costs the optimum; no replan's
-    /// work passes its bound by more than the last cell's moves (one that does not fall back
-    /// stays within it); and where the kept path from the robot's cell still costs the
+    /// work passes its bound by more than one cell's repair (its backups and raises; one that
+    /// does not fall back stays within it); and where the kept path from the robot's cell still costs the
     /// optimum, the replan returns it unchanged.
     #[test]
     fn a_chain_of_mixed_updates_replans_optimally_within_the_bound_and_keeps_optimal_paths(case in cases()) {
@@ -175,7 +183,7 @@ proptest! {
         let mut current = plan(&grid, query, &params, &mut ChaCha8Rng::seed_from_u64(seed), &mut Unmonitored).unwrap();
         prop_assume!(current.learning.converged());
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-        for _ in 0..4 {
+        for _ in 0..8 {
             let path = current.learning.path.clone().unwrap();
             let robot = path.cells()[(path.cells().len() - 1).min(2)];
             update(&grid, &mut blocked, &mut costs, &[robot, CellId(goal)], &mut rng);
@@ -195,7 +203,7 @@ proptest! {
             let p = again.learning.path.clone().unwrap();
             p.validate(&changed, s, g).unwrap();
             let repair = again.repair.clone().unwrap();
-            prop_assert!(repair.work <= repair.bound.saturating_add(9), "work {} over the bound {}", repair.work, repair.bound);
+            prop_assert!(repair.work <= repair.bound.saturating_add(18), "work {} over the bound {}", repair.work, repair.bound);
             if !repair.fell_back {
                 prop_assert!(repair.work <= repair.bound, "work {} over the bound {} without falling back", repair.work, repair.bound);
             }

@@ -10,10 +10,10 @@ mod live;
 mod map_changes;
 mod map_info;
 mod measure;
+mod people;
 mod plan;
 mod plots;
 mod progress;
-mod people;
 mod replan_bench;
 #[cfg(feature = "ros")]
 mod replay;

@@ -328,6 +328,7 @@ pub fn run(
                 reused_cells: repair.tail.len(),
                 changed_cells: change.len(),
                 work: repair.work,
+                deferred: repair.deferred,
                 bound: repair.bound,
                 kept_optimal,
                 flip,

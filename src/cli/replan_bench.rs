@@ -46,6 +46,8 @@ pub(super) struct Replan {
     pub(super) changed_cells: usize,
     /// The replan's work (repair and cells tested) and its bound (`replan_work_bound`).
     pub(super) work: u64,
+    /// Repairs the replan left waiting in the table.
+    pub(super) deferred: usize,
     pub(super) bound: u64,
     /// The kept path from the robot's cell still cost the optimum on the changed map.
     pub(super) kept_optimal: Option<bool>,
@@ -163,6 +165,7 @@ pub fn run(
                     reused_cells: repair.tail.len(),
                     changed_cells: change.len(),
                     work: repair.work,
+                    deferred: repair.deferred,
                     bound: repair.bound,
                     kept_optimal: None,
                     flip: false,
@@ -220,7 +223,12 @@ fn parse_kinds(list: Option<&str>) -> Result<Vec<ChangeKind>, CliError> {
 const TABLE_HEADER: &str = "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n";
 
 /// The JSON row and the table line of one change kind's replans.
-pub(super) fn summarize(args: &BenchArgs, name: &str, runs: &[Replan], skipped: usize) -> (Value, String) {
+pub(super) fn summarize(
+    args: &BenchArgs,
+    name: &str,
+    runs: &[Replan],
+    skipped: usize,
+) -> (Value, String) {
     let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
     let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
     let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
@@ -269,8 +277,16 @@ pub(super) fn summarize(args: &BenchArgs, name: &str, runs: &[Replan], skipped: 
         "median_changed_cells": med(|r| r.changed_cells as f64),
     });
     let kept_optimal = runs.iter().filter(|r| r.kept_optimal == Some(true)).count();
-    let kept_worse = runs.iter().filter(|r| r.kept_optimal == Some(false)).count();
+    let kept_worse = runs
+        .iter()
+        .filter(|r| r.kept_optimal == Some(false))
+        .count();
     row["flips"] = json!(runs.iter().filter(|r| r.flip).count());
+    row["median_deferred"] = json!(percentile(
+        &runs.iter().map(|r| r.deferred as f64).collect::<Vec<f64>>(),
+        0.5
+    ));
+    row["max_deferred"] = json!(runs.iter().map(|r| r.deferred).max().unwrap_or(0));
     row["kept_path_optimal"] = json!(kept_optimal);
     row["kept_path_worse"] = json!(kept_worse);
     row["fell_back_share"] = json!(share(|r| r.fell_back));

@@ -31,6 +31,8 @@ pub struct MapChange {
     lowered: Vec<CellId>,
     /// Of `raised`, those that became obstacles.
     new_obstacles: Vec<CellId>,
+    /// Of `lowered`, those that were obstacles.
+    freed: Vec<CellId>,
 }
 
 impl MapChange {
@@ -56,7 +58,10 @@ impl MapChange {
                     change.raised.push(c);
                     change.new_obstacles.push(c);
                 }
-                (true, false) => change.lowered.push(c),
+                (true, false) => {
+                    change.lowered.push(c);
+                    change.freed.push(c);
+                }
                 (false, false) if costs => {
                     let (a, b) = (old.cost_factor(c), new.cost_factor(c));
                     if b > a {
@@ -72,7 +77,8 @@ impl MapChange {
     }
 
     /// A change given cell by cell (a partial map update that names its cells); each list is
-    /// sorted and deduplicated here. `new_obstacles` must be among `raised`.
+    /// sorted and deduplicated here. `new_obstacles` must be among `raised`. Every lowered cell
+    /// counts as freed (it may have been an obstacle).
     pub fn from_cells(
         mut raised: Vec<CellId>,
         mut lowered: Vec<CellId>,
@@ -83,6 +89,7 @@ impl MapChange {
             v.dedup();
         }
         MapChange {
+            freed: lowered.clone(),
             raised,
             lowered,
             new_obstacles,
@@ -97,6 +104,11 @@ impl MapChange {
     /// Cells whose moves became cheaper.
     pub fn lowered(&self) -> &[CellId] {
         &self.lowered
+    }
+
+    /// Cells that were obstacles and became free (of [`MapChange::lowered`]).
+    pub fn freed(&self) -> &[CellId] {
+        &self.freed
     }
 
     /// Cells that became obstacles (formula 5 penalizes the moves into them).

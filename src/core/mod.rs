@@ -6,6 +6,7 @@ pub mod astar;
 pub mod cell;
 pub mod change;
 pub mod costmap;
+pub mod deferred;
 pub mod env;
 pub mod episodes;
 pub mod grid;

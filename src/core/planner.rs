@@ -219,11 +219,7 @@ pub fn replan(
         .then(|| suffix_from(kept.previous.as_ref(), start, goal))
         .flatten();
     let fresh_work = kept.fresh_work;
-    // Formula 5 and the propagation take at least a unit per new obstacle and lowered cell:
-    // a change that large against the bound falls back before any of it is done.
-    let touched = kept.change.lowered().len() + kept.change.new_obstacles().len();
-    let too_large = touched as u64 > bound;
-    let warm = (!too_large && !repair::falls_back(grid, &kept.change, params))
+    let warm = (!repair::falls_back(grid, &kept.change, params))
         .then(|| {
             Learner::repaired(
                 grid,

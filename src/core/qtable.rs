@@ -1,6 +1,7 @@
 //! The Q-table: one row of action values per cell.
 
 use super::cell::{CellId, Coord};
+use super::deferred::Deferred;
 use super::prior::ObstacleFreePrior;
 use rand::Rng;
 use std::sync::Arc;
@@ -49,10 +50,9 @@ pub struct QTable {
     near_exact: Vec<u64>,
     /// The cells marked in `exact` or `near_exact`.
     marked: Vec<CellId>,
-    /// Cells whose value a repair raised without yet carrying the raise to their predecessors
-    /// (it could not matter to that replan's query; [`crate::core::relax`] takes them up when
-    /// it may matter to a later one).
-    unrelaxed: Vec<CellId>,
+    /// Repairs after a map change that could not matter to that replan's query, for a later
+    /// one ([`crate::core::relax`]).
+    deferred: Deferred,
 }
 
 /// Sets `cell`'s bit in `bits`; false when `bits` does not cover it (a table without a prior).
@@ -108,7 +108,7 @@ impl QTable {
             exact: Vec::new(),
             near_exact: Vec::new(),
             marked: Vec::new(),
-            unrelaxed: Vec::new(),
+            deferred: Deferred::default(),
         }
     }
 
@@ -129,7 +129,7 @@ impl QTable {
             exact: vec![0; cells.div_ceil(64)],
             near_exact: vec![0; cells.div_ceil(64)],
             marked: Vec::new(),
-            unrelaxed: Vec::new(),
+            deferred: Deferred::default(),
         }
     }
 
@@ -319,19 +319,19 @@ impl QTable {
         bit(&self.near_exact, cell)
     }
 
-    /// Takes the cells whose raised values are still to be carried to their predecessors.
-    pub fn take_unrelaxed(&mut self) -> Vec<CellId> {
-        std::mem::take(&mut self.unrelaxed)
+    /// Takes the repairs left for later (an empty queue stays behind).
+    pub fn take_deferred(&mut self) -> Deferred {
+        std::mem::take(&mut self.deferred)
     }
 
-    /// Whether raised values wait to be carried to their predecessors.
-    pub fn has_unrelaxed(&self) -> bool {
-        !self.unrelaxed.is_empty()
+    /// Leaves `deferred` for a later repair.
+    pub fn put_deferred(&mut self, deferred: Deferred) {
+        self.deferred = deferred;
     }
 
-    /// Leaves `cells` to be carried to their predecessors by a later repair.
-    pub fn put_unrelaxed(&mut self, cells: Vec<CellId>) {
-        self.unrelaxed = cells;
+    /// Whether repairs wait for a later replan.
+    pub fn has_deferred(&self) -> bool {
+        !self.deferred.is_empty()
     }
 
     /// Drops every exact and near-exact mark (values stay).
@@ -407,6 +407,17 @@ impl QTable {
             .get_or_insert_with(|| vec![(0.0, 0); PAGE_CELLS].into_boxed_slice());
         page[i % PAGE_CELLS] = (v, epoch);
         v
+    }
+
+    /// The prior's `V0` of `cell` (0 at the goal), an upper bound of its value on any map;
+    /// `None` for a table without a prior.
+    pub fn prior_value(&self, cell: CellId) -> Option<f64> {
+        let prior = self.prior.as_deref()?;
+        Some(if cell == prior.goal() {
+            0.0
+        } else {
+            prior.v0_cell(cell)
+        })
     }
 
     /// The best estimate of `cell`'s value in one read where possible: a written row's largest

@@ -38,10 +38,9 @@
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::{CellId, Coord};
 use crate::core::change::MapChange;
+use crate::core::deferred::{Deferred, Task};
 use crate::core::env::Env;
 use crate::core::qtable::QTable;
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// Values within this relative margin count as equal: backups add costs in another order than
 /// the search that set the values did, which differ in the last bits.
@@ -56,36 +55,10 @@ pub struct Relaxed {
     pub work: u64,
     /// The budget ran out before the values were consistent again: the table is unusable.
     pub exhausted: bool,
-    /// Raised cells left for a later replan (their raise cannot matter to this query).
+    /// Repairs left for a later replan (they cannot matter to this query).
     pub deferred: usize,
-}
-
-/// A queued cell, highest key first: its value plus the best the robot could earn reaching
-/// it (D* Lite's key, focused on the robot's cell).
-#[derive(Clone, Copy, Debug)]
-struct Queued {
-    key: f64,
-    value: f64,
-    cell: CellId,
-}
-
-impl PartialEq for Queued {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Queued {}
-impl PartialOrd for Queued {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Queued {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.key
-            .total_cmp(&other.key)
-            .then(other.cell.0.cmp(&self.cell.0))
-    }
+    /// Repairs whose key, bounded from an earlier position of the robot, was taken again.
+    pub rekeyed: usize,
 }
 
 /// The value a move into `c` bootstraps from: 0 at the goal, else its state value.
@@ -132,51 +105,92 @@ fn release_row(q: &mut QTable, cell: CellId) {
     }
 }
 
-/// The queue of raised cells, keyed for a robot at `start`.
-struct Queue<'e> {
-    heap: BinaryHeap<Queued>,
+/// Keys entries for a robot at `start`: a cell's value plus the return of the cheapest
+/// conceivable way from the robot to it (the free distance at the step reward), which bounds
+/// what any path using the cell's repair can earn.
+struct Keys<'e> {
     env: &'e Env<'e>,
     start: Coord,
     eight: bool,
 }
 
-impl Queue<'_> {
-    /// Queues `cell` with value `v`: its key is `v` plus the return of the cheapest conceivable
-    /// way from the robot to it (the free distance at the step reward), which bounds what any
-    /// path carrying `cell`'s raise can earn.
-    fn push(&mut self, cell: CellId, v: f64) {
-        let at = self.env.grid.coord(cell);
-        let (dx, dy) = (
-            (at.x - self.start.x).abs() as f64,
-            (at.y - self.start.y).abs() as f64,
-        );
-        let d = if self.eight {
+impl Keys<'_> {
+    /// The free (octile or Manhattan) distance between two cells' coordinates, in moves.
+    fn free(&self, a: Coord, b: Coord) -> f64 {
+        let (dx, dy) = ((a.x - b.x).abs() as f64, (a.y - b.y).abs() as f64);
+        if self.eight {
             dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
         } else {
             dx + dy
-        };
-        self.heap.push(Queued {
-            key: v + self.env.reward_step * d,
-            value: v,
-            cell,
-        });
+        }
+    }
+
+    /// The key of a raise of `cell` to `v`.
+    fn raised(&self, cell: CellId, v: f64) -> f64 {
+        v + self.env.reward_step * self.free(self.start, self.env.grid.coord(cell))
+    }
+
+    /// The key of a lowered cell: its value (the prior's for a freed cell, with a move's slack
+    /// either side for the diagonals past it that it opens) plus the way to it.
+    fn lowered(&self, q: &QTable, cell: CellId, freed: bool) -> f64 {
+        let d = self.free(self.start, self.env.grid.coord(cell));
+        if freed {
+            let v0 = q.prior_value(cell).unwrap_or(f64::INFINITY);
+            v0 + self.env.reward_step * (d - 2.0 * std::f64::consts::SQRT_2)
+        } else {
+            value(self.env, q, cell) + self.env.reward_step * d
+        }
     }
 }
 
-/// Sets `cell`'s value to `v` and queues it.
-fn raise(q: &mut QTable, queue: &mut Queue<'_>, out: &mut Relaxed, cell: CellId, v: f64) {
+/// Sets `cell`'s value to `v` and queues its raise.
+fn raise(
+    q: &mut QTable,
+    queue: &mut Deferred,
+    keys: &Keys<'_>,
+    out: &mut Relaxed,
+    cell: CellId,
+    v: f64,
+) {
     q.set_state_value(cell, v);
     q.forget_row(cell);
-    queue.push(cell, v);
+    queue.push(keys.raised(cell, v), v, cell, Task::Raised);
     out.raised.push(cell);
     out.work += 1;
 }
 
+/// Backs `cell` up, raising it (and queueing the raise) where its moves promise more; for a
+/// lowered cell also lowers a value its moves no longer support (an obstacle's stale or prior
+/// value: lowering never breaks consistency, as it only loosens the moves into the cell).
+fn back_up(
+    q: &mut QTable,
+    queue: &mut Deferred,
+    keys: &Keys<'_>,
+    out: &mut Relaxed,
+    cell: CellId,
+    tighten: bool,
+) {
+    let env = keys.env;
+    if cell == env.goal || env.grid.is_blocked(cell) {
+        return;
+    }
+    release_row(q, cell);
+    let b = backup(env, q, cell);
+    out.work += 1;
+    let v = q.state_value(cell);
+    if above(b, v) {
+        raise(q, queue, keys, out, cell, b);
+    } else if tighten && b > f64::NEG_INFINITY && above(v, b) {
+        q.set_state_value(cell, b);
+    }
+}
+
 /// Restores consistency of `q` (bound to `env`'s grid, the changed map) after `change`, within
 /// `budget` units of work, as far as it matters to a robot at `start` that knows a path
-/// earning `floor` (`NEG_INFINITY` when it knows none): a raise whose key is below `floor`
-/// cannot lift any path from `start` above the one known, so it waits in the table
-/// ([`QTable::put_unrelaxed`]) for a later replan, with the raises earlier ones left.
+/// earning `floor` (`NEG_INFINITY` when it knows none). Every lowered cell and raise is queued
+/// with its key; they are taken best first until the best key is at most `floor`, when none
+/// left can lift a path from `start` above the one known; those wait in the table
+/// ([`QTable::put_deferred`]) with what earlier replans left.
 pub fn propagate_lowered(
     env: &Env<'_>,
     q: &mut QTable,
@@ -187,107 +201,88 @@ pub fn propagate_lowered(
 ) -> Relaxed {
     let grid = env.grid;
     let mut out = Relaxed::default();
-    let mut queue = Queue {
-        heap: BinaryHeap::new(),
+    let keys = Keys {
         env,
         start: grid.coord(start),
         eight: env.actions() == 8,
     };
-    for c in q.take_unrelaxed() {
-        if c != env.goal && !grid.is_blocked(c) {
-            queue.push(c, q.state_value(c));
-        }
-    }
-    // A lowered cell first takes the backup of its own moves: that may raise it (its moves
-    // got cheaper or new) or lower it (an obstacle's stale or prior value; lowering a value
-    // never breaks consistency, as it only loosens the moves into the cell).
+    let mut queue = q.take_deferred();
+    let scale = -env.reward_step;
+    queue.move_start(start, |last| {
+        scale * keys.free(grid.coord(last), keys.start)
+    });
+    let freed = change.freed();
     for &l in change.lowered() {
-        if l == env.goal || grid.is_blocked(l) {
-            continue;
-        }
-        if out.work > budget {
-            out.exhausted = true;
-            return out;
-        }
-        release_row(q, l);
-        let b = backup(env, q, l);
-        out.work += 1;
-        let v = q.state_value(l);
-        if above(b, v) {
-            raise(q, &mut queue, &mut out, l, b);
-        } else if b > f64::NEG_INFINITY && above(v, b) {
-            q.set_state_value(l, b);
-        }
+        let was_freed = freed.binary_search(&l).is_ok();
+        queue.push(
+            keys.lowered(q, l, was_freed),
+            0.0,
+            l,
+            Task::Lowered(was_freed),
+        );
     }
-    // Then the cells whose moves into a lowered cell (or past one) became cheaper or new.
-    let mut seeds: Vec<CellId> = Vec::with_capacity(change.lowered().len() * 8);
-    for &l in change.lowered() {
-        for a in 0..env.actions() {
-            if let Some(n) = grid.target(l, a) {
-                seeds.push(n);
-            }
-        }
-    }
-    seeds.sort_unstable();
-    seeds.dedup();
-    for &s in &seeds {
-        if s == env.goal || grid.is_blocked(s) || change.lowered().binary_search(&s).is_ok() {
-            continue;
-        }
-        if out.work > budget {
-            out.exhausted = true;
-            return out;
-        }
-        release_row(q, s);
-        let b = backup(env, q, s);
-        out.work += 1;
-        if above(b, q.state_value(s)) {
-            raise(q, &mut queue, &mut out, s, b);
-        }
-    }
-    while let Some(Queued {
-        key,
-        value: vm,
-        cell: m,
-    }) = queue.heap.pop()
-    {
-        if vm != q.state_value(m) {
-            continue; // raised again since it was queued
-        }
-        if key < floor - SAME * floor.abs().max(1.0) {
-            // Neither this raise nor any queued after it can matter to this query.
-            let mut rest: Vec<CellId> = std::iter::once(m)
-                .chain(queue.heap.drain().map(|e| e.cell))
-                .collect();
-            rest.sort_unstable();
-            rest.dedup();
-            out.deferred = rest.len();
-            q.put_unrelaxed(rest);
-            break;
+    let waits = |key: f64| key <= floor + SAME * floor.abs().max(1.0);
+    while let Some(bound) = queue.top_bound() {
+        if waits(bound) {
+            break; // nothing queued can lift a path from `start` above the known one
         }
         if out.work > budget {
             out.exhausted = true;
             break;
         }
-        for (a, &back) in OPPOSITE.iter().enumerate().take(env.actions()) {
-            // Moves are symmetric on these grids: `n` reaches `m` by the opposite move.
-            let Some(n) = grid.can_move(m, a) else {
-                continue;
-            };
-            if n == env.goal {
-                continue;
+        let Some(e) = queue.pop() else {
+            break;
+        };
+        let m = e.cell;
+        if m == env.goal || grid.is_blocked(m) {
+            continue;
+        }
+        // A raise is carried with the cell's value now: a later raise only adds to it, and a
+        // search may have lowered it since, while the predecessors may still lag behind.
+        let vm = q.state_value(m);
+        let key = match e.task {
+            Task::Raised => keys.raised(m, vm),
+            Task::Lowered(was_freed) => keys.lowered(q, m, was_freed),
+        };
+        if waits(key) {
+            // The bound was loose (the robot moved since): queue it with its true key.
+            queue.push(key, vm, m, e.task);
+            out.rekeyed += 1;
+            continue;
+        }
+        match e.task {
+            Task::Lowered(_) => {
+                back_up(q, &mut queue, &keys, &mut out, m, true);
+                for a in 0..env.actions() {
+                    if let Some(n) = grid.target(m, a) {
+                        back_up(q, &mut queue, &keys, &mut out, n, false);
+                    }
+                }
             }
-            let t = env.step(n, back);
-            if t.bumped || t.next != m {
-                continue;
-            }
-            release_row(q, n);
-            let cand = t.reward + vm;
-            if above(cand, q.state_value(n)) {
-                raise(q, &mut queue, &mut out, n, cand);
+            Task::Raised => {
+                for (a, &back) in OPPOSITE.iter().enumerate().take(env.actions()) {
+                    // Moves are symmetric on these grids: `n` reaches `m` by the opposite move.
+                    let Some(n) = grid.can_move(m, a) else {
+                        continue;
+                    };
+                    if n == env.goal {
+                        continue;
+                    }
+                    let t = env.step(n, back);
+                    if t.bumped || t.next != m {
+                        continue;
+                    }
+                    release_row(q, n);
+                    let cand = t.reward + vm;
+                    if above(cand, q.state_value(n)) {
+                        raise(q, &mut queue, &keys, &mut out, n, cand);
+                    }
+                }
             }
         }
     }
+    out.deferred = queue.len();
+    q.put_deferred(queue);
     out.raised.sort_unstable();
     out.raised.dedup();
     out

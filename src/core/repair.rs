@@ -70,6 +70,8 @@ pub struct Repair {
     pub fresh_estimate: u64,
     /// The kept path from the robot's cell came back unchanged (`replan_keep_path`).
     pub kept_path: bool,
+    /// Repairs left waiting in the table for a later replan ([`crate::core::deferred`]).
+    pub deferred: usize,
     /// Kept values lifted because costs fell.
     pub values_raised: usize,
     /// Written rows let go.
@@ -118,7 +120,7 @@ pub fn repair(
     let eight = grid.connectivity().action_count() == 8;
     let goal_at = grid.coord(goal);
     let propagate =
-        params.replan_propagate_lowered && (!change.lowered().is_empty() || q.has_unrelaxed());
+        params.replan_propagate_lowered && (!change.lowered().is_empty() || q.has_deferred());
     // Grown by a cell: a lowered cell also opens the diagonals past it (corner cutting), whose
     // ends are its neighbours, so every path a lowered cell shortens passes a grown box.
     let boxes: Vec<(Coord, Coord)> = if propagate {
@@ -161,7 +163,8 @@ pub fn repair(
         let relaxed = relax::propagate_lowered(&env, q, change, start, floor, budget);
         out.work = relaxed.work;
         out.values_raised = relaxed.raised.len();
-        if relaxed.exhausted {
+        out.deferred = relaxed.deferred;
+        if relaxed.exhausted || relaxed.work > budget {
             out.fell_back = true;
             return out;
         }
@@ -241,6 +244,13 @@ pub fn repair(
     }
     if first + 1 >= cells.len() {
         return out; // nothing but the goal is left to reuse
+    }
+    // The robot stands on the exact tail: the rest of the way is known, and the episode ends
+    // on its own cell, so nothing else needs a mark.
+    if let Some(at) = cells[first..].iter().position(|&c| c == start) {
+        q.mark_exact(start);
+        out.tail = cells[first + at..].to_vec();
+        return out;
     }
     let last = (cells.len() - 1).min(first + EXACT_MARKED);
     for (k, &c) in cells[first..last].iter().enumerate() {

@@ -95,7 +95,7 @@ def test_a_costmap_blocks_inscribed_and_lethal_cells_and_an_update_on_the_path_r
         s.close()
 
 
-def person_patch(base, old, new, value=98):
+def person_patch(base, old, new, value=60):
     """A costmap_updates patch over the 2x2 person at `old` (its cells back to `base`) and at
     `new`: one update that lowers some cells and raises others, as a person walking past."""
     xs = [c[0] + d for c in (old, new) if c for d in (0, 1)]
@@ -109,7 +109,7 @@ def person_patch(base, old, new, value=98):
 
 
 def test_a_person_walking_across_the_path_replans_each_patch_from_the_kept_table_optimally(peer, start_node, domain):
-    # Each patch moves a 2x2 "person" of cost 98 (dearer, not blocked) a cell on: the cells it
+    # Each patch moves a 2x2 "person" of cost 60 (dearer, not blocked) a cell on: the cells it
     # leaves get cheaper and the ones it enters dearer in one update. Under the held goal each
     # update replans from the kept Q-table (the values the move makes too low raised by
     # propagation), not afresh, and every plan costs the optimum of the patched costmap.
