@@ -37,6 +37,8 @@ tql_planner:
     replan_propagate_lowered: false
     replan_work_bound: 0.0
     replan_keep_path: false
+    replan_predict_fallback: false
+    replan_backoff: false
     # The paper's grid: 4-connected unit moves, every free cell costs the same.
     connectivity: 4
     cost_travel_multiplier: 0.0

@@ -48,6 +48,10 @@ tql_planner:
     replan_work_bound: 1.0
     # The kept path comes back unchanged when it still costs what the replan found.
     replan_keep_path: true
+    # On a costmap, a replan that would search most of the way before the kept path's tail
+    # plans afresh at once; after a repair fell back, the next 1, 3, 7, 15 replans do too.
+    replan_predict_fallback: true
+    replan_backoff: true
     time_budget_s: 10.0
     seed: 1
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free

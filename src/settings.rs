@@ -118,6 +118,8 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("replan_propagate_lowered", ParamType::Bool),
     ("replan_work_bound", ParamType::Double),
     ("replan_keep_path", ParamType::Bool),
+    ("replan_predict_fallback", ParamType::Bool),
+    ("replan_backoff", ParamType::Bool),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -165,6 +167,8 @@ impl Settings {
             "replan_propagate_lowered" => Bool(l.replan_propagate_lowered),
             "replan_work_bound" => Double(l.replan_work_bound),
             "replan_keep_path" => Bool(l.replan_keep_path),
+            "replan_predict_fallback" => Bool(l.replan_predict_fallback),
+            "replan_backoff" => Bool(l.replan_backoff),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -288,6 +292,8 @@ impl Settings {
             "replan_propagate_lowered" => l.replan_propagate_lowered = boolean()?,
             "replan_work_bound" => l.replan_work_bound = double()?,
             "replan_keep_path" => l.replan_keep_path = boolean()?,
+            "replan_predict_fallback" => l.replan_predict_fallback = boolean()?,
+            "replan_backoff" => l.replan_backoff = boolean()?,
             "convergence" => {
                 l.convergence =
                     Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?

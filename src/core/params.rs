@@ -261,6 +261,12 @@ pub struct LearningParams {
     /// Extension: when the kept path from the robot's cell costs what the replan found (to
     /// 1e-6 relative), the replan returns the kept path, so equally cheap paths never flip.
     pub replan_keep_path: bool,
+    /// Extension (with a work bound): on a costmap, a replan whose search before the kept
+    /// path's unchanged tail would cover most of the way left plans afresh at once.
+    pub replan_predict_fallback: bool,
+    /// Extension (with a work bound): after a repair that fell back, the next 1, 3, 7 or 15
+    /// replans to the goal (doubling with each failure in a row) plan afresh without trying.
+    pub replan_backoff: bool,
 }
 
 impl Default for LearningParams {
@@ -310,6 +316,8 @@ impl Default for LearningParams {
             replan_propagate_lowered: false,
             replan_work_bound: 0.0,
             replan_keep_path: false,
+            replan_predict_fallback: false,
+            replan_backoff: false,
         }
     }
 }
@@ -340,6 +348,8 @@ impl LearningParams {
             replan_propagate_lowered: true,
             replan_work_bound: DEFAULT_WORK_BOUND,
             replan_keep_path: true,
+            replan_predict_fallback: true,
+            replan_backoff: true,
             ..LearningParams::default()
         }
     }

@@ -115,7 +115,15 @@ pub struct FreshWork {
     pub tested: u64,
     /// The octile (or Manhattan) distance from its start to the goal, in moves.
     pub distance: f64,
+    /// Replans to this goal in a row whose repair fell back after it was tried.
+    pub failed_in_a_row: u32,
+    /// Replans still to plan afresh without trying the repair (after failures, twice as
+    /// many each time: a live costmap goes through spells where the repair never pays).
+    pub skips_left: u32,
 }
+
+/// Most replans planned afresh in a row after repairs that fell back.
+const MAX_SKIPS: u32 = 15;
 
 impl FreshWork {
     /// The cells a fresh plan from `distance` moves away is estimated to test: this plan's in
@@ -184,6 +192,8 @@ fn fresh(
     plan.fresh_work = Some(FreshWork {
         tested: plan.learning.lookahead_tested,
         distance: free_distance(grid, start, goal),
+        failed_in_a_row: 0,
+        skips_left: 0,
     });
     Ok(plan)
 }
@@ -219,7 +229,18 @@ pub fn replan(
         .then(|| suffix_from(kept.previous.as_ref(), start, goal))
         .flatten();
     let fresh_work = kept.fresh_work;
-    let warm = (!repair::falls_back(grid, &kept.change, params))
+    let skipping =
+        params.replan_backoff && bound != u64::MAX && fresh_work.is_some_and(|f| f.skips_left > 0);
+    let hopeless = params.replan_repair
+        && (skipping
+            || repair::predicts_long_search(
+                grid,
+                params,
+                &kept.change,
+                kept.previous.as_ref(),
+                start,
+            ));
+    let warm = (!hopeless && !repair::falls_back(grid, &kept.change, params))
         .then(|| {
             Learner::repaired(
                 grid,
@@ -243,7 +264,11 @@ pub fn replan(
                 repair.fresh_estimate = estimate.unwrap_or(0);
                 keep_unchanged(grid, params, &mut plan, kept_suffix, &mut repair);
                 plan.repair = Some(repair);
-                plan.fresh_work = fresh_work;
+                plan.fresh_work = fresh_work.map(|f| FreshWork {
+                    failed_in_a_row: 0,
+                    skips_left: 0,
+                    ..f
+                });
                 return Ok(plan);
             }
             repair.fell_back = true;
@@ -259,6 +284,19 @@ pub fn replan(
     repair.fresh_estimate = estimate.unwrap_or(0);
     let mut plan = fresh(grid, start, goal, params, rng, monitor)?;
     keep_unchanged(grid, params, &mut plan, kept_suffix, &mut repair);
+    // A repair tried and given up doubles the spell of fresh plans that follows.
+    let tried = repair.work > 0 || repair.values_raised > 0;
+    if let (Some(new), Some(old)) = (plan.fresh_work.as_mut(), fresh_work) {
+        if skipping {
+            new.failed_in_a_row = old.failed_in_a_row;
+            new.skips_left = old.skips_left - 1;
+        } else if tried && params.replan_backoff {
+            new.failed_in_a_row = old.failed_in_a_row + 1;
+            new.skips_left = (1u32 << new.failed_in_a_row.min(4))
+                .saturating_sub(1)
+                .min(MAX_SKIPS);
+        }
+    }
     plan.repair = Some(repair);
     Ok(plan)
 }

@@ -55,6 +55,10 @@ const NEAR_MARKED: usize = 128;
 /// past the change as a rule; a detour that rejoins the path later runs on to the goal.
 const EXACT_MARKED: usize = 1024;
 
+/// Share of the way left past which a stretch to search before the reused tail makes the
+/// replan plan afresh on a costmap (`replan_work_bound` on).
+const TAIL_SHARE: f64 = 0.5;
+
 /// What a repair did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Repair {
@@ -242,6 +246,10 @@ pub fn repair(
             break;
         }
     }
+    if long_search_before_tail(grid, params, cells, start, first) {
+        out.fell_back = true;
+        return out;
+    }
     if first + 1 >= cells.len() {
         return out; // nothing but the goal is left to reuse
     }
@@ -287,6 +295,60 @@ fn return_from(env: &crate::core::env::Env<'_>, path: &[CellId], start: CellId) 
         total += t.reward;
     }
     total
+}
+
+/// On a costmap, a search from the robot re-expands the old search's closed cells up to where
+/// it rejoins the tail (their values are the old search's `f - g`, one plateau), about what a
+/// fresh plan expands over that stretch: when the stretch before the tail (starting at index
+/// `first` of `cells`) is most of the way left from `start`, a fresh plan is cheaper than the
+/// attempt and the fallback after it.
+fn long_search_before_tail(
+    grid: &Grid,
+    params: &LearningParams,
+    cells: &[CellId],
+    start: CellId,
+    first: usize,
+) -> bool {
+    if !(grid.has_costs() && params.replan_work_bound > 0.0 && params.replan_predict_fallback) {
+        return false;
+    }
+    let Some(at) = cells.iter().position(|&c| c == start) else {
+        return false;
+    };
+    let remaining = (cells.len() - 1 - at) as f64;
+    first.saturating_sub(at) as f64 > TAIL_SHARE * remaining
+}
+
+/// Whether a replan from `start` after `change` would search most of the way left before the
+/// kept path's unchanged tail ([`long_search_before_tail`]), told from the change alone, before
+/// formula 5 or any repair is spent on it.
+pub fn predicts_long_search(
+    grid: &Grid,
+    params: &LearningParams,
+    change: &MapChange,
+    previous: Option<&Path>,
+    start: CellId,
+) -> bool {
+    let Some(cells) = previous.map(Path::cells) else {
+        return false;
+    };
+    let reach = change_box(grid, change);
+    let mut first = 0;
+    for i in (0..cells.len()).rev() {
+        let c = cells[i];
+        let at = grid.coord(c);
+        let near = reach.is_some_and(|(lo, hi)| {
+            at.x >= lo.x - 1 && at.x <= hi.x + 1 && at.y >= lo.y - 1 && at.y <= hi.y + 1
+        });
+        if near
+            && (grid.is_blocked(c)
+                || (i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1])))
+        {
+            first = i + 1;
+            break;
+        }
+    }
+    long_search_before_tail(grid, params, cells, start, first)
 }
 
 /// The bounding box of every changed cell, if any.
