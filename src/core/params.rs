@@ -261,8 +261,9 @@ pub struct LearningParams {
     /// Extension: when the kept path from the robot's cell costs what the replan found (to
     /// 1e-6 relative), the replan returns the kept path, so equally cheap paths never flip.
     pub replan_keep_path: bool,
-    /// Extension (with a work bound): on a costmap, a replan whose search before the kept
-    /// path's unchanged tail would cover most of the way left plans afresh at once.
+    /// Extension (with a work bound of at least 256 cells): on a costmap, a replan whose
+    /// search before the kept path's unchanged tail would cover most of the way left plans
+    /// afresh at once.
     pub replan_predict_fallback: bool,
     /// Extension (with a work bound): after a repair that fell back, the next 1, 3, 7 or 15
     /// replans to the goal (doubling with each failure in a row) plan afresh without trying.

@@ -233,13 +233,14 @@ pub fn replan(
         params.replan_backoff && bound != u64::MAX && fresh_work.is_some_and(|f| f.skips_left > 0);
     let hopeless = params.replan_repair
         && (skipping
-            || repair::predicts_long_search(
-                grid,
-                params,
-                &kept.change,
-                kept.previous.as_ref(),
-                start,
-            ));
+            || bound >= repair::PREDICT_MIN_BOUND
+                && repair::predicts_long_search(
+                    grid,
+                    params,
+                    &kept.change,
+                    kept.previous.as_ref(),
+                    start,
+                ));
     let warm = (!hopeless && !repair::falls_back(grid, &kept.change, params))
         .then(|| {
             Learner::repaired(

@@ -55,6 +55,10 @@ const NEAR_MARKED: usize = 128;
 /// past the change as a rule; a detour that rejoins the path later runs on to the goal.
 const EXACT_MARKED: usize = 1024;
 
+/// Fewest cells of work bound at which fallbacks are predicted: below it a search costs too
+/// little for a wasted one to matter, and the transfer is kept.
+pub const PREDICT_MIN_BOUND: u64 = 256;
+
 /// Share of the way left past which a stretch to search before the reused tail makes the
 /// replan plan afresh on a costmap (`replan_work_bound` on).
 const TAIL_SHARE: f64 = 0.5;
@@ -246,7 +250,7 @@ pub fn repair(
             break;
         }
     }
-    if long_search_before_tail(grid, params, cells, start, first) {
+    if budget >= PREDICT_MIN_BOUND && long_search_before_tail(grid, params, cells, start, first) {
         out.fell_back = true;
         return out;
     }
