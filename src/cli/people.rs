@@ -16,7 +16,7 @@
 
 use super::args::BenchArgs;
 use super::error::CliError;
-use super::replan_bench::Replan;
+use super::replan_bench::{measure, Replan};
 use super::setup::Deadline;
 use crate::core::astar;
 use crate::core::cell::{CellId, Coord};
@@ -280,59 +280,28 @@ pub fn run(
                 previous,
                 fresh_work,
             };
-            let mut rng1 = ChaCha8Rng::seed_from_u64(settings.seed + 1);
-            let mut deadline = Deadline::after(settings.time_budget_s);
-            let t0 = Instant::now();
-            let transfer = planner::replan(&changed, q, learning, kept, &mut rng1, &mut deadline);
-            let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (s, g) = planner::resolve(&changed, q)?;
-            let t0 = Instant::now();
-            let found = astar::search(&changed, s, g, &mut scratch);
-            let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let mut rng2 = ChaCha8Rng::seed_from_u64(settings.seed + 1);
-            let mut deadline = Deadline::after(settings.time_budget_s);
-            let t0 = Instant::now();
-            let fresh = planner::plan(&changed, q, learning, &mut rng2, &mut deadline);
-            let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (astar_ms, _) =
-                super::measure::timed(|| astar::search(&changed, s, g, &mut scratch));
-            let (Ok(transfer), Some(found)) = (transfer, found) else {
+            let measured = measure(
+                &changed,
+                q,
+                kept,
+                &change,
+                intake_ms,
+                settings,
+                &mut scratch,
+            )?;
+            let Some((mut replan, transfer)) = measured else {
                 break;
             };
             let new_path = transfer.learning.path.clone();
-            let cost = new_path.as_ref().map(|p| p.cost(&changed));
-            let close = |c: f64| (c - found.cost).abs() <= KEEP_TOLERANCE * found.cost.max(1.0);
-            let optimal = cost.is_some_and(close);
+            let best = replan.astar_cost;
             let kept_optimal = kept_suffix.as_ref().map(|p| {
                 let c = p.cost(&changed);
-                c.is_finite() && c <= found.cost + KEEP_TOLERANCE * found.cost.max(1.0)
+                c.is_finite() && c <= best + KEEP_TOLERANCE * best.max(1.0)
             });
-            let flip = kept_optimal == Some(true)
+            replan.kept_optimal = kept_optimal;
+            replan.flip = kept_optimal == Some(true)
                 && kept_suffix.as_ref().map(Path::cells) != new_path.as_ref().map(Path::cells);
-            let repair = transfer.repair.clone().unwrap_or_default();
-            let fresh = fresh.ok();
-            out.push(Replan {
-                transfer_ms,
-                fresh_learner_ms,
-                astar_ms,
-                astar_once_ms,
-                intake_ms,
-                transfer_tested: transfer.learning.lookahead_tested,
-                fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
-                astar_expanded: found.expanded,
-                transfer_episodes: transfer.learning.episodes,
-                fresh_episodes: fresh.as_ref().map_or(0, |p| p.learning.episodes),
-                converged: transfer.learning.converged(),
-                optimal,
-                fell_back: repair.fell_back,
-                reused_cells: repair.tail.len(),
-                changed_cells: change.len(),
-                work: repair.work,
-                deferred: repair.deferred,
-                bound: repair.bound,
-                kept_optimal,
-                flip,
-            });
+            out.push(replan);
             grid = changed;
             plan = transfer;
         }

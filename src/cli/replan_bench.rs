@@ -13,7 +13,7 @@ use crate::core::change::MapChange;
 use crate::core::episodes::Unmonitored;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
-use crate::core::planner::{self, Kept, Query};
+use crate::core::planner::{self, Kept, Plan, Query};
 use crate::settings::Settings;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -49,6 +49,8 @@ pub(super) struct Replan {
     /// Repairs the replan left waiting in the table.
     pub(super) deferred: usize,
     pub(super) bound: u64,
+    /// The tuned A*'s cost on the changed map (the optimum).
+    pub(super) astar_cost: f64,
     /// The kept path from the robot's cell still cost the optimum on the changed map.
     pub(super) kept_optimal: Option<bool>,
     /// The replan returned a path other than the kept one although that was still optimal.
@@ -118,58 +120,20 @@ pub fn run(
                     previous: previous.clone(),
                     fresh_work: first.fresh_work,
                 };
-                let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
-                let mut deadline = Deadline::after(settings.time_budget_s);
-                let t0 = Instant::now();
-                let transfer =
-                    planner::replan(&changed, q, learning, kept, &mut rng, &mut deadline);
-                let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
-                // The fresh A* once, under the same conditions as the transfer (right after the
-                // map intake, nothing repeated), then the fresh learner, then A* repeated to a
-                // millisecond (warm caches), which the plain bench reports.
-                let (s, g) = planner::resolve(&changed, q)?;
-                let t0 = Instant::now();
-                let found = astar::search(&changed, s, g, &mut scratch);
-                let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
-                let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
-                let mut deadline = Deadline::after(settings.time_budget_s);
-                let t0 = Instant::now();
-                let fresh = planner::plan(&changed, q, learning, &mut rng, &mut deadline);
-                let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
-                let (astar_ms, _) =
-                    super::measure::timed(|| astar::search(&changed, s, g, &mut scratch));
-                grid.adopt_scratch(&changed);
-                let (Ok(transfer), Some(found)) = (transfer, found) else {
-                    entry.2 += 1;
-                    continue;
-                };
-                let cost = transfer.learning.path.as_ref().map(|p| p.cost(&changed));
-                let optimal =
-                    cost.is_some_and(|c| (c - found.cost).abs() <= 1e-6 * found.cost.max(1.0));
-                let repair = transfer.repair.clone().unwrap_or_default();
-                let fresh = fresh.ok();
-                entry.1.push(Replan {
-                    transfer_ms,
-                    fresh_learner_ms,
-                    astar_ms,
-                    astar_once_ms,
+                let measured = measure(
+                    &changed,
+                    q,
+                    kept,
+                    &change,
                     intake_ms,
-                    transfer_tested: transfer.learning.lookahead_tested,
-                    fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
-                    astar_expanded: found.expanded,
-                    transfer_episodes: transfer.learning.episodes,
-                    fresh_episodes: fresh.as_ref().map_or(0, |p| p.learning.episodes),
-                    converged: transfer.learning.converged(),
-                    optimal,
-                    fell_back: repair.fell_back,
-                    reused_cells: repair.tail.len(),
-                    changed_cells: change.len(),
-                    work: repair.work,
-                    deferred: repair.deferred,
-                    bound: repair.bound,
-                    kept_optimal: None,
-                    flip: false,
-                });
+                    settings,
+                    &mut scratch,
+                )?;
+                grid.adopt_scratch(&changed);
+                match measured {
+                    Some((replan, _)) => entry.1.push(replan),
+                    None => entry.2 += 1,
+                }
             }
         }
     }
@@ -322,4 +286,67 @@ pub(super) fn summarize(
 /// are the single changes).
 fn kinds_people(list: Option<&str>) -> bool {
     list.is_some_and(|l| l.split(',').any(|n| n.trim() == "people"))
+}
+
+/// Replans `q` on `changed` three ways, one after the other on this thread: with `kept` (the
+/// transfer), then the tuned A* once (under the same conditions, right after the map intake,
+/// nothing repeated), then a fresh learner, then A* repeated to a millisecond (warm caches, as
+/// the plain bench times it). The measured replan and the transfer's plan, or `None` when either
+/// the transfer or A* found no path.
+pub(super) fn measure(
+    changed: &Grid,
+    q: Query,
+    kept: Kept,
+    change: &MapChange,
+    intake_ms: f64,
+    settings: &Settings,
+    scratch: &mut astar::Scratch,
+) -> Result<Option<(Replan, Plan)>, CliError> {
+    let learning = &settings.learning;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+    let mut deadline = Deadline::after(settings.time_budget_s);
+    let t0 = Instant::now();
+    let transfer = planner::replan(changed, q, learning, kept, &mut rng, &mut deadline);
+    let transfer_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (s, g) = planner::resolve(changed, q)?;
+    let t0 = Instant::now();
+    let found = astar::search(changed, s, g, scratch);
+    let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
+    let mut deadline = Deadline::after(settings.time_budget_s);
+    let t0 = Instant::now();
+    let fresh = planner::plan(changed, q, learning, &mut rng, &mut deadline);
+    let fresh_learner_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (astar_ms, _) = super::measure::timed(|| astar::search(changed, s, g, scratch));
+    let (Ok(transfer), Some(found)) = (transfer, found) else {
+        return Ok(None);
+    };
+    let cost = transfer.learning.path.as_ref().map(|p| p.cost(changed));
+    let optimal = cost.is_some_and(|c| (c - found.cost).abs() <= 1e-6 * found.cost.max(1.0));
+    let repair = transfer.repair.clone().unwrap_or_default();
+    let fresh = fresh.ok();
+    let replan = Replan {
+        transfer_ms,
+        fresh_learner_ms,
+        astar_ms,
+        astar_once_ms,
+        intake_ms,
+        transfer_tested: transfer.learning.lookahead_tested,
+        fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
+        astar_expanded: found.expanded,
+        transfer_episodes: transfer.learning.episodes,
+        fresh_episodes: fresh.as_ref().map_or(0, |p| p.learning.episodes),
+        converged: transfer.learning.converged(),
+        optimal,
+        fell_back: repair.fell_back,
+        reused_cells: repair.tail.len(),
+        changed_cells: change.len(),
+        work: repair.work,
+        deferred: repair.deferred,
+        bound: repair.bound,
+        astar_cost: found.cost,
+        kept_optimal: None,
+        flip: false,
+    };
+    Ok(Some((replan, transfer)))
 }

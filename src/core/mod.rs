@@ -21,5 +21,6 @@ pub mod qtable;
 pub mod reference;
 pub mod relax;
 pub mod repair;
+pub mod settled;
 pub mod transfer;
 pub mod validity;

@@ -229,27 +229,13 @@ pub fn repair(
     if cells.last() != Some(&goal) {
         return out;
     }
-    // The tail begins after the last move the change touched and the last disturbed cell. Only
-    // cells within a cell of a changed one can be touched: the others are told by their
-    // coordinates alone, without reading the map (a long path's cells are far apart in memory).
-    let reach = change_box(grid, change);
-    let mut first = 0;
-    for i in (0..cells.len()).rev() {
-        let c = cells[i];
-        let at = grid.coord(c);
-        let near = reach.is_some_and(|(lo, hi)| {
-            at.x >= lo.x - 1 && at.x <= hi.x + 1 && at.y >= lo.y - 1 && at.y <= hi.y + 1
-        });
-        let moved = near && i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1]);
+    // The tail begins after the last move the change touched and the last disturbed cell.
+    let first = tail_start(grid, change, cells, |c, at| {
         // A cell whose value came from a row rather than a kept value was not lifted above:
         // its value is exact only if no path through a lowered cell may beat it.
         let beaten = !boxes.is_empty() && c != goal && bound(at) > q.state_value(c);
-        let disturbed = !disturbed.is_empty() && disturbed.binary_search(&c).is_ok();
-        if moved || beaten || disturbed || (near && grid.is_blocked(c)) {
-            first = i + 1;
-            break;
-        }
-    }
+        beaten || (!disturbed.is_empty() && disturbed.binary_search(&c).is_ok())
+    });
     if budget >= PREDICT_MIN_BOUND && long_search_before_tail(grid, params, cells, start, first) {
         out.fell_back = true;
         return out;
@@ -336,23 +322,33 @@ pub fn predicts_long_search(
     let Some(cells) = previous.map(Path::cells) else {
         return false;
     };
+    let first = tail_start(grid, change, cells, |_, _| false);
+    long_search_before_tail(grid, params, cells, start, first)
+}
+
+/// Where the unchanged tail of `cells` begins: after the last move the change touched, the last
+/// cell it blocked, and the last cell `also` names (by cell and coordinates). Only cells within
+/// a cell of a changed one can be touched: the others are told by their coordinates alone,
+/// without reading the map (a long path's cells are far apart in memory).
+fn tail_start(
+    grid: &Grid,
+    change: &MapChange,
+    cells: &[CellId],
+    mut also: impl FnMut(CellId, Coord) -> bool,
+) -> usize {
     let reach = change_box(grid, change);
-    let mut first = 0;
     for i in (0..cells.len()).rev() {
         let c = cells[i];
         let at = grid.coord(c);
         let near = reach.is_some_and(|(lo, hi)| {
             at.x >= lo.x - 1 && at.x <= hi.x + 1 && at.y >= lo.y - 1 && at.y <= hi.y + 1
         });
-        if near
-            && (grid.is_blocked(c)
-                || (i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1])))
-        {
-            first = i + 1;
-            break;
+        let moved = near && i + 1 < cells.len() && change.touches_move(grid, c, cells[i + 1]);
+        if moved || (near && grid.is_blocked(c)) || also(c, at) {
+            return i + 1;
         }
     }
-    long_search_before_tail(grid, params, cells, start, first)
+    0
 }
 
 /// The bounding box of every changed cell, if any.
