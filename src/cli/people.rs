@@ -14,7 +14,6 @@
 //!   cut the goal off, is drawn again (up to [`TRIES`] times; then the people stand still).
 //! - **Length.** At most [`SECONDS`] replans per query: the robot may not reach the goal.
 
-use super::args::BenchArgs;
 use super::error::CliError;
 use super::replan_bench::{measure, Replan};
 use super::setup::Deadline;
@@ -194,14 +193,12 @@ fn drive(grid: &Grid, path: &[CellId], at: usize, resolution: f64) -> usize {
 /// Runs the people bench with `k` people over `queries`; returns the replans and how many
 /// queries could not start.
 pub fn run(
-    args: &BenchArgs,
     settings: &Settings,
     map: &OccupancyMap,
     base: &Grid,
     queries: &[Query],
     k: usize,
 ) -> Result<(Vec<Replan>, usize), CliError> {
-    let _ = args;
     let resolution = if map.resolution >= 0.5 {
         UNSCALED_RESOLUTION
     } else {

@@ -146,7 +146,7 @@ pub fn run(
     }
     if kinds_people(args.changes.as_deref()) {
         for k in super::people::COUNTS {
-            let (runs, skipped) = super::people::run(args, settings, map, grid, queries, k)?;
+            let (runs, skipped) = super::people::run(settings, map, grid, queries, k)?;
             let (mut row, line) = summarize(args, "people", &runs, skipped);
             row["people"] = json!(k);
             table.push_str(&line.replacen("people  ", &format!("people{k:<2}"), 1));

@@ -27,8 +27,6 @@ pub enum Task {
 pub struct Entry {
     /// The key less `|r| km` at the time it was stored.
     stored: f64,
-    /// The cell's value when queued.
-    pub value: f64,
     /// The cell.
     pub cell: CellId,
     /// What to do.
@@ -90,10 +88,9 @@ impl Deferred {
     }
 
     /// Queues `cell` with its key for the robot where it is now.
-    pub fn push(&mut self, key: f64, value: f64, cell: CellId, task: Task) {
+    pub fn push(&mut self, key: f64, cell: CellId, task: Task) {
         self.heap.push(Entry {
             stored: key - self.km,
-            value,
             cell,
             task,
         });

@@ -57,8 +57,6 @@ pub struct Relaxed {
     pub exhausted: bool,
     /// Repairs left for a later replan (they cannot matter to this query).
     pub deferred: usize,
-    /// Repairs whose key, bounded from an earlier position of the robot, was taken again.
-    pub rekeyed: usize,
 }
 
 /// The value a move into `c` bootstraps from: 0 at the goal, else its state value.
@@ -154,7 +152,7 @@ fn raise(
 ) {
     q.set_state_value(cell, v);
     q.forget_row(cell);
-    queue.push(keys.raised(cell, v), v, cell, Task::Raised);
+    queue.push(keys.raised(cell, v), cell, Task::Raised);
     out.raised.push(cell);
     out.work += 1;
 }
@@ -214,12 +212,7 @@ pub fn propagate_lowered(
     let freed = change.freed();
     for &l in change.lowered() {
         let was_freed = freed.binary_search(&l).is_ok();
-        queue.push(
-            keys.lowered(q, l, was_freed),
-            0.0,
-            l,
-            Task::Lowered(was_freed),
-        );
+        queue.push(keys.lowered(q, l, was_freed), l, Task::Lowered(was_freed));
     }
     let waits = |key: f64| key <= floor + SAME * floor.abs().max(1.0);
     while let Some(bound) = queue.top_bound() {
@@ -246,8 +239,7 @@ pub fn propagate_lowered(
         };
         if waits(key) {
             // The bound was loose (the robot moved since): queue it with its true key.
-            queue.push(key, vm, m, e.task);
-            out.rekeyed += 1;
+            queue.push(key, m, e.task);
             continue;
         }
         match e.task {
