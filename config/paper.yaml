@@ -41,6 +41,7 @@ tql_planner:
     replan_keep_path: false
     replan_predict_fallback: false
     replan_backoff: false
+    replan_goal_values: false
     # The paper's grid: 4-connected unit moves, every free cell costs the same.
     connectivity: 4
     cost_travel_multiplier: 0.0

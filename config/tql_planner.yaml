@@ -55,6 +55,9 @@ tql_planner:
     # plans afresh at once; after a repair fell back, the next 1, 3, 7, 15 replans do too.
     replan_predict_fallback: true
     replan_backoff: true
+    # A replan repairs a goal-rooted value layer (D* Lite) kept beside the Q-table: costs that
+    # rose and fell in one update are repaired in one pass (README "Replanning").
+    replan_goal_values: true
     time_budget_s: 10.0
     seed: 1
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free

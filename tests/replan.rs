@@ -71,6 +71,7 @@ fn compare(params: &LearningParams, work: fn(&Learning) -> u64) -> Comparison {
             change: MapChange::between(&grid, &new_grid).unwrap(),
             previous: None,
             fresh_work: first.fresh_work,
+            goal_values: None,
         };
         let warm = replan(
             &new_grid,
@@ -195,6 +196,7 @@ fn under_the_default_profile_a_replan_after_a_wall_tests_a_fraction_of_what_a_fr
             change: MapChange::between(&grid, &g).unwrap(),
             previous: Some(path),
             fresh_work: first.fresh_work,
+            goal_values: None,
         };
         let again = replan(
             &g,

@@ -15,7 +15,7 @@
 //! - **Length.** At most [`SECONDS`] replans per query: the robot may not reach the goal.
 
 use super::error::CliError;
-use super::replan_measure::{measure, Replan};
+use super::replan_measure::{measure, prepare, Replan};
 use super::setup::Deadline;
 use crate::core::astar;
 use crate::core::cell::{CellId, Coord};
@@ -198,7 +198,7 @@ pub fn run(
     base: &Grid,
     queries: &[Query],
     k: usize,
-) -> Result<(Vec<Replan>, usize), CliError> {
+) -> Result<(Vec<Replan>, usize, Vec<f64>), CliError> {
     let resolution = if map.resolution >= 0.5 {
         UNSCALED_RESOLUTION
     } else {
@@ -208,6 +208,7 @@ pub fn run(
     let mut scratch = astar::Scratch::default();
     let mut out = Vec::new();
     let mut skipped = 0;
+    let mut built = Vec::new();
     for (qi, &query) in queries.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ ((qi * 131 + k) as u64) << 24);
         let (Some(s0), Some(goal)) = (base.cell(query.start), base.cell(query.goal)) else {
@@ -227,6 +228,7 @@ pub fn run(
             skipped += 1;
             continue;
         };
+        built.extend(prepare(&grid, query, settings, &mut plan, &mut scratch));
         for _ in 0..SECONDS {
             let Some(path) = plan.learning.path.clone() else {
                 break;
@@ -276,6 +278,7 @@ pub fn run(
                 change: change.clone(),
                 previous,
                 fresh_work,
+                goal_values: plan.goal_values,
             };
             let measured = measure(
                 &changed,
@@ -303,5 +306,5 @@ pub fn run(
             plan = transfer;
         }
     }
-    Ok((out, skipped))
+    Ok((out, skipped, built))
 }

@@ -7,7 +7,7 @@ use super::args::BenchArgs;
 use super::error::CliError;
 use super::map_changes::{change_ahead, ChangeKind};
 use super::measure::percentile;
-use super::replan_measure::{measure, Replan};
+use super::replan_measure::{measure, prepare, Replan};
 use super::setup::Deadline;
 use crate::core::astar;
 use crate::core::change::MapChange;
@@ -38,6 +38,7 @@ pub fn run(
     let mut by_kind: Vec<(ChangeKind, Vec<Replan>, usize)> =
         kinds.iter().map(|&k| (k, Vec::new(), 0)).collect();
     let learning = &settings.learning;
+    let mut prepared: Vec<f64> = Vec::new();
     // Untimed warm-up: per-cell memory allocated once, as when a map arrives.
     if let Some(&q) = queries.first() {
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
@@ -46,7 +47,7 @@ pub fn run(
     for (qi, &query) in queries.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let mut deadline = Deadline::after(settings.time_budget_s);
-        let Ok(first) = planner::plan(grid, query, learning, &mut rng, &mut deadline) else {
+        let Ok(mut first) = planner::plan(grid, query, learning, &mut rng, &mut deadline) else {
             for entry in by_kind.iter_mut() {
                 entry.2 += FRACTIONS.len();
             }
@@ -56,6 +57,7 @@ pub fn run(
             continue;
         };
         let previous = first.learning.converged().then(|| path.clone());
+        prepared.extend(prepare(grid, query, settings, &mut first, &mut scratch));
         for (fi, &f) in FRACTIONS.iter().enumerate() {
             let at = (f * (path.cells().len() - 1) as f64).floor() as usize;
             for (ki, entry) in by_kind.iter_mut().enumerate() {
@@ -86,6 +88,7 @@ pub fn run(
                     change: change.clone(),
                     previous: previous.clone(),
                     fresh_work: first.fresh_work,
+                    goal_values: first.goal_values.clone(),
                 };
                 let measured = measure(
                     &changed,
@@ -113,14 +116,16 @@ pub fn run(
     }
     if kinds_people(args.changes.as_deref()) {
         for k in super::people::COUNTS {
-            let (runs, skipped) = super::people::run(settings, map, grid, queries, k)?;
+            let (runs, skipped, built) = super::people::run(settings, map, grid, queries, k)?;
             let (mut row, line) = summarize(args, "people", &runs, skipped);
             row["people"] = json!(k);
+            row["prepare_over_fresh_astar"] = prepare_row(&built);
             table.push_str(&line.replacen("people  ", &format!("people{k:<2}"), 1));
             rows.push(row);
         }
     }
     let report = json!({
+        "prepare_over_fresh_astar": prepare_row(&prepared),
         "rows": rows,
         "map": args.learn.map.display().to_string(),
         "queries": queries.len(),
@@ -154,6 +159,15 @@ fn parse_kinds(list: Option<&str>) -> Result<Vec<ChangeKind>, CliError> {
 const TABLE_HEADER: &str = "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n";
 
 /// The JSON row and the table line of one change kind's replans.
+/// Median and p95 of the layer builds' time over A*'s (`replan_goal_values`), and how many.
+fn prepare_row(ratios: &[f64]) -> Value {
+    json!({
+        "builds": ratios.len(),
+        "median": percentile(ratios, 0.5),
+        "p95": percentile(ratios, 0.95),
+    })
+}
+
 pub(super) fn summarize(
     args: &BenchArgs,
     name: &str,

@@ -109,3 +109,22 @@ pub(super) fn measure(
     };
     Ok(Some((replan, transfer)))
 }
+
+/// Builds `plan`'s goal-rooted layer for the replans that follow (`replan_goal_values`), timed
+/// beside the tuned A* once on the same query: the build's time over A*'s, `None` when nothing
+/// was built.
+pub(super) fn prepare(
+    grid: &Grid,
+    query: Query,
+    settings: &Settings,
+    plan: &mut Plan,
+    scratch: &mut astar::Scratch,
+) -> Option<f64> {
+    let t0 = Instant::now();
+    planner::prepare_replans(grid, query, &settings.learning, plan)?;
+    let build_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (s, g) = planner::resolve(grid, query).ok()?;
+    let t0 = Instant::now();
+    astar::search(grid, s, g, scratch)?;
+    Some(build_ms / (t0.elapsed().as_secs_f64() * 1e3).max(1e-6))
+}

@@ -11,6 +11,7 @@ pub mod deferred;
 pub mod env;
 pub mod episodes;
 pub mod escape;
+pub mod goal_values;
 pub mod grid;
 pub mod learners;
 pub mod maps;

@@ -272,6 +272,10 @@ pub struct LearningParams {
     /// Extension (with a work bound): after a repair that fell back, the next 1, 3, 7 or 15
     /// replans to the goal (doubling with each failure in a row) plan afresh without trying.
     pub replan_backoff: bool,
+    /// Extension: a replan repairs a goal-rooted value layer kept beside the Q-table (D* Lite,
+    /// [`crate::core::goal_values`]) instead of searching the kept table again: costs that rose
+    /// and fell in one update are repaired in one pass, only where they reach the robot's way.
+    pub replan_goal_values: bool,
 }
 
 impl Default for LearningParams {
@@ -324,6 +328,7 @@ impl Default for LearningParams {
             replan_keep_path: false,
             replan_predict_fallback: false,
             replan_backoff: false,
+            replan_goal_values: false,
         }
     }
 }
@@ -358,6 +363,7 @@ impl LearningParams {
             replan_keep_path: true,
             replan_predict_fallback: true,
             replan_backoff: true,
+            replan_goal_values: true,
             escape_inscribed: true,
             ..LearningParams::default()
         }

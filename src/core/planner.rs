@@ -4,6 +4,7 @@ use crate::core::cell::{CellId, Coord};
 use crate::core::change::MapChange;
 use crate::core::episodes::{Learner, Learning, Monitor, StopReason};
 use crate::core::escape::{self, Escapes};
+use crate::core::goal_values::GoalValues;
 use crate::core::grid::Grid;
 use crate::core::params::{LearningParams, ParamError};
 use crate::core::path::Path;
@@ -158,6 +159,9 @@ pub struct Plan {
     /// The escapes of a start or goal in the inscribed band (`escape_inscribed`): the robot
     /// drives `escapes.around(path)`; the learned path runs between their free ends.
     pub escapes: Escapes,
+    /// The goal-rooted value layer (`replan_goal_values`), when built: keep it with the table
+    /// ([`Kept::goal_values`]) for the next replan.
+    pub goal_values: Option<GoalValues>,
 }
 
 impl Plan {
@@ -231,6 +235,9 @@ pub struct Kept {
     /// What the last fresh plan to this goal tested ([`Plan::fresh_work`]), if known; without
     /// it a replan's work is not bounded.
     pub fresh_work: Option<FreshWork>,
+    /// The goal-rooted value layer of the last plan to this goal ([`Plan::goal_values`]);
+    /// without it a replan with `replan_goal_values` builds one.
+    pub goal_values: Option<GoalValues>,
 }
 
 /// Checks `params` and `query`, then learns a path.
@@ -285,9 +292,156 @@ pub fn replan(
 ) -> Result<Plan, PlanError> {
     params.validate()?;
     let (start, goal, escapes) = resolve_escaping(grid, query, params)?;
-    let mut plan = replan_between(grid, start, goal, params, kept, rng, monitor)?;
+    let mut plan = if params.replan_goal_values {
+        replan_by_values(grid, start, goal, params, kept, rng, monitor)?
+    } else {
+        replan_between(grid, start, goal, params, kept, rng, monitor)?
+    };
     plan.escapes = escapes;
     Ok(plan)
+}
+
+/// What a cell the value layer processes costs in cells a fresh plan tests: a processed cell
+/// visits its predecessors and recomputes lookaheads, about four times an A* expansion
+/// (measured: 1.15 us against 0.3 us on the Nav2 depot costmap), so a layer replan's bound is
+/// a quarter of the cells in the fresh estimate.
+const PROCESSED_PER_TESTED: f64 = 0.25;
+
+/// Builds the goal-rooted value layer of `plan` (`replan_goal_values`) on the map it was
+/// planned on, so that the first replan to its goal repairs it instead of building it: a
+/// backward search from the goal to the start, about a fresh plan's cost. Returns the cells it
+/// processed, `None` when it built nothing (the setting is off, or no path).
+pub fn prepare_replans(
+    grid: &Grid,
+    query: Query,
+    params: &LearningParams,
+    plan: &mut Plan,
+) -> Option<u64> {
+    if !params.replan_goal_values || plan.learning.path.is_none() {
+        return None;
+    }
+    let (start, goal, _) = resolve_escaping(grid, query, params).ok()?;
+    let (layer, work) = GoalValues::build(grid, goal, start)?;
+    plan.goal_values = Some(layer);
+    Some(work.processed)
+}
+
+/// [`replan`] with `replan_goal_values`: formula 5 on the kept table (the paper's transfer,
+/// which the table keeps for its markers and later learning), then the goal-rooted layer
+/// repaired for the change ([`crate::core::goal_values`]) answers from the robot's cell. The
+/// layer is built when none was kept. Work past `replan_work_bound` times a fresh plan's
+/// estimate plans afresh (`repair.fell_back`), keeping the layer for the next replan.
+fn replan_by_values(
+    grid: &Grid,
+    start: CellId,
+    goal: CellId,
+    params: &LearningParams,
+    kept: Kept,
+    rng: &mut impl Rng,
+    monitor: &mut dyn Monitor,
+) -> Result<Plan, PlanError> {
+    let estimate = kept
+        .fresh_work
+        .map(|f| f.estimate(free_distance(grid, start, goal)));
+    let bound = match estimate {
+        Some(e) if params.replan_work_bound > 0.0 => {
+            let cells = params.replan_work_bound * e as f64 * PROCESSED_PER_TESTED;
+            (cells.ceil() as u64).max(MIN_WORK_BOUND)
+        }
+        _ => u64::MAX,
+    };
+    let mut q = kept.q_table;
+    if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
+        crate::core::transfer::penalize_moves_into(
+            grid,
+            &mut q,
+            kept.change.new_obstacles(),
+            params.r_b,
+        );
+    }
+    let suffix = suffix_from(kept.previous.as_ref(), start, goal);
+    let fresh_layer = MapChange::default();
+    let (mut layer, change) = match kept.goal_values {
+        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change),
+        _ => (GoalValues::new(grid, goal, start), &fresh_layer),
+    };
+    let prefer = params
+        .replan_keep_path
+        .then(|| suffix.as_ref().map(Path::cells))
+        .flatten();
+    let answer = layer.replan(grid, start, change, bound, prefer);
+    let mut repair = Repair {
+        bound,
+        fresh_estimate: estimate.unwrap_or(0),
+        ..Repair::default()
+    };
+    let fresh_work = kept.fresh_work.map(|f| FreshWork {
+        failed_in_a_row: 0,
+        skips_left: 0,
+        ..f
+    });
+    match answer {
+        Ok((Some(found), work)) => {
+            repair.work = work.processed;
+            // Among equally cheap paths the robot keeps the one it drives (the values' ties
+            // prefer it already; this catches ties the values' rounding split).
+            let (path, keep) = prefer_kept(grid, params, found, suffix);
+            repair.kept_path = keep;
+            let learning = Learning {
+                episodes: 0,
+                episode_lengths: Vec::new(),
+                converged_at_episode: Some(0),
+                stop: StopReason::Converged,
+                path: Some(path.clone()),
+                best_path: Some(path),
+                windows_set: 0,
+                lookahead_windows: 0,
+                lookahead_tested: 0,
+            };
+            let mut plan = finish(learning, q)?;
+            plan.repair = Some(repair);
+            plan.fresh_work = fresh_work;
+            plan.goal_values = Some(layer);
+            Ok(plan)
+        }
+        Ok((None, work)) | Err(work) => {
+            repair.work = work.processed;
+            repair.fell_back = true;
+            let mut plan = fresh(grid, start, goal, params, rng, monitor)?;
+            if let Some(found) = plan.learning.path.take() {
+                let (path, keep) = prefer_kept(grid, params, found, suffix);
+                repair.kept_path = keep;
+                plan.learning.path = Some(path);
+            }
+            plan.repair = Some(repair);
+            plan.goal_values = Some(layer);
+            Ok(plan)
+        }
+    }
+}
+
+/// `found`, or with `replan_keep_path` the kept `suffix` when it costs as little on `grid` (to
+/// [`KEEP_TOLERANCE`] relative): among equally cheap paths the robot keeps the one it drives.
+/// The flag says the kept one came back.
+fn prefer_kept(
+    grid: &Grid,
+    params: &LearningParams,
+    found: Path,
+    suffix: Option<Path>,
+) -> (Path, bool) {
+    match suffix {
+        Some(kept) if params.replan_keep_path => {
+            let (k, f) = (kept.cost(grid), found.cost(grid));
+            if kept.cells() == found.cells()
+                || k.is_finite() && k <= f + KEEP_TOLERANCE * f.max(1.0)
+            {
+                (kept, true)
+            } else {
+                (found, false)
+            }
+        }
+        _ => (found, false),
+    }
 }
 
 /// [`replan`] between the cells `start` and `goal` (resolved, escapes taken).
@@ -475,5 +629,6 @@ fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
         repair: None,
         fresh_work: None,
         escapes: Escapes::default(),
+        goal_values: None,
     })
 }

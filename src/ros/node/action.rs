@@ -21,6 +21,7 @@ use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::cell::Coord;
 use crate::core::change::MapChange;
+use crate::core::goal_values::GoalValues;
 use crate::core::grid::Grid;
 use crate::core::params::Method;
 use crate::core::path::Path as CellPath;
@@ -69,13 +70,16 @@ pub(super) struct Learned {
     pub(super) path: Option<CellPath>,
     /// What the last fresh plan to this goal tested (bounds a replan's work).
     pub(super) fresh_work: Option<FreshWork>,
+    /// The goal-rooted value layer (`replan_goal_values`): handed to the next replan of this
+    /// goal, not copied (a replan that fails builds it again).
+    pub(super) goal_values: Option<GoalValues>,
 }
 
 impl Learned {
     /// What is kept for `input`'s goal (the planner applies formula 5 and the repair for the
     /// change since), and a word on it for the log; `None` when learning must start afresh
     /// (another goal, another geometry). The flag is true when the map changed (a replan).
-    pub(super) fn warm_for(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
+    pub(super) fn warm_for(&mut self, input: &JobInput) -> Option<(Kept, String, bool)> {
         let (old, new) = (&self.grid, &input.grid);
         if self.goal != input.query.goal {
             return None;
@@ -105,6 +109,7 @@ impl Learned {
             change,
             previous: self.path.clone(),
             fresh_work: self.fresh_work,
+            goal_values: self.goal_values.take(),
         };
         Some((kept, why, changed))
     }
@@ -162,8 +167,8 @@ impl PathAction {
     /// What was kept of the last goal for `input`'s goal (the planner applies formula 5 and the
     /// repair for the change since), and a word on it for the log; `None` when learning must
     /// start afresh. The flag is true when the map changed (a replan after a map change).
-    fn warm_table(&self, input: &JobInput) -> Option<(Kept, String, bool)> {
-        self.learned.as_ref()?.warm_for(input)
+    fn warm_table(&mut self, input: &JobInput) -> Option<(Kept, String, bool)> {
+        self.learned.as_mut()?.warm_for(input)
     }
 
     /// Stops the running goal's learning (shutdown, or a lifecycle deactivate): it ends aborted.
@@ -466,6 +471,7 @@ impl NodeState {
                                 goal: goal_cell,
                                 path: plan.learning.converged().then(|| p.clone()),
                                 fresh_work: plan.fresh_work,
+                                goal_values: plan.goal_values,
                                 q_table: plan.q_table,
                             }));
                         }

@@ -33,6 +33,7 @@ impl NodeState {
         let id = self.next_job;
         let cancel = Arc::new(AtomicBool::new(false));
         let params = self.params();
+        let job_grid = Arc::clone(&map.grid);
         let input = JobInput {
             grid: Arc::clone(&map.grid),
             query,
@@ -68,6 +69,7 @@ impl NodeState {
             kind,
             query,
             goal_yaw,
+            grid: job_grid,
         });
         None
     }
@@ -211,10 +213,12 @@ impl NodeState {
         let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
         super::report::fill(&mut st, &plan, &path, &reference);
         self.plan = Some(PlanState {
+            grid: Arc::clone(&job.grid),
             query: job.query,
             goal_yaw: job.goal_yaw,
             converged: plan.learning.converged(),
             fresh_work: plan.fresh_work,
+            goal_values: plan.goal_values,
             q_table: plan.q_table,
             path: path.cells().to_vec(),
         });

@@ -90,6 +90,7 @@ impl NodeState {
             (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
             _ => None,
         };
+        let old_grid = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         let new_obstacles = change.as_ref().map_or(0, |c| c.new_obstacles().len());
         self.log.info(&format!(
             "map {}x{} at {:.4} m/cell ({} free cells){}",
@@ -152,8 +153,21 @@ impl NodeState {
             }
             return;
         }
-        let (Some(plan), Some(change)) = (&self.plan, change) else {
+        let (Some(plan), Some(change)) = (self.plan.as_mut(), change) else {
             return;
+        };
+        // Maps that came while the plan was being made changed nothing in it: the change is
+        // taken from the map it was planned on.
+        let change = if old_grid
+            .as_ref()
+            .is_some_and(|o| Arc::ptr_eq(&plan.grid, o))
+        {
+            change
+        } else {
+            match MapChange::between(&plan.grid, &grid) {
+                Ok(c) => c,
+                Err(_) => return,
+            }
         };
         // A plan stays optimal when nothing on it got dearer and nothing got cheaper.
         let on_path = plan
@@ -161,6 +175,12 @@ impl NodeState {
             .windows(2)
             .any(|m| change.touches_move(&grid, m[0], m[1]));
         if !on_path && change.lowered().is_empty() {
+            // The layer still takes the change in, or the next replan would read values of a
+            // map that is gone.
+            if let (Some(layer), Some(&at)) = (plan.goal_values.as_mut(), plan.path.first()) {
+                layer.absorb(&grid, at, &change);
+            }
+            plan.grid = Arc::clone(&grid);
             return;
         }
         // The design's key feature: keep the Q-table (formula 5 on the moves into the new
@@ -170,7 +190,9 @@ impl NodeState {
             previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
             change,
             fresh_work: plan.fresh_work,
+            goal_values: plan.goal_values.take(),
         };
+        let plan_start = plan.query.start;
         let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
         let learning = self.params().settings.learning;
         let start = self
@@ -183,7 +205,7 @@ impl NodeState {
                         || learning.escape_inscribed && escape::may_escape(&grid, id)
                 })
             })
-            .unwrap_or(plan.query.start);
+            .unwrap_or(plan_start);
         let query = Query { start, goal };
         let changed = kept.change.len();
         self.log.info(&format!(

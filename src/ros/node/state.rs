@@ -4,6 +4,7 @@ use super::live::NodeLive;
 use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::escape;
+use crate::core::goal_values::GoalValues;
 use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
 use crate::core::planner::{FreshWork, Query};
@@ -68,6 +69,9 @@ pub(super) struct MapState {
 
 /// The plan the node holds, for replanning when the map changes.
 pub(super) struct PlanState {
+    /// The map it was planned on (or, for its layer, last brought up to): the next change is
+    /// taken from it, so no change between two maps is missed.
+    pub(super) grid: Arc<Grid>,
     pub(super) query: Query,
     pub(super) goal_yaw: f64,
     pub(super) q_table: QTable,
@@ -76,6 +80,8 @@ pub(super) struct PlanState {
     pub(super) converged: bool,
     /// What the last fresh plan to this goal tested (bounds a replan's work).
     pub(super) fresh_work: Option<FreshWork>,
+    /// The goal-rooted value layer (`replan_goal_values`), handed to the next replan.
+    pub(super) goal_values: Option<GoalValues>,
 }
 
 /// What a running job is for.
@@ -94,6 +100,8 @@ pub(super) struct ActiveJob {
     pub(super) kind: JobKind,
     pub(super) query: Query,
     pub(super) goal_yaw: f64,
+    /// The map the job plans on.
+    pub(super) grid: Arc<Grid>,
 }
 
 pub(super) enum Event {

@@ -135,8 +135,8 @@ impl ThroughAction {
     }
 
     /// The kept table for `input`'s goal cell, if any leg learned one.
-    fn warm(&self, input: &mut JobInput) -> Option<String> {
-        let (kept, why, _) = self.learned.iter().find_map(|l| l.warm_for(input))?;
+    fn warm(&mut self, input: &mut JobInput) -> Option<String> {
+        let (kept, why, _) = self.learned.iter_mut().find_map(|l| l.warm_for(input))?;
         input.warm = Some(kept);
         Some(why)
     }
@@ -379,6 +379,7 @@ fn plan_legs(
             goal,
             path: plan.learning.converged().then(|| path.clone()),
             fresh_work: plan.fresh_work,
+            goal_values: plan.goal_values,
             q_table: plan.q_table,
         });
         paths.push(path);

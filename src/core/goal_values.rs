@@ -1,0 +1,576 @@
+//! A goal-rooted value layer kept beside the Q-table for replans on a live costmap
+//! (`replan_goal_values`, on in the scaled profile): D* Lite (Koenig and Likhachev, 2002).
+//!
+//! The layer holds, per cell, `g` (its cost to the goal as last computed) and `rhs` (the
+//! one-move lookahead `min over moves of c(s, s') + g(s')`). A cell is consistent when the two
+//! agree. A map change touches only the moves into, out of and past the changed cells, so
+//! only those cells' `rhs` are recomputed; the inconsistent ones wait in a priority queue keyed
+//! by `min(g, rhs) + h(robot, s) + k_m`, and a replan processes them only while their key is
+//! below the robot's cell's: costs that rose (a person stepping in) raise the values that
+//! depended on them, costs that fell (a person leaving) lower the values the change can reach,
+//! both in one pass, and a change far from the robot's way is left queued. The robot moving
+//! along adds the distance it moved to `k_m`, so the queued keys stay lower bounds and need no
+//! reordering. The path is read from the values by the cheapest move (`c + g`) from the robot.
+//!
+//! # Interpretations
+//!
+//! - **Beside the Q-table, not in it.** The paper's transfer (formula 5 on moves into new
+//!   obstacles) is still applied to the kept Q-table, which the node publishes as markers; the
+//!   layer is what answers the replan. Writing its exact values into the table would break the
+//!   table's consistency where the table still holds bounds.
+//! - **Built once per goal.** [`GoalValues::build`] searches backward from the goal to the
+//!   robot (a backward A*): about what a fresh plan costs, paid once, when the first replan to a
+//!   goal is asked (or after the fresh plan, [`crate::core::planner::prepare_replans`]).
+//! - **Bounded.** A replan's processing stops past a work bound (cells processed); the state
+//!   stays valid (the queue still holds every inconsistent cell), so the next replan carries on
+//!   where this one stopped, and this one plans afresh.
+//! - **Moves and costs** are the grid's: octile lengths without corner cutting, times the
+//!   entered cell's factor ([`crate::core::grid`]), as the learners and the reference A*.
+//! - **Memory.** Two `f64` per cell (16 bytes) and the queue's entries (24 bytes each).
+
+use crate::core::actions::OPPOSITE;
+use crate::core::cell::CellId;
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+use crate::core::moves::REFUSED;
+use crate::core::path::Path;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// A queue entry: the smallest key first (the heap pops the largest).
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    k1: u64,
+    k2: u64,
+    cell: u32,
+}
+
+impl Entry {
+    fn key(&self) -> (u64, u64) {
+        (self.k1, self.k2)
+    }
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .k1
+            .cmp(&self.k1)
+            .then(other.k2.cmp(&self.k2))
+            .then(other.cell.cmp(&self.cell))
+    }
+}
+
+/// Costs are kept in fixed point, this many units a cell: sums of integers are exact, so a
+/// cell on a cheapest path, whose `g + h` equals the robot's key in exact arithmetic (the octile
+/// heuristic is exact on open ground), never rounds above it and is left unprocessed (with
+/// `f64` sums it did, and whole regions kept values below the truth). A move's cost is rounded
+/// to 2^-24 of a cell; a path's cost to within a path length of that.
+const UNIT: f64 = (1u64 << 24) as f64;
+
+/// No known way to the goal.
+const NONE: u64 = u64::MAX;
+
+/// `a + b`, [`NONE`] when either is.
+#[inline]
+fn add(a: u64, b: u64) -> u64 {
+    if a == NONE || b == NONE {
+        NONE
+    } else {
+        a + b
+    }
+}
+
+/// A move's cost in fixed point.
+#[inline]
+fn fixed(cost: f64) -> u64 {
+    (cost * UNIT).round() as u64
+}
+
+/// What one call to [`GoalValues::replan`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Work {
+    /// Cells taken off the queue and processed.
+    pub processed: u64,
+    /// Cells whose lookahead value was recomputed for the change.
+    pub touched: u64,
+}
+
+/// The layer of one goal on grids of one shape.
+#[derive(Clone)]
+pub struct GoalValues {
+    goal: CellId,
+    width: i64,
+    height: i64,
+    actions: usize,
+    g: Vec<u64>,
+    rhs: Vec<u64>,
+    queue: BinaryHeap<Entry>,
+    k_m: u64,
+    /// The octile heuristic's diagonal step in fixed point (rounded down: admissible).
+    diagonal: u64,
+    /// The robot's cell the keys were last computed from.
+    last: CellId,
+}
+
+impl std::fmt::Debug for GoalValues {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GoalValues")
+            .field("goal", &self.goal)
+            .field("cells", &self.g.len())
+            .field("queued", &self.queue.len())
+            .field("k_m", &self.k_m)
+            .finish()
+    }
+}
+
+impl GoalValues {
+    /// Bytes per cell of the dense arrays (the queue comes on top, 24 bytes an entry).
+    pub const BYTES_PER_CELL: usize = 16;
+
+    /// A fresh layer for `goal` on `grid`, nothing computed yet (the robot at `start`).
+    pub fn new(grid: &Grid, goal: CellId, start: CellId) -> Self {
+        let n = grid.len();
+        let mut layer = GoalValues {
+            goal,
+            width: grid.width() as i64,
+            height: grid.height() as i64,
+            actions: grid.connectivity().action_count(),
+            g: vec![NONE; n],
+            rhs: vec![NONE; n],
+            queue: BinaryHeap::new(),
+            k_m: 0,
+            diagonal: (std::f64::consts::SQRT_2 * UNIT).floor() as u64,
+            last: start,
+        };
+        layer.rhs[goal.index()] = 0;
+        let (k1, k2) = layer.key(goal, start);
+        layer.queue.push(Entry {
+            k1,
+            k2,
+            cell: goal.0,
+        });
+        layer
+    }
+
+    /// A layer for `goal` on `grid` with the values from `start` computed: a backward search.
+    /// `None` when `start` cannot reach the goal.
+    pub fn build(grid: &Grid, goal: CellId, start: CellId) -> Option<(Self, Work)> {
+        let mut layer = Self::new(grid, goal, start);
+        let mut work = Work::default();
+        layer.compute(grid, start, u64::MAX, &mut work).ok()?;
+        (layer.g[start.index()] != NONE).then_some((layer, work))
+    }
+
+    /// The goal.
+    pub fn goal(&self) -> CellId {
+        self.goal
+    }
+
+    /// Whether the layer fits `grid` (same shape and moves).
+    pub fn fits(&self, grid: &Grid) -> bool {
+        self.g.len() == grid.len()
+            && self.width == grid.width() as i64
+            && self.actions == grid.connectivity().action_count()
+    }
+
+    /// Entries waiting in the queue (stale ones included).
+    pub fn queued(&self) -> usize {
+        self.queue.len()
+    }
+
+    /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
+    /// replan).
+    pub fn cost_to_goal(&self, cell: CellId) -> f64 {
+        match self.g[cell.index()] {
+            NONE => f64::INFINITY,
+            g => g as f64 / UNIT,
+        }
+    }
+
+    /// Replans from `start` on `grid` after the cells `changed` changed (raised, lowered or
+    /// both, in any order): recomputes the lookahead of every cell a changed cell's moves
+    /// touch, then processes the queue until the robot's value is exact. Past `bound` cells
+    /// processed it stops, leaving the layer valid for the next call, and returns `Err` with
+    /// the work done. `Ok` carries the cheapest path (`None`: no path).
+    pub fn replan(
+        &mut self,
+        grid: &Grid,
+        start: CellId,
+        change: &MapChange,
+        bound: u64,
+        prefer: Option<&[CellId]>,
+    ) -> Result<(Option<Path>, Work), Work> {
+        let mut work = Work {
+            touched: self.absorb(grid, start, change),
+            ..Work::default()
+        };
+        self.compute(grid, start, bound, &mut work)?;
+        Ok((self.path(grid, start, prefer), work))
+    }
+
+    /// Takes in `change` (now `grid`, the robot at `start`) without replanning: a change the
+    /// robot's plan does not need to answer (off its path) must still reach the layer, or the
+    /// next replan would read values of a map that is gone. Returns the cells whose lookahead
+    /// was recomputed.
+    ///
+    /// A cell's cost is paid on entering it, so a cost that changed touches only the moves
+    /// into the cell, and only when its value is known (`g` finite: otherwise no lookahead
+    /// reads it yet, and it is read with the new cost once it is computed): a fall lowers
+    /// each predecessor's lookahead in one comparison, a rise recomputes it. A cell that
+    /// became blocked or free also changes its own moves and the diagonals past it, so it and
+    /// its eight neighbours are recomputed.
+    pub fn absorb(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
+        self.k_m += self.heuristic(self.last, start);
+        self.last = start;
+        let mut touched: Vec<u32> = Vec::new();
+        let mut around: Vec<u32> = Vec::with_capacity(9);
+        for &c in change.new_obstacles().iter().chain(change.freed()) {
+            let (x, y) = self.xy(c.0);
+            around.clear();
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx >= 0 && ny >= 0 && nx < self.width && ny < self.height {
+                        around.push((ny * self.width + nx) as u32);
+                    }
+                }
+            }
+            // Lookaheads read values: with none known around the cell, none of its moves (nor
+            // the diagonals past it) is read by a known lookahead, and none changes.
+            if around.iter().any(|&n| self.g[n as usize] != NONE) {
+                touched.extend_from_slice(&around);
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        // A cell whose lookahead is recomputed anyway; a cell that flipped (its moves in and
+        // out are all recomputed with its neighbours').
+        let recomputed = |c: CellId| touched.binary_search(&c.0).is_ok();
+        let flipped = |c: CellId| {
+            change.new_obstacles().binary_search(&c).is_ok()
+                || change.freed().binary_search(&c).is_ok()
+        };
+        let mut raised: Vec<u32> = Vec::new();
+        for (&c, fell) in change
+            .raised()
+            .iter()
+            .map(|c| (c, false))
+            .chain(change.lowered().iter().map(|c| (c, true)))
+        {
+            let gc = self.g[c.index()];
+            if gc == NONE || flipped(c) {
+                continue;
+            }
+            let mut preds = [(CellId(0), 0u64); 8];
+            let mut n = 0;
+            for pc in self.predecessors(grid, c) {
+                preds[n] = pc;
+                n += 1;
+            }
+            for &(p, cost) in &preds[..n] {
+                if p == self.goal || recomputed(p) {
+                    continue;
+                }
+                if fell {
+                    if add(cost, gc) < self.rhs[p.index()] {
+                        self.rhs[p.index()] = add(cost, gc);
+                        self.push(p, start);
+                    }
+                } else {
+                    raised.push(p.0);
+                }
+            }
+        }
+        raised.sort_unstable();
+        raised.dedup();
+        let count = touched.len() + raised.len();
+        for c in touched.into_iter().chain(raised) {
+            self.update(grid, CellId(c), start);
+        }
+        count as u64
+    }
+
+    /// The cheapest path from `start` read from the values: the cheapest move (`c + g`) at
+    /// each cell, ties to `prefer`'s next cell (the kept path) when it is one of them.
+    pub fn path(&self, grid: &Grid, start: CellId, prefer: Option<&[CellId]>) -> Option<Path> {
+        if self.g[start.index()] == NONE {
+            return None;
+        }
+        let moves = grid.moves();
+        let mut cells = vec![start];
+        let mut at = start;
+        let mut along = prefer.and_then(|p| p.iter().position(|&c| c == start));
+        while at != self.goal {
+            if cells.len() > self.g.len() {
+                return None;
+            }
+            let mut best = (NONE, u32::MAX);
+            let mut costs = [NONE; 8];
+            for (a, slot) in costs.iter_mut().enumerate().take(self.actions) {
+                let n = moves.get(at, a);
+                if n >= REFUSED {
+                    continue;
+                }
+                *slot = add(fixed(grid.move_cost(a, CellId(n))), self.g[n as usize]);
+                if *slot < best.0 {
+                    best = (*slot, n);
+                }
+            }
+            if best.0 == NONE {
+                return None;
+            }
+            let kept_next = along
+                .zip(prefer)
+                .and_then(|(i, p)| p.get(i + 1).copied())
+                .filter(|&next| {
+                    (0..self.actions).any(|a| moves.get(at, a) == next.0 && costs[a] == best.0)
+                });
+            let next = match kept_next {
+                Some(n) => {
+                    along = along.map(|i| i + 1);
+                    n
+                }
+                None => {
+                    along = None;
+                    CellId(best.1)
+                }
+            };
+            cells.push(next);
+            at = next;
+        }
+        Some(Path::new(cells))
+    }
+
+    fn xy(&self, c: u32) -> (i64, i64) {
+        (c as i64 % self.width, c as i64 / self.width)
+    }
+
+    /// Octile (4-connected: Manhattan) distance, admissible since every factor is at least 1.
+    fn heuristic(&self, a: CellId, b: CellId) -> u64 {
+        let (ax, ay) = self.xy(a.0);
+        let (bx, by) = self.xy(b.0);
+        let (dx, dy) = ((ax - bx).unsigned_abs(), (ay - by).unsigned_abs());
+        let one = UNIT as u64;
+        if self.actions == 8 {
+            (dx.max(dy) - dx.min(dy)) * one + dx.min(dy) * self.diagonal
+        } else {
+            (dx + dy) * one
+        }
+    }
+
+    fn key(&self, c: CellId, start: CellId) -> (u64, u64) {
+        let m = self.g[c.index()].min(self.rhs[c.index()]);
+        (add(add(m, self.heuristic(start, c)), self.k_m), m)
+    }
+
+    fn push(&mut self, c: CellId, start: CellId) {
+        let (k1, k2) = self.key(c, start);
+        self.queue.push(Entry { k1, k2, cell: c.0 });
+    }
+
+    /// The lookahead of `c` from its moves on `grid`.
+    fn lookahead(&self, grid: &Grid, c: CellId) -> u64 {
+        if c == self.goal {
+            return 0;
+        }
+        if grid.is_blocked(c) {
+            return NONE;
+        }
+        let moves = grid.moves();
+        let mut best = NONE;
+        for a in 0..self.actions {
+            let n = moves.get(c, a);
+            if n < REFUSED {
+                best = best.min(add(fixed(grid.move_cost(a, CellId(n))), self.g[n as usize]));
+            }
+        }
+        best
+    }
+
+    /// Recomputes `c`'s lookahead and queues it when inconsistent.
+    fn update(&mut self, grid: &Grid, c: CellId, start: CellId) {
+        self.rhs[c.index()] = self.lookahead(grid, c);
+        if self.g[c.index()] != self.rhs[c.index()] {
+            self.push(c, start);
+        }
+    }
+
+    /// The cells with a legal move into `c`, and the move's cost.
+    fn predecessors<'a>(
+        &'a self,
+        grid: &'a Grid,
+        c: CellId,
+    ) -> impl Iterator<Item = (CellId, u64)> + 'a {
+        let moves = grid.moves();
+        let (x, y) = self.xy(c.0);
+        let offsets = grid.connectivity().offsets();
+        (0..self.actions).filter_map(move |a| {
+            let (dx, dy) = offsets[OPPOSITE[a]];
+            let (px, py) = (x + dx, y + dy);
+            if px < 0 || py < 0 || px >= self.width || py >= self.height {
+                return None;
+            }
+            let p = CellId((py * self.width + px) as u32);
+            (moves.get(p, a) == c.0).then(|| (p, fixed(grid.move_cost(a, c))))
+        })
+    }
+
+    /// D* Lite's ComputeShortestPath (the optimised form: a lowered value lowers its
+    /// predecessors' lookahead in one comparison; a raised one recomputes only those that
+    /// read it).
+    fn compute(
+        &mut self,
+        grid: &Grid,
+        start: CellId,
+        bound: u64,
+        work: &mut Work,
+    ) -> Result<(), Work> {
+        let s = start.index();
+        let mut preds: Vec<(CellId, u64)> = Vec::with_capacity(8);
+        loop {
+            let top = loop {
+                match self.queue.peek() {
+                    Some(e) if self.g[e.cell as usize] == self.rhs[e.cell as usize] => {
+                        self.queue.pop();
+                    }
+                    other => break other.copied(),
+                }
+            };
+            let start_key = self.key(start, start);
+            let start_settled = self.g[s] == self.rhs[s];
+            let Some(top) = top else {
+                return Ok(());
+            };
+            if start_settled && top.key() >= start_key {
+                return Ok(());
+            }
+            // Checked before the pop: the cell stays queued for the next call.
+            if work.processed >= bound {
+                return Err(*work);
+            }
+            self.queue.pop();
+            let u = CellId(top.cell);
+            let fresh = self.key(u, start);
+            if top.key() < fresh {
+                self.queue.push(Entry {
+                    k1: fresh.0,
+                    k2: fresh.1,
+                    cell: u.0,
+                });
+                continue;
+            }
+            work.processed += 1;
+            preds.clear();
+            preds.extend(self.predecessors(grid, u));
+            let ui = u.index();
+            if self.g[ui] > self.rhs[ui] {
+                self.g[ui] = self.rhs[ui];
+                let gu = self.g[ui];
+                for &(p, c) in &preds {
+                    if p != self.goal && add(c, gu) < self.rhs[p.index()] {
+                        self.rhs[p.index()] = add(c, gu);
+                        self.push(p, start);
+                    }
+                }
+            } else {
+                let old = self.g[ui];
+                self.g[ui] = NONE;
+                for &(p, c) in preds.iter().chain(std::iter::once(&(u, NONE))) {
+                    let pi = p.index();
+                    // `c` is NONE for `u` itself: always recomputed.
+                    if p != self.goal && self.rhs[pi] >= add(c, old) || p == u {
+                        self.rhs[pi] = self.lookahead(grid, p);
+                    }
+                    if self.g[pi] != self.rhs[pi] {
+                        self.push(p, start);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Connectivity;
+    use crate::core::astar;
+    use crate::core::cell::Coord;
+
+    fn open(w: u32, h: u32) -> Grid {
+        Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
+    }
+
+    #[test]
+    fn the_built_layer_gives_the_a_star_cost() {
+        let g = open(20, 10);
+        let (s, t) = (CellId(0), g.cell(Coord::new(19, 7)).unwrap());
+        let (layer, _) = GoalValues::build(&g, t, s).unwrap();
+        let best = astar::search(&g, s, t, &mut astar::Scratch::default()).unwrap();
+        assert!((layer.cost_to_goal(s) - best.cost).abs() < 1e-6);
+        let path = layer.path(&g, s, None).unwrap();
+        assert!((path.cost(&g) - best.cost).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_wall_that_appears_and_goes_is_repaired_both_ways() {
+        let g = open(20, 20);
+        let (s, t) = (
+            g.cell(Coord::new(2, 10)).unwrap(),
+            g.cell(Coord::new(17, 10)).unwrap(),
+        );
+        let (mut layer, _) = GoalValues::build(&g, t, s).unwrap();
+        let mut walled = g.clone();
+        let wall: Vec<CellId> = (3..17)
+            .map(|y| g.cell(Coord::new(10, y)).unwrap())
+            .collect();
+        for &c in &wall {
+            walled.set_blocked(c, true);
+        }
+        let (path, _) = layer
+            .replan(
+                &walled,
+                s,
+                &MapChange::between(&g, &walled).unwrap(),
+                u64::MAX,
+                None,
+            )
+            .unwrap();
+        let best = astar::search(&walled, s, t, &mut astar::Scratch::default()).unwrap();
+        assert!((path.unwrap().cost(&walled) - best.cost).abs() < 1e-9);
+        let (path, _) = layer
+            .replan(
+                &g,
+                s,
+                &MapChange::between(&walled, &g).unwrap(),
+                u64::MAX,
+                None,
+            )
+            .unwrap();
+        assert!((path.unwrap().cost(&g) - 15.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_bounded_replan_stops_and_the_next_one_carries_on() {
+        let g = open(30, 30);
+        let (s, t) = (CellId(0), g.cell(Coord::new(29, 29)).unwrap());
+        let mut layer = GoalValues::new(&g, t, s);
+        assert!(layer.replan(&g, s, &MapChange::default(), 5, None).is_err());
+        let (path, _) = layer
+            .replan(&g, s, &MapChange::default(), u64::MAX, None)
+            .unwrap();
+        assert!((path.unwrap().cost(&g) - 29.0 * std::f64::consts::SQRT_2).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,76 @@
+//! The goal-rooted value layer (`core::goal_values`, D* Lite) against the tuned A* on random
+//! costed grids: over chains of updates that raise and lower costs and flip cells both ways in
+//! one update, with the robot moving along its path and replans cut short by small work
+//! bounds, every answered replan costs the optimum on the changed map.
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tql_planner::core::actions::Connectivity;
+use tql_planner::core::astar;
+use tql_planner::core::cell::CellId;
+use tql_planner::core::change::MapChange;
+use tql_planner::core::goal_values::GoalValues;
+use tql_planner::core::grid::Grid;
+
+fn grid_of(w: u32, h: u32, blocked: &[bool], costs: &[u8]) -> Grid {
+    let g = Grid::from_blocked(w, h, blocked.to_vec(), Connectivity::Eight).unwrap();
+    g.with_costs(costs, 3.0).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// Every answered replan of a chain costs the optimum; a cut-short one is answered later.
+    #[test]
+    fn a_chain_of_mixed_updates_keeps_the_values_exact(
+        w in 5u32..60, h in 5u32..60, seed in any::<u64>(), bound in prop_oneof![Just(u64::MAX), 1u64..40],
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = (w * h) as usize;
+        let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.25)).collect();
+        let mut costs: Vec<u8> = (0..n).map(|_| if rng.random_bool(0.6) { 0 } else { rng.random_range(1..99) }).collect();
+        let goal = CellId(rng.random_range(0..n as u32));
+        let mut start = CellId(rng.random_range(0..n as u32));
+        blocked[goal.index()] = false;
+        blocked[start.index()] = false;
+        let mut grid = grid_of(w, h, &blocked, &costs);
+        let mut layer = GoalValues::new(&grid, goal, start);
+        let mut scratch = astar::Scratch::default();
+        let mut change = MapChange::default();
+        for _ in 0..12 {
+            let best = astar::search(&grid, start, goal, &mut scratch);
+            // A replan cut short by its bound answers nothing; the next one carries on.
+            if let Ok((path, _)) = layer.replan(&grid, start, &change, bound, None) {
+                match (&path, &best) {
+                    (Some(p), Some(b)) => {
+                        p.validate(&grid, start, goal).unwrap();
+                        let c = p.cost(&grid);
+                        prop_assert!((c - b.cost).abs() <= 1e-6 * b.cost.max(1.0), "cost {} against {}", c, b.cost);
+                    }
+                    (None, None) => {}
+                    _ => prop_assert!(false, "path {:?} against A* {:?}", path.is_some(), best.is_some()),
+                }
+                if let Some(p) = path {
+                    start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
+                }
+            }
+            // Mixed update: some cells flip, some re-cost, never the robot's or the goal's.
+            let mut next_blocked = blocked.clone();
+            for _ in 0..rng.random_range(0..120) {
+                let c = rng.random_range(0..n);
+                if c != start.index() && c != goal.index() {
+                    next_blocked[c] = !next_blocked[c];
+                }
+            }
+            for _ in 0..rng.random_range(0..120) {
+                let c = rng.random_range(0..n);
+                costs[c] = if rng.random_bool(0.5) { 0 } else { rng.random_range(1..99) };
+            }
+            let next = grid_of(w, h, &next_blocked, &costs);
+            change = MapChange::between(&grid, &next).unwrap();
+            blocked = next_blocked;
+            grid = next;
+        }
+    }
+}
