@@ -146,7 +146,7 @@ fn with_bounded_dijkstra_windows_a_replan_tests_fewer_cells_than_from_scratch() 
 }
 
 #[test]
-fn under_the_default_profile_a_replan_after_a_wall_tests_a_fraction_of_what_a_fresh_astar_expands()
+fn with_the_kept_table_repair_a_replan_after_a_wall_tests_a_fraction_of_what_a_fresh_astar_expands()
 {
     // arena2 (bundled) and 10 of its .scen queries: learn, drive a third of the way, put a
     // five-cell cross on the path five cells ahead, replan from the robot's cell with the kept
@@ -155,7 +155,12 @@ fn under_the_default_profile_a_replan_after_a_wall_tests_a_fraction_of_what_a_fr
     use tql_planner::core::astar;
     let grid = common::default_grid("arena2.map");
     let queries = tql_planner::io::load_scen(&common::map_path("arena2.map.scen")).unwrap();
-    let params = Settings::default().learning;
+    // The scaled profile's replan before the value layer (`replan_goal_values`), which
+    // tests/goal_values.rs and tests/replan_repair.rs pin.
+    let params = LearningParams {
+        replan_goal_values: false,
+        ..Settings::default().learning
+    };
     let (mut tested, mut expanded, mut cases) = (0u64, 0u64, 0);
     for s in queries.iter().rev().step_by(37).take(10) {
         let q = Query {

@@ -361,9 +361,11 @@ fn replan_by_values(
     }
     let suffix = suffix_from(kept.previous.as_ref(), start, goal);
     let fresh_layer = MapChange::default();
-    let (mut layer, change) = match kept.goal_values {
-        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change),
-        _ => (GoalValues::new(grid, goal, start), &fresh_layer),
+    // A layer built here is a backward search, about a fresh plan: unbounded, as the fresh
+    // plan a fallback would run.
+    let (mut layer, change, bound) = match kept.goal_values {
+        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change, bound),
+        _ => (GoalValues::new(grid, goal, start), &fresh_layer, u64::MAX),
     };
     let prefer = params
         .replan_keep_path
