@@ -91,3 +91,46 @@ def test_a_map_and_a_get_plan_client_on_fast_dds_that_were_first_reach_the_node(
 def test_a_map_and_a_get_plan_client_on_cyclone_dds_that_were_first_reach_the_node(first_peer, start_node):
     peer = first_peer("cyclone", {"CYCLONEDDS_URI": SLOW_CYCLONE})
     map_and_get_plan_reach_a_late_node(peer, start_node)
+
+
+def a_goal_right_after_activation_is_planned_on_the_latched_map(vendor, first_peer, peer, start_node):
+    """As a Nav2 bring-up starts things: the map is latched before the node starts (a peer of
+    `vendor`), the lifecycle manager configures and activates the node, and the first request
+    comes right after activation. It is answered with a path on that map (waiting for the map
+    within costmap_update_timeout if it were not in yet), on both vendors; Fast DDS also as a
+    compute_path_to_pose goal."""
+    from lifecycle_msgs.msg import Transition
+    from test_lifecycle import LIFECYCLE, Lifecycle
+
+    first = first_peer(vendor, {})
+    node = start_node(*LIFECYCLE)
+    lc = Lifecycle(peer)
+    assert lc.change(Transition.TRANSITION_CONFIGURE)
+    assert lc.change(Transition.TRANSITION_ACTIVATE)
+    first.tell(f"call 1.05 1.05 {BOUND} ready")
+    answer = first.line(BOUND + 5).split()
+    assert answer[0] == "answer" and int(answer[2]) == 11, (answer, "\n".join(node.lines))
+    if vendor == "fastdds":
+        from nav2_msgs.action import ComputePathToPose
+        from rclpy.action import ActionClient
+        from conftest import pose_stamped
+        client = ActionClient(peer.node, ComputePathToPose, "/compute_path_to_pose")
+        assert peer.spin_until(client.server_is_ready, 20)
+        goal = ComputePathToPose.Goal()
+        goal.goal, goal.start, goal.use_start = pose_stamped(1.05, 1.05), pose_stamped(0.05, 0.05), True
+        sent = client.send_goal_async(goal)
+        assert peer.spin_until(sent.done, 20) and sent.result().accepted
+        result = sent.result().get_result_async()
+        assert peer.spin_until(result.done, 20)
+        assert result.result().status == 4 and len(result.result().result.path.poses) == 11
+    assert node.alive()
+
+
+def test_a_goal_right_after_activation_on_fast_dds_is_planned_on_the_map_latched_before_the_node(
+        first_peer, peer, start_node):
+    a_goal_right_after_activation_is_planned_on_the_latched_map("fastdds", first_peer, peer, start_node)
+
+
+def test_a_goal_right_after_activation_on_cyclone_dds_is_planned_on_the_map_latched_before_the_node(
+        first_peer, peer, start_node):
+    a_goal_right_after_activation_is_planned_on_the_latched_map("cyclone", first_peer, peer, start_node)
