@@ -158,7 +158,6 @@ fn parse_kinds(list: Option<&str>) -> Result<Vec<ChangeKind>, CliError> {
 /// The table's header line.
 const TABLE_HEADER: &str = "change   replans  skipped  conv  optimal  fallbacks  med_x_astar  p95_x_astar  med_x_warm  med_x_learner  med_ms  astar_ms  tested/expanded  episodes (fresh)\n";
 
-/// The JSON row and the table line of one change kind's replans.
 /// Median and p95 of the layer builds' time over A*'s (`replan_goal_values`), and how many.
 fn prepare_row(ratios: &[f64]) -> Value {
     json!({
@@ -168,6 +167,7 @@ fn prepare_row(ratios: &[f64]) -> Value {
     })
 }
 
+/// The JSON row and the table line of one change kind's replans.
 pub(super) fn summarize(
     args: &BenchArgs,
     name: &str,

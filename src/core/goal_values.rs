@@ -199,9 +199,8 @@ impl GoalValues {
         }
     }
 
-    /// Replans from `start` on `grid` after the cells `changed` changed (raised, lowered or
-    /// both, in any order): recomputes the lookahead of every cell a changed cell's moves
-    /// touch, then processes the queue until the robot's value is exact. Past `bound` cells
+    /// Replans from `start` on `grid` after `change` (costs raised, lowered or both, cells
+    /// flipped either way): takes the change in ([`GoalValues::absorb`]), then processes the queue until the robot's value is exact. Past `bound` cells
     /// processed it stops, leaving the layer valid for the next call, and returns `Err` with
     /// the work done. `Ok` carries the cheapest path (`None`: no path).
     pub fn replan(
@@ -237,18 +236,16 @@ impl GoalValues {
         let mut touched: Vec<u32> = Vec::new();
         let mut around: Vec<u32> = Vec::with_capacity(9);
         for &c in change.new_obstacles().iter().chain(change.freed()) {
-            let (x, y) = self.xy(c.0);
             around.clear();
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx >= 0 && ny >= 0 && nx < self.width && ny < self.height {
-                        around.push((ny * self.width + nx) as u32);
-                    }
-                }
-            }
-            // Lookaheads read values: with none known around the cell, none of its moves (nor
-            // the diagonals past it) is read by a known lookahead, and none changes.
+            around.push(c.0);
+            around.extend(
+                (0..self.actions)
+                    .filter_map(|a| grid.target(c, a))
+                    .map(|n| n.0),
+            );
+            // The cell and its neighbours: its own moves, the moves into it and the diagonals
+            // past it. Lookaheads read values: with none known there, none of those moves is
+            // read by a known lookahead, and none changes.
             if around.iter().any(|&n| self.g[n as usize] != NONE) {
                 touched.extend_from_slice(&around);
             }

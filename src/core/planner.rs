@@ -211,6 +211,19 @@ impl FreshWork {
 /// bookkeeping of deciding, and falling back would only add its cost.
 const MIN_WORK_BOUND: u64 = 64;
 
+/// A replan's work bound: `replan_work_bound` times the fresh `estimate`, counted in units a
+/// fresh plan's tested cell is `per_tested` of, at least [`MIN_WORK_BOUND`]; unbounded without
+/// an estimate or with the setting at 0.
+fn work_bound(params: &LearningParams, estimate: Option<u64>, per_tested: f64) -> u64 {
+    match estimate {
+        Some(e) if params.replan_work_bound > 0.0 => {
+            let cells = params.replan_work_bound * e as f64 * per_tested;
+            (cells.ceil() as u64).max(MIN_WORK_BOUND)
+        }
+        _ => u64::MAX,
+    }
+}
+
 /// The distance in moves from `a` to `b` ignoring obstacles: octile on 8-connected grids,
 /// Manhattan on 4-connected ones.
 fn free_distance(grid: &Grid, a: CellId, b: CellId) -> f64 {
@@ -343,13 +356,7 @@ fn replan_by_values(
     let estimate = kept
         .fresh_work
         .map(|f| f.estimate(free_distance(grid, start, goal)));
-    let bound = match estimate {
-        Some(e) if params.replan_work_bound > 0.0 => {
-            let cells = params.replan_work_bound * e as f64 * PROCESSED_PER_TESTED;
-            (cells.ceil() as u64).max(MIN_WORK_BOUND)
-        }
-        _ => u64::MAX,
-    };
+    let bound = work_bound(params, estimate, PROCESSED_PER_TESTED);
     let mut q = kept.q_table;
     if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
         crate::core::transfer::penalize_moves_into(
@@ -459,12 +466,7 @@ fn replan_between(
     let estimate = kept
         .fresh_work
         .map(|f| f.estimate(free_distance(grid, start, goal)));
-    let bound = match estimate {
-        Some(e) if params.replan_repair && params.replan_work_bound > 0.0 => {
-            ((params.replan_work_bound * e as f64).ceil() as u64).max(MIN_WORK_BOUND)
-        }
-        _ => u64::MAX,
-    };
+    let bound = work_bound(params, estimate.filter(|_| params.replan_repair), 1.0);
     let kept_suffix = params
         .replan_keep_path
         .then(|| suffix_from(kept.previous.as_ref(), start, goal))

@@ -35,7 +35,7 @@ impl NodeState {
         let params = self.params();
         let job_grid = Arc::clone(&map.grid);
         let input = JobInput {
-            grid: Arc::clone(&map.grid),
+            grid: Arc::clone(&job_grid),
             query,
             settings: params.settings.clone(),
             warm,
