@@ -35,5 +35,6 @@ bash launch_scripts/setup_browser.sh
 phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros
+# Two tests at a time: each holds its own DDS domain, and most of a test is waiting.
+.venv/bin/python -m pytest -p no:cacheprovider -q -n 2 tests/ros
 phase_done "the rclpy and Cyclone DDS tests"
