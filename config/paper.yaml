@@ -42,6 +42,9 @@ tql_planner:
     replan_predict_fallback: false
     replan_backoff: false
     replan_goal_values: false
+    # The current task's table only: no cache of other goals.
+    value_cache_bytes: 0
+    value_cache_complete: false
     # The paper's grid: 4-connected unit moves, every free cell costs the same.
     connectivity: 4
     cost_travel_multiplier: 0.0

@@ -60,6 +60,13 @@ tql_planner:
     replan_goal_values: true
     time_budget_s: 10.0
     seed: 1
+    # What each plan learned is kept by goal, up to this many bytes (least recently used goals
+    # dropped first; the last goal planned is always kept): a request to a cached goal from any
+    # start learns from its values (README "The goal-value cache").
+    value_cache_bytes: 268435456
+    # Between requests each cached goal's values are computed for the whole map (a search from
+    # the goal, about one NavFn run), so that a later request from any start reads its path out.
+    value_cache_complete: true
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free
     # cell of value v costs length * (1 + cost_travel_multiplier * v / 100), as Smac 2D.
     occupied_threshold: 65

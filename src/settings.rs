@@ -77,6 +77,12 @@ pub struct Settings {
     pub time_budget_s: f64,
     /// Seed of the learner's random numbers.
     pub seed: u64,
+    /// Bytes of goals' learned values kept for later requests to the same goals
+    /// ([`crate::core::value_cache`]); the last goal planned is kept whatever its size.
+    pub value_cache_bytes: u64,
+    /// Between requests, each cached goal's values are computed for every cell (a search from
+    /// the goal over the whole map), so that a later request from any start reads its path out.
+    pub value_cache_complete: bool,
 }
 
 impl Settings {
@@ -86,6 +92,9 @@ impl Settings {
         Settings {
             learning: LearningParams::paper(),
             grid: GridParams::default(),
+            // The paper keeps the current task's table only.
+            value_cache_bytes: 0,
+            value_cache_complete: false,
             ..Settings::default()
         }
     }
@@ -99,6 +108,8 @@ impl Default for Settings {
             smoother: Smoother::Smac,
             time_budget_s: 0.0,
             seed: 1,
+            value_cache_bytes: crate::core::value_cache::DEFAULT_BYTES as u64,
+            value_cache_complete: true,
         }
     }
 }
@@ -148,6 +159,8 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("smoother", ParamType::String),
     ("time_budget_s", ParamType::Double),
     ("seed", ParamType::Integer),
+    ("value_cache_bytes", ParamType::Integer),
+    ("value_cache_complete", ParamType::Bool),
 ];
 
 impl Settings {
@@ -200,6 +213,8 @@ impl Settings {
             "smoother" => String(self.smoother.name().into()),
             "time_budget_s" => Double(self.time_budget_s),
             "seed" => Integer(self.seed as i64),
+            "value_cache_bytes" => Integer(self.value_cache_bytes.min(i64::MAX as u64) as i64),
+            "value_cache_complete" => Bool(self.value_cache_complete),
             _ => return None,
         })
     }
@@ -338,6 +353,8 @@ impl Settings {
             }
             "time_budget_s" => self.time_budget_s = double()?,
             "seed" => self.seed = int(0, i64::MAX)? as u64,
+            "value_cache_bytes" => self.value_cache_bytes = int(0, i64::MAX)? as u64,
+            "value_cache_complete" => self.value_cache_complete = boolean()?,
             _ => return Err(SettingsError::UnknownName(name.to_string())),
         }
         Ok(())

@@ -222,6 +222,23 @@ pub struct BenchArgs {
     /// length, turns, clearance, poses on inscribed or lethal cells and smoothing time.
     #[arg(long, conflicts_with = "replan")]
     pub smoothing: bool,
+    /// A warehouse day instead: `--stations` stations, `--robots` robots, `--requests` requests
+    /// each sending a robot to another station, planned with the goal-value cache and by a
+    /// fresh tuned A* (`--queries`, `--scen`, `--methods` and `--jobs` ignored).
+    #[arg(long, conflicts_with_all = ["replan", "smoothing"])]
+    pub day: bool,
+    /// With --day: stations (free cells at least 2 m apart).
+    #[arg(long, default_value_t = 20, requires = "day")]
+    pub stations: usize,
+    /// With --day: robots, each starting at a station.
+    #[arg(long, default_value_t = 1, requires = "day")]
+    pub robots: usize,
+    /// With --day: requests over the day.
+    #[arg(long, default_value_t = 200, requires = "day")]
+    pub requests: usize,
+    /// With --day: people walking between requests (a second each; 0: a static map).
+    #[arg(long, default_value_t = 0, requires = "day")]
+    pub people: usize,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,

@@ -25,6 +25,9 @@ use std::sync::Mutex;
 pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
     let base = setup::settings(&args.learn)?;
     let (map, grid) = setup::map_and_grid(&args.learn, &base)?;
+    if args.day {
+        return super::day_bench::run(args, &base, &map, &grid);
+    }
     let methods = parse_methods(args.methods.as_deref())?;
     let queries = sample_queries(args, &grid, base.seed)?;
     if args.replan {

@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod costmap;
+mod day_bench;
 mod error;
 mod experiment;
 #[cfg(feature = "live")]

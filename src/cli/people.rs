@@ -56,7 +56,7 @@ struct Person {
 }
 
 /// The static map's costs and the people walking over it.
-struct World {
+pub(super) struct World {
     values: Vec<u8>,
     resolution: f64,
     threshold: i16,
@@ -67,7 +67,7 @@ struct World {
 
 impl World {
     /// `k` people on free cells of `base` at least 1 m from `keep`.
-    fn new(
+    pub(super) fn new(
         base: &Grid,
         resolution: f64,
         settings: &Settings,
@@ -144,6 +144,33 @@ impl World {
             g.set_blocked(c, true);
         }
         Some(g)
+    }
+
+    /// One second of walking, and the map with the people where they got to: a draw that
+    /// would block a cell of `keep` or cut one off from the first is drawn again (up to
+    /// [`TRIES`] times; `None` when none would do, and the people stand still).
+    pub(super) fn second(
+        &mut self,
+        base: &Grid,
+        keep: &[CellId],
+        rng: &mut impl Rng,
+    ) -> Option<Grid> {
+        for _ in 0..TRIES {
+            let mut people = self.people.clone();
+            self.walk(base, &mut people, rng);
+            let Some(g) = self.stamp(base, &people) else {
+                continue;
+            };
+            if keep.iter().any(|&c| g.is_blocked(c)) {
+                continue;
+            }
+            g.prepare();
+            if keep.iter().all(|&c| g.connected(keep[0], c)) {
+                self.people = people;
+                return Some(g);
+            }
+        }
+        None
     }
 
     /// Walks every person for a second: the heading turns a little, and a step into a wall

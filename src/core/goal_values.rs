@@ -31,7 +31,7 @@
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::change::MapChange;
-use crate::core::grid::Grid;
+use crate::core::grid::{Grid, MOVE_LENGTH};
 use crate::core::moves::REFUSED;
 use crate::core::path::Path;
 use std::cmp::Ordering;
@@ -122,6 +122,45 @@ pub struct GoalValues {
     diagonal: u64,
     /// The robot's cell the keys were last computed from.
     last: CellId,
+    /// Every cell's value was computed once ([`GoalValues::complete`]); changes since wait in
+    /// the queue.
+    complete: bool,
+    /// Move costs in fixed point by move length (straight, diagonal) and cost value, for the
+    /// grid's factors: reading a cost is a lookup, not a multiply and a rounding.
+    costs: FixedCosts,
+}
+
+/// Move costs in fixed point by move length and the entered cell's cost value.
+#[derive(Clone, Debug)]
+struct FixedCosts {
+    factors: [f64; 101],
+    table: [[u64; 101]; 2],
+}
+
+impl FixedCosts {
+    fn of(grid: &Grid) -> FixedCosts {
+        let factors = *grid.cost_factors();
+        let mut table = [[0u64; 101]; 2];
+        for (length, row) in table.iter_mut().enumerate() {
+            // Actions 0..4 are straight, 4..8 diagonal (MOVE_LENGTH's order).
+            let a = if length == 0 { 0 } else { 4 };
+            for (v, slot) in row.iter_mut().enumerate() {
+                *slot = fixed(MOVE_LENGTH[a] * factors[v]);
+            }
+        }
+        FixedCosts { factors, table }
+    }
+
+    /// The cost of the legal move `action` into `next`, as `fixed(grid.move_cost(..))`.
+    #[inline]
+    fn get(&self, grid: &Grid, action: usize, next: CellId) -> u64 {
+        self.table[usize::from(action >= 4)][grid.cost_value(next) as usize]
+    }
+
+    /// Whether the table is `grid`'s (the same factors).
+    fn fits(&self, grid: &Grid) -> bool {
+        self.factors == *grid.cost_factors()
+    }
 }
 
 impl std::fmt::Debug for GoalValues {
@@ -153,6 +192,8 @@ impl GoalValues {
             k_m: 0,
             diagonal: (std::f64::consts::SQRT_2 * UNIT).floor() as u64,
             last: start,
+            complete: false,
+            costs: FixedCosts::of(grid),
         };
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
@@ -183,11 +224,79 @@ impl GoalValues {
         self.g.len() == grid.len()
             && self.width == grid.width() as i64
             && self.actions == grid.connectivity().action_count()
+            && self.costs.fits(grid)
     }
 
     /// Entries waiting in the queue (stale ones included).
     pub fn queued(&self) -> usize {
         self.queue.len()
+    }
+
+    /// Computes every cell's value, not only those a start needs (the goal-value cache does this
+    /// between requests, so that a request from any start reads its path out). A layer never
+    /// completed is replaced by a Dijkstra search from the goal over every cell that reaches
+    /// it (exact, as D* Lite's values, at a fraction of its cost a cell); a completed one
+    /// processes the changes queued since until none is left. Returns the cells processed.
+    pub fn complete(&mut self, grid: &Grid) -> u64 {
+        if !self.costs.fits(grid) {
+            self.costs = FixedCosts::of(grid);
+            self.complete = false;
+        }
+        if self.complete {
+            let mut work = Work::default();
+            let _ = self.compute_until(grid, self.last, None, u64::MAX, &mut work);
+            return work.processed;
+        }
+        self.g.fill(NONE);
+        self.rhs.fill(NONE);
+        self.queue.clear();
+        self.k_m = 0;
+        let goal = self.goal.index();
+        self.g[goal] = 0;
+        self.rhs[goal] = 0;
+        let mut open: BinaryHeap<std::cmp::Reverse<(u64, u32)>> = BinaryHeap::new();
+        open.push(std::cmp::Reverse((0, self.goal.0)));
+        let mut processed = 0;
+        let mut preds: Vec<(CellId, u64)> = Vec::with_capacity(8);
+        while let Some(std::cmp::Reverse((gu, u))) = open.pop() {
+            if gu > self.g[u as usize] {
+                continue;
+            }
+            processed += 1;
+            preds.clear();
+            preds.extend(self.predecessors(grid, CellId(u)));
+            for &(p, c) in &preds {
+                let via = add(c, gu);
+                if via < self.g[p.index()] {
+                    self.g[p.index()] = via;
+                    open.push(std::cmp::Reverse((via, p.0)));
+                }
+            }
+        }
+        // Every settled cell's lookahead is its value (Bellman's equation at the fixed point).
+        self.rhs.copy_from_slice(&self.g);
+        self.complete = true;
+        processed
+    }
+
+    /// Whether every cell's value is computed and no change waits in the queue.
+    pub fn is_complete(&self) -> bool {
+        self.complete
+            && self
+                .queue
+                .iter()
+                .all(|e| self.g[e.cell as usize] == self.rhs[e.cell as usize])
+    }
+
+    /// The robot's cell the keys were last computed from (where the last replan started).
+    pub fn robot(&self) -> CellId {
+        self.last
+    }
+
+    /// Bytes held: the dense arrays and the queue's allocation.
+    pub fn bytes(&self) -> usize {
+        (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<u64>()
+            + self.queue.capacity() * std::mem::size_of::<Entry>()
     }
 
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
@@ -306,6 +415,7 @@ impl GoalValues {
             return None;
         }
         let moves = grid.moves();
+        let table = &self.costs;
         let mut cells = vec![start];
         let mut at = start;
         let mut along = prefer.and_then(|p| p.iter().position(|&c| c == start));
@@ -320,7 +430,7 @@ impl GoalValues {
                 if n >= REFUSED {
                     continue;
                 }
-                *slot = add(fixed(grid.move_cost(a, CellId(n))), self.g[n as usize]);
+                *slot = add(table.get(grid, a, CellId(n)), self.g[n as usize]);
                 if *slot < best.0 {
                     best = (*slot, n);
                 }
@@ -390,7 +500,7 @@ impl GoalValues {
         for a in 0..self.actions {
             let n = moves.get(c, a);
             if n < REFUSED {
-                best = best.min(add(fixed(grid.move_cost(a, CellId(n))), self.g[n as usize]));
+                best = best.min(add(self.costs.get(grid, a, CellId(n)), self.g[n as usize]));
             }
         }
         best
@@ -420,7 +530,8 @@ impl GoalValues {
                 return None;
             }
             let p = CellId((py * self.width + px) as u32);
-            (moves.get(p, a) == c.0).then(|| (p, fixed(grid.move_cost(a, c))))
+            // The move table holds moves out of blocked cells too; no value is kept for them.
+            (moves.get(p, a) == c.0 && !grid.is_blocked(p)).then(|| (p, self.costs.get(grid, a, c)))
         })
     }
 
@@ -434,7 +545,19 @@ impl GoalValues {
         bound: u64,
         work: &mut Work,
     ) -> Result<(), Work> {
-        let s = start.index();
+        self.compute_until(grid, start, Some(start), bound, work)
+    }
+
+    /// [`GoalValues::compute`] with keys from `start`, stopping once `until`'s value is exact
+    /// (`None`: once the queue is empty, every cell consistent).
+    fn compute_until(
+        &mut self,
+        grid: &Grid,
+        start: CellId,
+        until: Option<CellId>,
+        bound: u64,
+        work: &mut Work,
+    ) -> Result<(), Work> {
         let mut preds: Vec<(CellId, u64)> = Vec::with_capacity(8);
         loop {
             let top = loop {
@@ -445,13 +568,14 @@ impl GoalValues {
                     other => break other.copied(),
                 }
             };
-            let start_key = self.key(start, start);
-            let start_settled = self.g[s] == self.rhs[s];
             let Some(top) = top else {
                 return Ok(());
             };
-            if start_settled && top.key() >= start_key {
-                return Ok(());
+            if let Some(s) = until {
+                let start_settled = self.g[s.index()] == self.rhs[s.index()];
+                if start_settled && top.key() >= self.key(s, start) {
+                    return Ok(());
+                }
             }
             // Checked before the pop: the cell stays queued for the next call.
             if work.processed >= bound {

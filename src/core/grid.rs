@@ -278,6 +278,11 @@ impl Grid {
         (self.cost_value.clone(), self.cost_factor)
     }
 
+    /// The factor of each cost value (`1 + multiplier * v / 100`).
+    pub fn cost_factors(&self) -> &[f64; 101] {
+        &self.cost_factor
+    }
+
     /// The occupancy value a free cell's cost is computed from (0 when uniform).
     pub fn cost_value(&self, cell: CellId) -> u8 {
         self.cost_value.get(cell.index()).copied().unwrap_or(0)

@@ -28,3 +28,4 @@ pub mod settled;
 pub mod smooth;
 pub mod transfer;
 pub mod validity;
+pub mod value_cache;

@@ -34,6 +34,8 @@ pub struct PlannerStatus {
     pub is_replan: bool,
     /// A replan whose change was too large was planned afresh instead.
     pub fell_back: bool,
+    /// The goal's values came from the cache (an earlier request to the same goal).
+    pub goal_cached: bool,
     /// Cells the reference A* expanded on the same query from scratch.
     pub astar_expanded: u64,
     /// What happened, for a person.
@@ -68,6 +70,7 @@ impl PlannerStatus {
         ("cells_tested", "uint64"),
         ("is_replan", "bool"),
         ("fell_back", "bool"),
+        ("goal_cached", "bool"),
         ("astar_expanded", "uint64"),
         ("message", "string"),
     ];

@@ -19,14 +19,9 @@ use super::action_server::{
 };
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
-use crate::core::cell::Coord;
-use crate::core::change::MapChange;
-use crate::core::goal_values::GoalValues;
-use crate::core::grid::Grid;
 use crate::core::params::Method;
-use crate::core::path::Path as CellPath;
-use crate::core::planner::{FreshWork, Kept, PlanError};
-use crate::core::qtable::QTable;
+use crate::core::planner::PlanError;
+use crate::core::value_cache::CachedGoal;
 use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
@@ -56,63 +51,9 @@ pub(super) enum ActionEvent {
     /// A cancel request.
     Cancel(CancelHandle),
     /// A goal's planning ended (its result is on its way), with what it learned if it succeeded.
-    Done(GoalId, Option<Box<Learned>>),
+    Done(GoalId, Option<Box<CachedGoal>>),
     /// An accepted goal that waited for a first map.
     Waited(Box<Waited<ComputePathToPoseGoal>>),
-}
-
-/// What the last successful goal learned, for the next request of the same goal.
-pub(super) struct Learned {
-    pub(super) grid: Arc<Grid>,
-    pub(super) goal: Coord,
-    pub(super) q_table: QTable,
-    /// The path, when it converged (a replan may reuse it).
-    pub(super) path: Option<CellPath>,
-    /// What the last fresh plan to this goal tested (bounds a replan's work).
-    pub(super) fresh_work: Option<FreshWork>,
-    /// The goal-rooted value layer (`replan_goal_values`): handed to the next replan of this
-    /// goal, not copied (a replan that fails builds it again).
-    pub(super) goal_values: Option<GoalValues>,
-}
-
-impl Learned {
-    /// What is kept for `input`'s goal (the planner applies formula 5 and the repair for the
-    /// change since), and a word on it for the log; `None` when learning must start afresh
-    /// (another goal, another geometry). The flag is true when the map changed (a replan).
-    pub(super) fn warm_for(&mut self, input: &JobInput) -> Option<(Kept, String, bool)> {
-        let (old, new) = (&self.grid, &input.grid);
-        if self.goal != input.query.goal {
-            return None;
-        }
-        let change = if Arc::ptr_eq(old, new) {
-            MapChange::default()
-        } else {
-            MapChange::between(old, new).ok()?
-        };
-        let why = if change.is_empty() {
-            "same goal and map".to_string()
-        } else if change.lowered().is_empty() {
-            format!(
-                "{} new obstacle cells, formula 5 applied",
-                change.new_obstacles().len()
-            )
-        } else {
-            format!(
-                "{} new obstacle cells, formula 5 applied, {} cells cheaper",
-                change.new_obstacles().len(),
-                change.lowered().len()
-            )
-        };
-        let changed = !change.is_empty();
-        let kept = Kept {
-            q_table: self.q_table.clone(),
-            change,
-            previous: self.path.clone(),
-            fresh_work: self.fresh_work,
-            goal_values: self.goal_values.take(),
-        };
-        Some((kept, why, changed))
-    }
 }
 
 /// The action server and its helpers.
@@ -121,7 +62,6 @@ pub(super) struct PathAction {
     results: ResultSender<ComputePathToPoseGoal, Res>,
     events: mpsc::UnboundedSender<ActionEvent>,
     running: Option<ActionGoal>,
-    learned: Option<Learned>,
 }
 
 impl PathAction {
@@ -150,25 +90,15 @@ impl PathAction {
             results,
             events,
             running: None,
-            learned: None,
         })
     }
 
-    /// Forgets the running goal once its planning has ended, keeping what it learned.
-    pub(super) fn finished(&mut self, id: GoalId, learned: Option<Box<Learned>>) {
+    /// Forgets the running goal once its planning has ended (what it learned goes to the
+    /// node's cache).
+    pub(super) fn finished(&mut self, id: GoalId) {
         if self.running.as_ref().is_some_and(|g| g.id == id) {
             self.running = None;
         }
-        if let Some(l) = learned {
-            self.learned = Some(*l);
-        }
-    }
-
-    /// What was kept of the last goal for `input`'s goal (the planner applies formula 5 and the
-    /// repair for the change since), and a word on it for the log; `None` when learning must
-    /// start afresh. The flag is true when the map changed (a replan after a map change).
-    fn warm_table(&mut self, input: &JobInput) -> Option<(Kept, String, bool)> {
-        self.learned.as_mut()?.warm_for(input)
     }
 
     /// Stops the running goal's learning (shutdown, or a lifecycle deactivate): it ends aborted.
@@ -179,11 +109,6 @@ impl PathAction {
                     .compare_exchange(RUNNING, DEACTIVATED, Ordering::Relaxed, Ordering::Relaxed);
             g.cancel.store(true, Ordering::Relaxed);
         }
-    }
-
-    /// Forgets what the last goal learned (a lifecycle cleanup).
-    pub(super) fn forget(&mut self) {
-        self.learned = None;
     }
 }
 
@@ -382,12 +307,15 @@ impl NodeState {
         let expected_hz = params.expected_planner_frequency;
         let mut input = input;
         let mut replan = false;
-        if let Some((kept, why, changed)) = action.warm_table(&input) {
+        let mut cached = false;
+        if let Some(warm) = self.warm_from_cache(&input) {
             self.log.info(&format!(
-                "compute_path_to_pose: learning from the kept Q-table ({why})"
+                "compute_path_to_pose: learning from the kept Q-table ({})",
+                warm.why
             ));
-            input.warm = Some(kept);
-            replan = changed;
+            input.warm = Some(warm.kept);
+            replan = warm.changed;
+            cached = true;
         }
         let mut status = self.status(PlannerStatus::SUCCEEDED, "");
         status.method = input.settings.learning.method.name().to_string();
@@ -453,10 +381,14 @@ impl NodeState {
                                 &reference,
                             );
                             message.push_str(&lengths);
+                            if cached {
+                                message.push_str(&super::report::cache_line(plan, &reference));
+                            }
                             message.push_str(&format!(", {:.1} ms", out.learn_ms));
                             log.info(&message);
                             status.message = message;
                             super::report::fill(&mut status, plan, &p, &reference);
+                            status.goal_cached = cached;
                             markers = Some(convert::q_markers(
                                 &frame,
                                 &grid,
@@ -466,14 +398,11 @@ impl NodeState {
                             ));
                         }
                         if let Ok(plan) = out.result {
-                            learned = Some(Box::new(Learned {
-                                grid: Arc::clone(&grid),
-                                goal: goal_cell,
-                                path: plan.learning.converged().then(|| p.clone()),
-                                fresh_work: plan.fresh_work,
-                                goal_values: plan.goal_values,
-                                q_table: plan.q_table,
-                            }));
+                            learned = Some(Box::new(CachedGoal::of_plan(
+                                Arc::clone(&grid),
+                                goal_cell,
+                                plan,
+                            )));
                         }
                         report = Some((Some(path.clone()), markers));
                         (

@@ -127,6 +127,7 @@ impl NodeState {
                 };
                 self.finish(pubs, active, *out).await;
             }
+            Event::Completed(entry) => self.on_completed(*entry),
             Event::Publish(out) => {
                 let ActionOutput {
                     path,

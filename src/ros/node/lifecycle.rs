@@ -303,8 +303,7 @@ impl NodeState {
 
     /// Drops the map, the held plan and every kept Q-table (cleanup).
     fn drop_learned(&mut self, actions: Actions<'_>) {
-        actions.to_pose.forget();
-        actions.through_poses.forget();
+        self.value_cache.clear();
         self.stop_goals(actions);
         self.map = None;
         self.map_ready.send_replace(false);

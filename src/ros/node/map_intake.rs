@@ -128,6 +128,13 @@ impl NodeState {
             grid: Arc::clone(&grid),
         });
         self.map_ready.send_replace(true);
+        // The cached goals take the change in; a map of another geometry makes them meaningless.
+        if same_geometry {
+            let from = old_grid.as_ref().zip(change.as_ref());
+            self.cache_take_map(&grid, from);
+        } else {
+            self.value_cache.clear();
+        }
         if self.active.is_none() {
             pubs.status(self.status(PlannerStatus::IDLE, &received))
                 .await;

@@ -31,6 +31,7 @@ use tokio::sync::mpsc;
 mod action;
 mod action_server;
 mod bond;
+mod cache;
 mod goal_pose;
 mod lifecycle;
 mod live;
@@ -501,14 +502,20 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                 Some(event) = action_rx.recv() => match event {
                     action::ActionEvent::Goal(h) => state.on_action_goal(&mut path_action, h).await,
                     action::ActionEvent::Cancel(h) => state.on_action_cancel(&mut path_action, h).await,
-                    action::ActionEvent::Done(id, learned) => path_action.finished(id, learned),
+                    action::ActionEvent::Done(id, learned) => {
+                        path_action.finished(id);
+                        state.keep_learned(learned.map(|l| vec![*l]).unwrap_or_default());
+                    }
                     action::ActionEvent::Waited(w) => state.on_action_waited(&mut path_action, *w),
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
                 Some(event) = through_rx.recv() => match event {
                     through_poses::ThroughEvent::Goal(h) => state.on_through_goal(&mut through_action, h).await,
                     through_poses::ThroughEvent::Cancel(h) => state.on_through_cancel(&mut through_action, h).await,
-                    through_poses::ThroughEvent::Done(id, learned) => through_action.finished(id, learned),
+                    through_poses::ThroughEvent::Done(id, learned) => {
+                        through_action.finished(id);
+                        state.keep_learned(learned);
+                    }
                     through_poses::ThroughEvent::Waited(w) => state.on_through_waited(&mut through_action, *w),
                 },
                 Some(req) = lifecycle_rx.recv() => {

@@ -88,6 +88,19 @@ pub(super) fn plan_line(what: &str, plan: &Plan, path: &Path, out: &Reference) -
     line
 }
 
+/// For a plan to a cached goal: `, the goal's values cached: W cells processed against a fresh
+/// A*'s E (S saved)`.
+pub(super) fn cache_line(plan: &Plan, out: &Reference) -> String {
+    let work = plan.repair.as_ref().map_or(0, |r| r.work);
+    match out.astar_expanded {
+        Some(e) => format!(
+            ", the goal's values cached: {work} cells processed against a fresh A*'s {e} ({} saved)",
+            e.saturating_sub(work)
+        ),
+        None => format!(", the goal's values cached: {work} cells processed"),
+    }
+}
+
 /// The published path's length beside the grid path's, for the log line and the status
 /// message: `, P m as published (S; the grid path G m)`.
 pub(super) fn lengths(published_m: f64, grid_m: f64, smoother: Smoother) -> String {

@@ -9,6 +9,7 @@ use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
 use crate::core::planner::{FreshWork, Query};
 use crate::core::qtable::QTable;
+use crate::core::value_cache::{CachedGoal, ValueCache};
 use crate::ros::args::LogLevel;
 use crate::ros::convert::MapFrame;
 use crate::ros::jobs::{self, JobInput, JobOutput};
@@ -109,6 +110,8 @@ pub(super) enum Event {
     Done(u64, Box<JobOutput>),
     /// What an action goal's planning produced, to publish as the `goal_pose` path does.
     Publish(Box<ActionOutput>),
+    /// A cached goal's values, completed off the executor, to put back in the cache.
+    Completed(Box<CachedGoal>),
 }
 
 /// An action goal's plan: the path for `plan` (as planner_server does), its Q-value markers and
@@ -283,6 +286,8 @@ pub(super) struct NodeState {
     pub(super) last_map_msg: Option<crate::ros::msgs::nav_msgs::OccupancyGrid>,
     /// The live view (`foxglove_port`), when on.
     pub(super) live: Option<Arc<NodeLive>>,
+    /// What the actions' goals learned, by goal ([`super::cache`]).
+    pub(super) value_cache: ValueCache,
 }
 
 pub(super) fn wall_time() -> Time {
@@ -325,6 +330,9 @@ impl NodeState {
             }),
             last_map_msg: None,
             live: None,
+            value_cache: ValueCache::new(
+                usize::try_from(announced.settings.value_cache_bytes).unwrap_or(usize::MAX),
+            ),
             announced,
             report_times: true,
         }
@@ -367,6 +375,7 @@ impl NodeState {
             cells_tested: 0,
             is_replan: false,
             fell_back: false,
+            goal_cached: false,
             astar_expanded: 0,
             message: message.to_string(),
         }
@@ -595,6 +604,7 @@ impl NodeState {
                             grid,
                         });
                         self.plan = None;
+                        self.value_cache.clear();
                     }
                     Err(e) => self.log.warn(&format!("grid not rebuilt: {e}")),
                 }

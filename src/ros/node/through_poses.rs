@@ -8,7 +8,7 @@
 //! second, and a leg to the same goal cell then learns from its kept table (formula 5 and the
 //! repair after a map change), as `compute_path_to_pose` does for its one goal.
 
-use super::action::{code_of, duration_of, Failure, Learned};
+use super::action::{code_of, duration_of, Failure};
 use super::action_server::{
     action_qos, cancel, early_end, resume_goal, serve, start_running, take_goal, warn_if_slow,
     ActionGoal, ResultSender, Taken, Waited, DEACTIVATED, RUNNING,
@@ -18,6 +18,7 @@ use super::state::{ActionOutput, Event, NodeState};
 use super::{setup, NodeError};
 use crate::core::cell::CellId;
 use crate::core::path::Path as CorePath;
+use crate::core::value_cache::CachedGoal;
 use crate::ros::convert;
 use crate::ros::jobs::JobInput;
 use crate::ros::msgs::nav2_msgs::{
@@ -45,7 +46,7 @@ pub(super) enum ThroughEvent {
     /// A cancel request.
     Cancel(CancelHandle),
     /// A goal's planning ended, with what each leg learned if it succeeded.
-    Done(GoalId, Vec<Learned>),
+    Done(GoalId, Vec<CachedGoal>),
     /// An accepted goal that waited for a first map.
     Waited(Box<Waited<Goal>>),
 }
@@ -56,11 +57,7 @@ pub(super) struct ThroughAction {
     results: ResultSender<Goal, Res>,
     events: mpsc::UnboundedSender<ThroughEvent>,
     running: Option<ActionGoal>,
-    learned: Vec<Learned>,
 }
-
-/// Most legs' tables kept (the through-poses tree asks for a handful of poses).
-const KEPT_LEGS: usize = 16;
 
 fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
     Res {
@@ -104,18 +101,14 @@ impl ThroughAction {
             results,
             events,
             running: None,
-            learned: Vec::new(),
         })
     }
 
-    /// Forgets the running goal once its planning has ended, keeping what its legs learned.
-    pub(super) fn finished(&mut self, id: GoalId, learned: Vec<Learned>) {
+    /// Forgets the running goal once its planning has ended (what its legs learned goes to
+    /// the node's cache).
+    pub(super) fn finished(&mut self, id: GoalId) {
         if self.running.as_ref().is_some_and(|g| g.id == id) {
             self.running = None;
-        }
-        if !learned.is_empty() {
-            self.learned = learned;
-            self.learned.truncate(KEPT_LEGS);
         }
     }
 
@@ -127,18 +120,6 @@ impl ThroughAction {
                     .compare_exchange(RUNNING, DEACTIVATED, Ordering::Relaxed, Ordering::Relaxed);
             g.cancel.store(true, Ordering::Relaxed);
         }
-    }
-
-    /// Forgets the legs' tables (cleanup).
-    pub(super) fn forget(&mut self) {
-        self.learned.clear();
-    }
-
-    /// The kept table for `input`'s goal cell, if any leg learned one.
-    fn warm(&mut self, input: &mut JobInput) -> Option<String> {
-        let (kept, why, _) = self.learned.iter_mut().find_map(|l| l.warm_for(input))?;
-        input.warm = Some(kept);
-        Some(why)
     }
 }
 
@@ -225,11 +206,13 @@ impl NodeState {
             header,
         } = taken;
         for (i, leg) in legs.iter_mut().enumerate() {
-            if let Some(why) = action.warm(leg) {
+            if let Some(warm) = self.warm_from_cache(leg) {
                 self.log.info(&format!(
-                    "compute_path_through_poses: leg {} learns from its kept Q-table ({why})",
-                    i + 1
+                    "compute_path_through_poses: leg {} learns from its kept Q-table ({})",
+                    i + 1,
+                    warm.why
                 ));
+                leg.warm = Some(warm.kept);
             }
         }
         let Some(map) = &self.map else { return };
@@ -357,7 +340,7 @@ fn plan_legs(
     legs: Vec<JobInput>,
     cancel: &AtomicBool,
     live: Option<&NodeLive>,
-) -> Result<(Vec<CorePath>, Vec<Learned>), Failure> {
+) -> Result<(Vec<CorePath>, Vec<CachedGoal>), Failure> {
     let mut paths: Vec<CorePath> = Vec::new();
     let mut learned = Vec::with_capacity(legs.len());
     let n = legs.len();
@@ -374,14 +357,7 @@ fn plan_legs(
             .path
             .clone()
             .ok_or((Res::NO_VALID_PATH, format!("leg {} of {n}: no path", i + 1)))?;
-        learned.push(Learned {
-            grid,
-            goal,
-            path: plan.learning.converged().then(|| path.clone()),
-            fresh_work: plan.fresh_work,
-            goal_values: plan.goal_values,
-            q_table: plan.q_table,
-        });
+        learned.push(CachedGoal::of_plan(grid, goal, plan));
         paths.push(path);
     }
     Ok((paths, learned))

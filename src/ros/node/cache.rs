@@ -1,0 +1,109 @@
+//! The node's goal-value cache ([`crate::core::value_cache`]): what every action goal and
+//! through-poses leg learned, kept by goal cell up to `value_cache_bytes`, for the next request
+//! to the same goal from any start (a navigator's 1 Hz replans, a robot coming back to a dock).
+//!
+//! - An entry is taken out while a job plans with it, and put back when the job ends, taken to
+//!   the map held then; every map change is taken into every entry as it arrives.
+//! - With `value_cache_complete`, an entry put back is completed off the executor (its values
+//!   for the whole map, [`CachedGoal::complete`]) before it goes in: a request to that goal in
+//!   the meantime plans without it.
+
+use super::state::{Event, NodeState};
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+use crate::core::planner::Kept;
+use crate::core::value_cache::CachedGoal;
+use crate::ros::jobs::JobInput;
+use std::sync::Arc;
+
+/// What a job takes from the cache: the kept values, a word for the log, whether the map
+/// changed since they were learned (a replan).
+pub(super) struct Warm {
+    pub(super) kept: Kept,
+    pub(super) why: String,
+    pub(super) changed: bool,
+}
+
+impl NodeState {
+    /// Takes `input`'s goal out of the cache for its job; `None` when it is not cached (or was
+    /// learned on a map of another shape).
+    pub(super) fn warm_from_cache(&mut self, input: &JobInput) -> Option<Warm> {
+        let entry = self.value_cache.take(input.query.goal)?;
+        let kept = entry.into_kept(&input.grid).ok()?;
+        let change = &kept.change;
+        let why = if change.is_empty() {
+            "the goal's values cached, same map".to_string()
+        } else if change.lowered().is_empty() {
+            format!(
+                "the goal's values cached, {} new obstacle cells, formula 5 applied",
+                change.new_obstacles().len()
+            )
+        } else {
+            format!(
+                "the goal's values cached, {} new obstacle cells, formula 5 applied, {} cells cheaper",
+                change.new_obstacles().len(),
+                change.lowered().len()
+            )
+        };
+        let changed = !change.is_empty();
+        Some(Warm { kept, why, changed })
+    }
+
+    /// Puts what a job learned back in the cache, taken to the map held now; with
+    /// `value_cache_complete` each entry is completed off the executor first.
+    pub(super) fn keep_learned(&mut self, entries: Vec<CachedGoal>) {
+        let params = self.params();
+        let settings = &params.settings;
+        self.value_cache
+            .set_budget(usize::try_from(settings.value_cache_bytes).unwrap_or(usize::MAX));
+        let r_b = settings.learning.r_b;
+        let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
+        for mut entry in entries {
+            if let Some(grid) = &current {
+                if entry.absorb(grid, r_b).is_err() {
+                    continue; // learned on a map of another shape
+                }
+            }
+            if !settings.value_cache_complete {
+                self.value_cache.put(entry);
+                continue;
+            }
+            let events = self.events.clone();
+            tokio::task::spawn_blocking(move || {
+                entry.complete();
+                let _ = events.send(Event::Completed(Box::new(entry)));
+            });
+        }
+    }
+
+    /// An entry back from completion: in, taken to the map held now.
+    pub(super) fn on_completed(&mut self, mut entry: CachedGoal) {
+        if let Some(grid) = self.map.as_ref().map(|m| Arc::clone(&m.grid)) {
+            if entry
+                .absorb(&grid, self.params().settings.learning.r_b)
+                .is_err()
+            {
+                return;
+            }
+        }
+        let dropped = self.value_cache.put(entry);
+        if dropped > 0 {
+            self.log.info(&format!(
+                "value cache: {dropped} goals dropped for value_cache_bytes, {} kept ({} bytes)",
+                self.value_cache.len(),
+                self.value_cache.bytes()
+            ));
+        }
+    }
+
+    /// A new map of the same shape: every cached goal takes the change in (`from` is the map
+    /// before it); a map of another shape empties the cache.
+    pub(super) fn cache_take_map(
+        &mut self,
+        grid: &Arc<Grid>,
+        from: Option<(&Arc<Grid>, &MapChange)>,
+    ) {
+        let r_b = self.params().settings.learning.r_b;
+        self.value_cache.absorb(grid, from, r_b);
+    }
+}

@@ -1,0 +1,183 @@
+//! The goal-value cache (`core::value_cache`) as a planner uses it: requests from random starts
+//! to a few goals, the map changing between them both ways (costs raised and lowered, cells
+//! blocked and freed), entries completed or not between requests, taken into each change as it
+//! comes. Every request to a cached goal costs the tuned A*'s optimum on the map of the moment,
+//! and the cache keeps to its budget without dropping the goal in use.
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+use tql_planner::core::actions::Connectivity;
+use tql_planner::core::astar;
+use tql_planner::core::cell::{CellId, Coord};
+use tql_planner::core::change::MapChange;
+use tql_planner::core::episodes::Unmonitored;
+use tql_planner::core::grid::Grid;
+use tql_planner::core::planner::{self, Query, KEEP_TOLERANCE};
+use tql_planner::core::value_cache::{CachedGoal, ValueCache};
+use tql_planner::settings::Settings;
+
+fn grid_of(w: u32, h: u32, blocked: &[bool], costs: &[u8]) -> Grid {
+    let g = Grid::from_blocked(w, h, blocked.to_vec(), Connectivity::Eight).unwrap();
+    g.with_costs(costs, 2.0).unwrap()
+}
+
+/// `grid` with a few cells flipped and a few costs moved either way, `keep` left free.
+fn changed(
+    w: u32,
+    h: u32,
+    blocked: &mut [bool],
+    costs: &mut [u8],
+    keep: &[CellId],
+    rng: &mut impl Rng,
+) -> Grid {
+    let n = blocked.len();
+    for _ in 0..rng.random_range(1..12) {
+        let c = rng.random_range(0..n);
+        if rng.random_bool(0.4) {
+            blocked[c] = !blocked[c];
+        } else {
+            costs[c] = rng.random_range(0..99);
+        }
+    }
+    for k in keep {
+        blocked[k.index()] = false;
+    }
+    grid_of(w, h, blocked, costs)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Requests to cached goals from any start, across mixed map changes, cost the optimum.
+    #[test]
+    fn a_cached_goal_answers_any_start_optimally_after_any_change(
+        w in 6u32..40, h in 6u32..40, seed in any::<u64>(), complete in any::<bool>(),
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = (w * h) as usize;
+        let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.2)).collect();
+        let mut costs: Vec<u8> =
+            (0..n).map(|_| if rng.random_bool(0.6) { 0 } else { rng.random_range(1..99) }).collect();
+        let goals: Vec<CellId> = (0..3).map(|_| CellId(rng.random_range(0..n as u32))).collect();
+        for g in &goals {
+            blocked[g.index()] = false;
+        }
+        let mut grid = Arc::new(grid_of(w, h, &blocked, &costs));
+        let settings = Settings { value_cache_complete: complete, ..Settings::default() };
+        let learning = &settings.learning;
+        let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
+        let mut scratch = astar::Scratch::default();
+        let mut answered = 0;
+        for step in 0..16 {
+            if step % 3 == 2 {
+                let next = Arc::new(changed(w, h, &mut blocked, &mut costs, &goals, &mut rng));
+                let change = MapChange::between(&grid, &next).unwrap();
+                cache.absorb(&next, Some((&grid, &change)), learning.r_b);
+                grid = next;
+            }
+            let goal = goals[rng.random_range(0..goals.len())];
+            let start = CellId(rng.random_range(0..n as u32));
+            if grid.is_blocked(start) || !grid.connected(start, goal) || start == goal {
+                continue;
+            }
+            let query = Query { start: grid.coord(start), goal: grid.coord(goal) };
+            let was_cached = cache.contains(query.goal);
+            let kept = cache.take(query.goal).map(|e| e.into_kept(&grid).unwrap());
+            let mut plan_rng = ChaCha8Rng::seed_from_u64(step);
+            let plan = match kept {
+                Some(k) => planner::replan(&grid, query, learning, k, &mut plan_rng, &mut Unmonitored),
+                None => planner::plan(&grid, query, learning, &mut plan_rng, &mut Unmonitored),
+            }
+            .unwrap();
+            let cost = plan.learning.path.as_ref().unwrap().cost(&grid);
+            let best = astar::search(&grid, start, goal, &mut scratch).unwrap().cost;
+            prop_assert!(
+                (cost - best).abs() <= KEEP_TOLERANCE * best.max(1.0),
+                "step {step}: cost {cost} against the optimum {best} (cached {was_cached})"
+            );
+            answered += usize::from(was_cached);
+            cache.put(CachedGoal::of_plan(Arc::clone(&grid), query.goal, plan));
+            if complete {
+                cache.complete(query.goal);
+            }
+        }
+        prop_assert!(answered <= 16);
+    }
+}
+
+/// A completed layer holds every cell's cost to the goal: the tuned A*'s from each free cell.
+#[test]
+fn a_completed_entry_holds_the_optimum_from_every_cell() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (w, h) = (30u32, 24u32);
+    let n = (w * h) as usize;
+    let blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.2)).collect();
+    let costs: Vec<u8> = (0..n).map(|_| rng.random_range(0..60)).collect();
+    let mut blocked = blocked;
+    blocked[0] = false;
+    let grid = Arc::new(grid_of(w, h, &blocked, &costs));
+    let goal = CellId(0);
+    let settings = Settings::default();
+    let start = (1..n as u32)
+        .map(CellId)
+        .find(|&c| grid.connected(c, goal))
+        .unwrap();
+    let query = Query {
+        start: grid.coord(start),
+        goal: grid.coord(goal),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let plan = planner::plan(&grid, query, &settings.learning, &mut rng, &mut Unmonitored).unwrap();
+    let mut entry = CachedGoal::of_plan(Arc::clone(&grid), query.goal, plan);
+    assert!(entry.complete() > 0);
+    let layer = entry.goal_values.as_ref().unwrap();
+    assert!(layer.is_complete());
+    let mut scratch = astar::Scratch::default();
+    for c in (0..n as u32).map(CellId) {
+        match astar::search(&grid, c, goal, &mut scratch) {
+            Some(f) => assert!((layer.cost_to_goal(c) - f.cost).abs() < 1e-6, "cell {c:?}"),
+            None => assert!(layer.cost_to_goal(c).is_infinite() || c == goal),
+        }
+    }
+    // Completing again has nothing left to do.
+    assert_eq!(entry.complete(), 0);
+}
+
+/// Real plans weigh what they hold; past the budget the least recently used goal goes, and
+/// never the one taken out to plan with.
+#[test]
+fn the_budget_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
+    let grid = Arc::new(grid_of(40, 40, &vec![false; 1600], &vec![0; 1600]));
+    let settings = Settings::default();
+    let entry = |goal: Coord| {
+        let query = Query {
+            start: Coord::new(0, 0),
+            goal,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let plan =
+            planner::plan(&grid, query, &settings.learning, &mut rng, &mut Unmonitored).unwrap();
+        let mut e = CachedGoal::of_plan(Arc::clone(&grid), goal, plan);
+        e.complete();
+        e
+    };
+    let (a, b, c) = (Coord::new(39, 39), Coord::new(39, 0), Coord::new(0, 39));
+    let (ea, eb, ec) = (entry(a), entry(b), entry(c));
+    assert!(
+        ea.bytes() > 40 * 40 * 16,
+        "an entry holds at least its layer"
+    );
+    // Room for a and c, not for all three.
+    let budget = ea.bytes() + ec.bytes() + eb.bytes().min(ea.bytes()).min(ec.bytes()) / 2;
+    let mut cache = ValueCache::new(budget);
+    cache.put(ea);
+    cache.put(eb);
+    let in_use = cache.take(a).unwrap();
+    cache.put(ec);
+    assert!(cache.contains(b) && cache.contains(c));
+    assert_eq!(cache.put(in_use), 1, "b, the least recently used, goes");
+    assert!(cache.contains(a) && cache.contains(c) && !cache.contains(b));
+    assert!(cache.bytes() <= cache.budget());
+}
