@@ -1,7 +1,7 @@
 //! The goal-value cache (`core::value_cache`) as a planner uses it: requests from random starts
 //! to a few goals, the map changing between them both ways (costs raised and lowered, cells
 //! blocked and freed), entries completed or not between requests, taken into each change as it
-//! comes. Every request to a cached goal costs the tuned A*'s optimum on the map of the moment,
+//! comes, with the value layer or with the kept table's repair. Every request to a cached goal costs the tuned A*'s optimum on the map of the moment,
 //! and the cache keeps to its budget without dropping the goal in use.
 
 use proptest::prelude::*;
@@ -54,6 +54,7 @@ proptest! {
     #[test]
     fn a_cached_goal_answers_any_start_optimally_after_any_change(
         w in 6u32..40, h in 6u32..40, seed in any::<u64>(), complete in any::<bool>(),
+        layer in any::<bool>(),
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = (w * h) as usize;
@@ -65,7 +66,10 @@ proptest! {
             blocked[g.index()] = false;
         }
         let mut grid = Arc::new(grid_of(w, h, &blocked, &costs));
-        let settings = Settings { value_cache_complete: complete, ..Settings::default() };
+        // With the value layer, or with the kept table's repair alone (`replan_goal_values`
+        // off): both take the net change since the entry's plan from the recorded states.
+        let mut settings = Settings { value_cache_complete: complete && layer, ..Settings::default() };
+        settings.learning.replan_goal_values = layer;
         let learning = &settings.learning;
         let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
         let mut scratch = astar::Scratch::default();
@@ -74,7 +78,7 @@ proptest! {
             if step % 3 == 2 {
                 let next = Arc::new(changed(w, h, &mut blocked, &mut costs, &goals, &mut rng));
                 let change = MapChange::between(&grid, &next).unwrap();
-                cache.absorb(&next, Some((&grid, &change)), learning.r_b);
+                cache.absorb(&next, Some((&grid, &change)));
                 grid = next;
             }
             let goal = goals[rng.random_range(0..goals.len())];

@@ -168,7 +168,7 @@ pub fn run(
                     .map_err(|e| CliError::new("internal", e.to_string(), 1))?;
                 next.prepare();
                 next.adopt_scratch(&grid);
-                cache.absorb(&next, Some((&grid, &change)), learning.r_b);
+                cache.absorb(&next, Some((&grid, &change)));
                 absorb_ms.push(t0.elapsed().as_secs_f64() * 1e3);
                 grid = next;
             }

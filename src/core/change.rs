@@ -22,6 +22,17 @@ pub enum ChangeError {
     },
 }
 
+/// A cell's state on a map no longer held, for [`MapChange::since`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellBefore {
+    /// The cell's index.
+    pub cell: u32,
+    /// Whether it was blocked.
+    pub blocked: bool,
+    /// Its cost factor (what entering it multiplied a move's length by).
+    pub factor: f64,
+}
+
 /// The cells that changed between two grids, each list sorted by cell index.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MapChange {
@@ -74,6 +85,43 @@ impl MapChange {
             }
         }
         Ok(change)
+    }
+
+    /// The change to `now` from the states `before` recorded of some cells (each with whether it
+    /// was blocked and its cost factor then, sorted by cell): [`MapChange::between`] for a map
+    /// that is no longer held, over the cells that may have changed since.
+    pub fn since(now: &Grid, before: &[CellBefore]) -> MapChange {
+        let mut change = MapChange::default();
+        for b in before {
+            let c = CellId(b.cell);
+            match (b.blocked, now.is_blocked(c)) {
+                (false, true) => {
+                    change.raised.push(c);
+                    change.new_obstacles.push(c);
+                }
+                (true, false) => {
+                    change.lowered.push(c);
+                    change.freed.push(c);
+                }
+                (false, false) => {
+                    let f = now.cost_factor(c);
+                    if f > b.factor {
+                        change.raised.push(c);
+                    } else if f < b.factor {
+                        change.lowered.push(c);
+                    }
+                }
+                (true, true) => {}
+            }
+        }
+        change
+    }
+
+    /// Every cell this change names (raised or lowered), sorted.
+    pub fn cells(&self) -> Vec<CellId> {
+        let mut all: Vec<CellId> = self.raised.iter().chain(&self.lowered).copied().collect();
+        all.sort_unstable();
+        all
     }
 
     /// A change given cell by cell (a partial map update that names its cells); each list is

@@ -279,6 +279,11 @@ impl GoalValues {
         processed
     }
 
+    /// Whether every cell's value was computed once (changes since may wait in the queue).
+    pub fn was_completed(&self) -> bool {
+        self.complete
+    }
+
     /// Whether every cell's value is computed and no change waits in the queue.
     pub fn is_complete(&self) -> bool {
         self.complete

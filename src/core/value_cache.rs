@@ -14,19 +14,26 @@
 //!   planned with is out of the cache ([`ValueCache::take`]), so a goal in use is never
 //!   dropped, and the last one put back is always kept, whatever its size: with a budget of 0
 //!   the cache keeps the current goal's values alone, as the paper's replan does.
-//! - **Kept current.** Every map change is taken into every entry when it arrives
-//!   ([`ValueCache::absorb`]: formula 5 on the table, the layer's repair queued, nothing
-//!   searched), so the entries all hold the map the node holds; the grid is shared, not
-//!   counted. A map of another shape empties the cache.
+//! - **Changes kept, not the old maps.** The values are for the map of the entry's last plan.
+//!   Every map change since moves the entry to the new map and records, for each cell it
+//!   names, the cell's state on that old map ([`ValueCache::absorb`]); the next request takes
+//!   the net change from those states ([`MapChange::since`]) and replans as after any map
+//!   change (formula 5, the repair, the layer's D* Lite update). So no entry holds a map the
+//!   node no longer does (the grid is shared, not counted), and the recorded states (16 bytes a
+//!   cell) are counted. A map of another shape empties the cache.
+//! - **Completed apart.** With `value_cache_complete` the layer is completed for the whole map
+//!   between requests on a copy ([`Completion`]) while the entry keeps answering; the completed
+//!   layer, exact for its map, replaces the entry's, taking in the maps that came meanwhile.
+//!   The layer may then be ahead of the table's map: taking a change in again is idempotent
+//!   for D* Lite's lookaheads.
 
 use crate::core::cell::Coord;
-use crate::core::change::{ChangeError, MapChange};
+use crate::core::change::{CellBefore, ChangeError, MapChange};
 use crate::core::goal_values::GoalValues;
 use crate::core::grid::Grid;
 use crate::core::path::Path;
 use crate::core::planner::{FreshWork, Kept, Plan};
 use crate::core::qtable::QTable;
-use crate::core::transfer;
 use std::sync::Arc;
 
 /// The default budget: 256 MiB.
@@ -47,6 +54,8 @@ pub struct CachedGoal {
     pub fresh_work: Option<FreshWork>,
     /// The goal-rooted value layer (`replan_goal_values`).
     pub goal_values: Option<GoalValues>,
+    /// The state, on the map of the entry's last plan, of every cell changed since (sorted).
+    before: Vec<CellBefore>,
 }
 
 impl CachedGoal {
@@ -60,6 +69,7 @@ impl CachedGoal {
             path: plan.learning.path.filter(|_| converged),
             fresh_work: plan.fresh_work,
             goal_values: plan.goal_values,
+            before: Vec::new(),
         }
     }
 
@@ -68,70 +78,105 @@ impl CachedGoal {
         self.q_table.bytes()
             + self.goal_values.as_ref().map_or(0, GoalValues::bytes)
             + self.path.as_ref().map_or(0, |p| p.cells().len() * 4)
+            + self.before.capacity() * std::mem::size_of::<CellBefore>()
             + std::mem::size_of::<CachedGoal>()
     }
 
-    /// What a plan on `grid` keeps of this entry: the change since its map, when it has one.
-    pub fn into_kept(self, grid: &Arc<Grid>) -> Result<Kept, ChangeError> {
-        let change = if Arc::ptr_eq(&self.grid, grid) {
-            MapChange::default()
-        } else {
-            MapChange::between(&self.grid, grid)?
-        };
+    /// What a plan on `grid` keeps of this entry: the net change since its last plan.
+    pub fn into_kept(mut self, grid: &Arc<Grid>) -> Result<Kept, ChangeError> {
+        self.absorb(grid)?;
         Ok(Kept {
+            change: MapChange::since(grid, &self.before),
             q_table: self.q_table,
-            change,
             previous: self.path,
             fresh_work: self.fresh_work,
             goal_values: self.goal_values,
         })
     }
 
-    /// Takes the map `grid` in, searching nothing: formula 5 (with `r_b`) on the table's moves
-    /// into new obstacles, the layer's lookaheads recomputed where the change touches its
-    /// values. Returns the cells changed; `Err` when the map has another shape.
-    pub fn absorb(&mut self, grid: &Arc<Grid>, r_b: f64) -> Result<usize, ChangeError> {
+    /// Moves the entry to the map `grid`, recording the old states of the cells that changed;
+    /// `Err` when the map has another shape.
+    pub fn absorb(&mut self, grid: &Arc<Grid>) -> Result<(), ChangeError> {
         if Arc::ptr_eq(&self.grid, grid) {
-            return Ok(0);
+            return Ok(());
         }
         let change = MapChange::between(&self.grid, grid)?;
-        self.absorb_change(grid, &change, r_b);
-        Ok(change.len())
-    }
-
-    /// Completes the entry's value layer ([`GoalValues::complete`]), making one when it has
-    /// none (a fresh plan's entry): a request to the goal from any start then reads its path
-    /// out. Returns the cells processed (0 when there was nothing to do or the goal is not on
-    /// the map).
-    pub fn complete(&mut self) -> u64 {
-        let grid = Arc::clone(&self.grid);
-        let Some(goal) = grid.cell(self.goal) else {
-            return 0;
-        };
-        let layer = self
-            .goal_values
-            .get_or_insert_with(|| GoalValues::new(&grid, goal, goal));
-        if layer.is_complete() {
-            return 0;
-        }
-        layer.complete(&grid)
+        self.absorb_change(grid, &change);
+        Ok(())
     }
 
     /// [`CachedGoal::absorb`] with the change from the entry's map to `grid` already known.
-    pub fn absorb_change(&mut self, grid: &Arc<Grid>, change: &MapChange, r_b: f64) {
-        let q = &mut self.q_table;
-        if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
-            transfer::penalize_moves_into(grid, q, change.new_obstacles(), r_b);
-        }
-        if let Some(layer) = self.goal_values.as_mut() {
-            if layer.fits(grid) {
-                let at = layer.robot();
-                layer.absorb(grid, at, change);
-            } else {
-                self.goal_values = None;
+    pub fn absorb_change(&mut self, grid: &Arc<Grid>, change: &MapChange) {
+        let old = &self.grid;
+        let mut merged = Vec::with_capacity(self.before.len() + change.len());
+        let mut kept = self.before.iter().peekable();
+        for c in change.cells() {
+            while let Some(b) = kept.next_if(|b| b.cell < c.0) {
+                merged.push(*b);
             }
+            // A cell recorded already keeps its state from the entry's map.
+            if kept.peek().is_some_and(|b| b.cell == c.0) {
+                continue;
+            }
+            merged.push(CellBefore {
+                cell: c.0,
+                blocked: old.is_blocked(c),
+                factor: old.cost_factor(c),
+            });
         }
+        merged.extend(kept);
+        self.before = merged;
         self.grid = Arc::clone(grid);
+    }
+
+    /// Completes the entry's value layer in place ([`GoalValues::complete`], a
+    /// [`Completion`] run here). Returns the cells processed (0 when there was nothing to do).
+    pub fn complete(&mut self) -> u64 {
+        let Some(mut job) = self.completion() else {
+            return 0;
+        };
+        let processed = job.run();
+        self.goal_values = Some(job.layer);
+        processed
+    }
+
+    /// The work of completing this entry's value layer, to run apart while the entry stays in
+    /// the cache: a copy of the layer (a new one when the entry has none, or none computed for
+    /// the whole map yet: its values then come from a search over every cell anyway). `None`
+    /// when the layer is complete already or the goal is not on the map.
+    pub fn completion(&self) -> Option<Completion> {
+        let goal = self.grid.cell(self.goal)?;
+        let layer = match &self.goal_values {
+            Some(l) if l.is_complete() => return None,
+            Some(l) if l.was_completed() && l.fits(&self.grid) => l.clone(),
+            _ => GoalValues::new(&self.grid, goal, goal),
+        };
+        Some(Completion {
+            grid: Arc::clone(&self.grid),
+            goal: self.goal,
+            layer,
+        })
+    }
+}
+
+/// A cached goal's value layer being completed apart from the cache ([`CachedGoal::completion`],
+/// [`ValueCache::adopt`]).
+#[derive(Clone, Debug)]
+pub struct Completion {
+    grid: Arc<Grid>,
+    goal: Coord,
+    layer: GoalValues,
+}
+
+impl Completion {
+    /// Computes every cell's value; returns the cells processed.
+    pub fn run(&mut self) -> u64 {
+        self.layer.complete(&self.grid)
+    }
+
+    /// The goal.
+    pub fn goal(&self) -> Coord {
+        self.goal
     }
 }
 
@@ -221,47 +266,77 @@ impl ValueCache {
         self.trim()
     }
 
-    /// Completes `goal`'s entry ([`CachedGoal::complete`]), when cached; returns the cells
-    /// processed.
+    /// Completes `goal`'s entry in place ([`CachedGoal::complete`]), when cached; returns the
+    /// cells processed.
     pub fn complete(&mut self, goal: Coord) -> Option<u64> {
-        let slot = self.slots.iter_mut().find(|s| s.entry.goal == goal)?;
-        let processed = slot.entry.complete();
-        slot.bytes = slot.entry.bytes();
-        self.trim();
+        let job = self
+            .slots
+            .iter()
+            .find(|s| s.entry.goal == goal)?
+            .entry
+            .completion();
+        let Some(mut job) = job else {
+            return Some(0);
+        };
+        let processed = job.run();
+        self.adopt(job);
         Some(processed)
     }
 
-    /// Takes the map `grid` into every entry ([`CachedGoal::absorb`]); `change` is the change
-    /// from `from` (the map before it), computed once for entries on that map. A map of another
-    /// shape empties the cache. Returns the cells changed over all entries.
-    pub fn absorb(
-        &mut self,
-        grid: &Arc<Grid>,
-        from: Option<(&Arc<Grid>, &MapChange)>,
-        r_b: f64,
-    ) -> usize {
-        let mut touched = 0;
+    /// The completion of `goal`'s entry, to run apart ([`Completion::run`]) while the entry
+    /// stays in the cache and answers requests; `None` when it is not cached or is complete.
+    pub fn completion(&self, goal: Coord) -> Option<Completion> {
+        self.slots
+            .iter()
+            .find(|s| s.entry.goal == goal)?
+            .entry
+            .completion()
+    }
+
+    /// Puts a completed layer into its goal's entry, when still cached: the maps that came
+    /// since the completion started are taken into it first. A completed layer holds the exact
+    /// values of its map whatever the entry did meanwhile, so it replaces the entry's. Returns
+    /// whether it went in.
+    pub fn adopt(&mut self, job: Completion) -> bool {
+        let Some(slot) = self.slots.iter_mut().find(|s| s.entry.goal == job.goal) else {
+            return false;
+        };
+        let mut layer = job.layer;
+        let now = &slot.entry.grid;
+        if !Arc::ptr_eq(&job.grid, now) {
+            let Ok(change) = MapChange::between(&job.grid, now) else {
+                return false;
+            };
+            if !layer.fits(now) {
+                return false;
+            }
+            let at = layer.robot();
+            layer.absorb(now, at, &change);
+        }
+        slot.entry.goal_values = Some(layer);
+        slot.bytes = slot.entry.bytes();
+        self.trim();
+        true
+    }
+
+    /// Moves every entry to the map `grid` ([`CachedGoal::absorb`]); `change` is the change
+    /// from `from` (the map before it), computed once for the entries on that map. Entries
+    /// learned on a map of another shape are dropped.
+    pub fn absorb(&mut self, grid: &Arc<Grid>, from: Option<(&Arc<Grid>, &MapChange)>) {
         let before = self.slots.len();
         self.slots.retain_mut(|s| {
             let absorbed = match from {
                 Some((old, change)) if Arc::ptr_eq(&s.entry.grid, old) => {
-                    s.entry.absorb_change(grid, change, r_b);
-                    Ok(change.len())
+                    s.entry.absorb_change(grid, change);
+                    Ok(())
                 }
-                _ => s.entry.absorb(grid, r_b),
+                _ => s.entry.absorb(grid),
             };
-            match absorbed {
-                Ok(n) => {
-                    touched += n;
-                    s.bytes = s.entry.bytes();
-                    true
-                }
-                Err(_) => false,
-            }
+            s.bytes = s.entry.bytes();
+            absorbed.is_ok()
         });
         self.dropped += (before - self.slots.len()) as u64;
         self.trim();
-        touched
     }
 
     /// Empties the cache.
@@ -298,6 +373,7 @@ mod tests {
             path: None,
             fresh_work: None,
             goal_values: None,
+            before: Vec::new(),
         }
     }
 

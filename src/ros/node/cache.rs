@@ -4,15 +4,15 @@
 //!
 //! - An entry is taken out while a job plans with it, and put back when the job ends, taken to
 //!   the map held then; every map change is taken into every entry as it arrives.
-//! - With `value_cache_complete`, an entry put back is completed off the executor (its values
-//!   for the whole map, [`CachedGoal::complete`]) before it goes in: a request to that goal in
-//!   the meantime plans without it.
+//! - With `value_cache_complete`, an entry put back has its layer completed off the executor
+//!   (its values for the whole map, [`crate::core::value_cache::Completion`]) while it stays in
+//!   the cache and answers requests; the completed layer replaces its layer when done.
 
 use super::state::{Event, NodeState};
 use crate::core::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::planner::Kept;
-use crate::core::value_cache::CachedGoal;
+use crate::core::value_cache::{CachedGoal, Completion};
 use crate::ros::jobs::JobInput;
 use std::sync::Arc;
 
@@ -32,15 +32,15 @@ impl NodeState {
         let kept = entry.into_kept(&input.grid).ok()?;
         let change = &kept.change;
         let why = if change.is_empty() {
-            "the goal's values cached, same map".to_string()
+            "same goal and map".to_string()
         } else if change.lowered().is_empty() {
             format!(
-                "the goal's values cached, {} new obstacle cells, formula 5 applied",
+                "{} new obstacle cells, formula 5 applied",
                 change.new_obstacles().len()
             )
         } else {
             format!(
-                "the goal's values cached, {} new obstacle cells, formula 5 applied, {} cells cheaper",
+                "{} new obstacle cells, formula 5 applied, {} cells cheaper",
                 change.new_obstacles().len(),
                 change.lowered().len()
             )
@@ -50,50 +50,66 @@ impl NodeState {
     }
 
     /// Puts what a job learned back in the cache, taken to the map held now; with
-    /// `value_cache_complete` each entry is completed off the executor first.
+    /// `value_cache_complete` each entry's layer is then completed off the executor, the entry
+    /// answering requests from the cache meanwhile.
     pub(super) fn keep_learned(&mut self, entries: Vec<CachedGoal>) {
         let params = self.params();
         let settings = &params.settings;
         self.value_cache
             .set_budget(usize::try_from(settings.value_cache_bytes).unwrap_or(usize::MAX));
-        let r_b = settings.learning.r_b;
         let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         for mut entry in entries {
             if let Some(grid) = &current {
-                if entry.absorb(grid, r_b).is_err() {
+                if entry.absorb(grid).is_err() {
                     continue; // learned on a map of another shape
                 }
             }
+            let goal = entry.goal;
+            let dropped = self.value_cache.put(entry);
+            if dropped > 0 {
+                self.log.info(&format!(
+                    "value cache: {dropped} goals dropped; {}",
+                    self.held()
+                ));
+            }
             if !settings.value_cache_complete {
-                self.value_cache.put(entry);
                 continue;
             }
+            let Some(mut job) = self.value_cache.completion(goal) else {
+                continue;
+            };
             let events = self.events.clone();
             tokio::task::spawn_blocking(move || {
-                entry.complete();
-                let _ = events.send(Event::Completed(Box::new(entry)));
+                let t0 = std::time::Instant::now();
+                let processed = job.run();
+                let ms = t0.elapsed().as_secs_f64() * 1e3;
+                let _ = events.send(Event::Completed(Box::new(job), processed, ms));
             });
         }
     }
 
-    /// An entry back from completion: in, taken to the map held now.
-    pub(super) fn on_completed(&mut self, mut entry: CachedGoal) {
-        if let Some(grid) = self.map.as_ref().map(|m| Arc::clone(&m.grid)) {
-            if entry
-                .absorb(&grid, self.params().settings.learning.r_b)
-                .is_err()
-            {
-                return;
-            }
-        }
-        let dropped = self.value_cache.put(entry);
-        if dropped > 0 {
+    /// A layer back from completion (`processed` cells in `ms`): into its goal's entry, when
+    /// still cached.
+    pub(super) fn on_completed(&mut self, job: Completion, processed: u64, ms: f64) {
+        let goal = job.goal();
+        if self.value_cache.adopt(job) && processed > 0 {
             self.log.info(&format!(
-                "value cache: {dropped} goals dropped for value_cache_bytes, {} kept ({} bytes)",
-                self.value_cache.len(),
-                self.value_cache.bytes()
+                "value cache: goal ({}, {}) completed for the whole map ({processed} cells, {ms:.1} ms); {}",
+                goal.x,
+                goal.y,
+                self.held()
             ));
         }
+    }
+
+    /// The cache's size for the log.
+    fn held(&self) -> String {
+        format!(
+            "{} goals cached ({} bytes of value_cache_bytes {})",
+            self.value_cache.len(),
+            self.value_cache.bytes(),
+            self.value_cache.budget()
+        )
     }
 
     /// A new map of the same shape: every cached goal takes the change in (`from` is the map
@@ -103,7 +119,6 @@ impl NodeState {
         grid: &Arc<Grid>,
         from: Option<(&Arc<Grid>, &MapChange)>,
     ) {
-        let r_b = self.params().settings.learning.r_b;
-        self.value_cache.absorb(grid, from, r_b);
+        self.value_cache.absorb(grid, from);
     }
 }

@@ -127,7 +127,7 @@ impl NodeState {
                 };
                 self.finish(pubs, active, *out).await;
             }
-            Event::Completed(entry) => self.on_completed(*entry),
+            Event::Completed(entry, processed, ms) => self.on_completed(*entry, processed, ms),
             Event::Publish(out) => {
                 let ActionOutput {
                     path,

@@ -9,7 +9,7 @@ use crate::core::grid::Grid;
 use crate::core::maps::OccupancyMap;
 use crate::core::planner::{FreshWork, Query};
 use crate::core::qtable::QTable;
-use crate::core::value_cache::{CachedGoal, ValueCache};
+use crate::core::value_cache::{Completion, ValueCache};
 use crate::ros::args::LogLevel;
 use crate::ros::convert::MapFrame;
 use crate::ros::jobs::{self, JobInput, JobOutput};
@@ -110,8 +110,9 @@ pub(super) enum Event {
     Done(u64, Box<JobOutput>),
     /// What an action goal's planning produced, to publish as the `goal_pose` path does.
     Publish(Box<ActionOutput>),
-    /// A cached goal's values, completed off the executor, to put back in the cache.
-    Completed(Box<CachedGoal>),
+    /// A cached goal's layer, completed off the executor (cells processed, milliseconds), to
+    /// put into its entry.
+    Completed(Box<Completion>, u64, f64),
 }
 
 /// An action goal's plan: the path for `plan` (as planner_server does), its Q-value markers and
