@@ -64,24 +64,9 @@ impl MapChange {
         let costs = old.has_costs() || new.has_costs();
         for i in 0..new.len() as u32 {
             let c = CellId(i);
-            match (old.is_blocked(c), new.is_blocked(c)) {
-                (false, true) => {
-                    change.raised.push(c);
-                    change.new_obstacles.push(c);
-                }
-                (true, false) => {
-                    change.lowered.push(c);
-                    change.freed.push(c);
-                }
-                (false, false) if costs => {
-                    let (a, b) = (old.cost_factor(c), new.cost_factor(c));
-                    if b > a {
-                        change.raised.push(c);
-                    } else if b < a {
-                        change.lowered.push(c);
-                    }
-                }
-                _ => {}
+            let (was, now) = (old.is_blocked(c), new.is_blocked(c));
+            if was != now || costs {
+                change.add(c, (was, old.cost_factor(c)), (now, new.cost_factor(c)));
             }
         }
         Ok(change)
@@ -94,27 +79,30 @@ impl MapChange {
         let mut change = MapChange::default();
         for b in before {
             let c = CellId(b.cell);
-            match (b.blocked, now.is_blocked(c)) {
-                (false, true) => {
-                    change.raised.push(c);
-                    change.new_obstacles.push(c);
-                }
-                (true, false) => {
-                    change.lowered.push(c);
-                    change.freed.push(c);
-                }
-                (false, false) => {
-                    let f = now.cost_factor(c);
-                    if f > b.factor {
-                        change.raised.push(c);
-                    } else if f < b.factor {
-                        change.lowered.push(c);
-                    }
-                }
-                (true, true) => {}
-            }
+            change.add(
+                c,
+                (b.blocked, b.factor),
+                (now.is_blocked(c), now.cost_factor(c)),
+            );
         }
         change
+    }
+
+    /// Files `c` by its state before and now (blocked, cost factor), cells taken in order.
+    fn add(&mut self, c: CellId, before: (bool, f64), now: (bool, f64)) {
+        match (before.0, now.0) {
+            (false, true) => {
+                self.raised.push(c);
+                self.new_obstacles.push(c);
+            }
+            (true, false) => {
+                self.lowered.push(c);
+                self.freed.push(c);
+            }
+            (false, false) if now.1 > before.1 => self.raised.push(c),
+            (false, false) if now.1 < before.1 => self.lowered.push(c),
+            _ => {}
+        }
     }
 
     /// Every cell this change names (raised or lowered), sorted.

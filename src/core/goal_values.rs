@@ -128,7 +128,14 @@ pub struct GoalValues {
     /// Move costs in fixed point by move length (straight, diagonal) and cost value, for the
     /// grid's factors: reading a cost is a lookup, not a multiply and a rounding.
     costs: FixedCosts,
+    /// After a completion, each cell's cheapest move (the one [`GoalValues::path`] would read
+    /// from the values, [`NO_MOVE`] for none), so that a path is read a byte a cell instead
+    /// of from eight neighbours' values; empty once anything changed since.
+    next: Vec<u8>,
 }
+
+/// No cheapest move recorded for the cell.
+const NO_MOVE: u8 = u8::MAX;
 
 /// Move costs in fixed point by move length and the entered cell's cost value.
 #[derive(Clone, Debug)]
@@ -194,6 +201,7 @@ impl GoalValues {
             last: start,
             complete: false,
             costs: FixedCosts::of(grid),
+            next: Vec::new(),
         };
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
@@ -245,6 +253,7 @@ impl GoalValues {
         if self.complete {
             let mut work = Work::default();
             let _ = self.compute_until(grid, self.last, None, u64::MAX, &mut work);
+            self.record_moves(grid);
             return work.processed;
         }
         self.g.fill(NONE);
@@ -276,7 +285,33 @@ impl GoalValues {
         // Every settled cell's lookahead is its value (Bellman's equation at the fixed point).
         self.rhs.copy_from_slice(&self.g);
         self.complete = true;
+        self.record_moves(grid);
         processed
+    }
+
+    /// Records every cell's cheapest move from the values (first of the cheapest, as
+    /// [`GoalValues::path`] reads them).
+    fn record_moves(&mut self, grid: &Grid) {
+        let moves = grid.moves();
+        let mut next = vec![NO_MOVE; self.g.len()];
+        for (c, slot) in next.iter_mut().enumerate() {
+            if self.g[c] == NONE || c == self.goal.index() {
+                continue;
+            }
+            let mut best = NONE;
+            for a in 0..self.actions {
+                let n = moves.get(CellId(c as u32), a);
+                if n >= REFUSED {
+                    continue;
+                }
+                let via = add(self.costs.get(grid, a, CellId(n)), self.g[n as usize]);
+                if via < best {
+                    best = via;
+                    *slot = a as u8;
+                }
+            }
+        }
+        self.next = next;
     }
 
     /// Whether every cell's value was computed once (changes since may wait in the queue).
@@ -302,6 +337,7 @@ impl GoalValues {
     pub fn bytes(&self) -> usize {
         (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<u64>()
             + self.queue.capacity() * std::mem::size_of::<Entry>()
+            + self.next.capacity()
     }
 
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
@@ -347,6 +383,9 @@ impl GoalValues {
     pub fn absorb(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
         self.k_m += self.heuristic(self.last, start);
         self.last = start;
+        if !change.is_empty() {
+            self.next = Vec::new();
+        }
         let mut touched: Vec<u32> = Vec::new();
         let mut around: Vec<u32> = Vec::with_capacity(9);
         for &c in change.new_obstacles().iter().chain(change.freed()) {
@@ -419,6 +458,11 @@ impl GoalValues {
         if self.g[start.index()] == NONE {
             return None;
         }
+        // The recorded moves are the same reading, when nothing changed since and no kept
+        // path through the start asks for its ties.
+        if !self.next.is_empty() && !prefer.is_some_and(|p| p.contains(&start)) {
+            return self.recorded_path(grid, start);
+        }
         let moves = grid.moves();
         let table = &self.costs;
         let mut cells = vec![start];
@@ -461,6 +505,22 @@ impl GoalValues {
             };
             cells.push(next);
             at = next;
+        }
+        Some(Path::new(cells))
+    }
+
+    /// The path along the recorded moves ([`GoalValues::record_moves`]).
+    fn recorded_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
+        let moves = grid.moves();
+        let mut cells = vec![start];
+        let mut at = start;
+        while at != self.goal {
+            let a = self.next[at.index()];
+            if a == NO_MOVE || cells.len() > self.g.len() {
+                return None;
+            }
+            at = CellId(moves.get(at, a as usize));
+            cells.push(at);
         }
         Some(Path::new(cells))
     }
@@ -598,6 +658,9 @@ impl GoalValues {
                 continue;
             }
             work.processed += 1;
+            if !self.next.is_empty() {
+                self.next = Vec::new();
+            }
             preds.clear();
             preds.extend(self.predecessors(grid, u));
             let ui = u.index();
