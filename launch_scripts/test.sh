@@ -16,16 +16,31 @@ phase_done() {
   T_LAST=$now
 }
 
+# The Python venv is mostly wheels unpacked: it is set up beside the Rust builds (its log in
+# target/setup_python.log), and waited for before the interfaces are built with it.
+mkdir -p target
+bash launch_scripts/setup_python.sh > target/setup_python.log 2>&1 &
+VENV_PID=$!
+
 cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
 phase_done "fmt and clippy"
 cargo check --release --no-default-features --all-targets
 phase_done "the core without ROS"
-cargo build --release --bins
-phase_done "the release build"
+# One release build for the tests and the binaries: `cargo test` builds the binaries too (the
+# integration tests run them), with the dependencies' features unified with the dev-dependencies'
+# as a separate `cargo build --bins` would not, which made it compile them twice.
+cargo test --release --no-run
+phase_done "the release build of the binaries and tests"
 python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map
 cargo test --release
 phase_done "the map-count check and cargo test"
+
+if ! wait "$VENV_PID"; then
+  cat target/setup_python.log >&2
+  echo "test.sh: setup_python.sh failed" >&2
+  exit 1
+fi
 
 # .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
 # nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
