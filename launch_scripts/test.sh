@@ -16,12 +16,6 @@ phase_done() {
   T_LAST=$now
 }
 
-# The Python venv is mostly wheels unpacked: it is set up beside the Rust builds (its log in
-# target/setup_python.log), and waited for before the interfaces are built with it.
-mkdir -p target
-bash launch_scripts/setup_python.sh > target/setup_python.log 2>&1 &
-VENV_PID=$!
-
 cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
 phase_done "fmt and clippy"
@@ -36,12 +30,6 @@ python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps
 cargo test --release
 phase_done "the map-count check and cargo test"
 
-if ! wait "$VENV_PID"; then
-  cat target/setup_python.log >&2
-  echo "test.sh: setup_python.sh failed" >&2
-  exit 1
-fi
-
 # .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
 # nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
 bash launch_scripts/setup_interfaces.sh
@@ -51,5 +39,7 @@ phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Two tests at a time: each holds its own DDS domain, and most of a test is waiting.
-.venv/bin/python -m pytest -p no:cacheprovider -q -n 2 tests/ros
+# The reliability tests measure the node's memory and responsiveness under floods: alone.
+.venv/bin/python -m pytest -p no:cacheprovider -q -n 2 tests/ros --ignore=tests/ros/test_reliability.py
+.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros/test_reliability.py
 phase_done "the rclpy and Cyclone DDS tests"
