@@ -20,16 +20,25 @@ set(TQL_PLANNER_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo"
 set(TQL_PLANNER_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}"
   CACHE PATH "the crate's root (Cargo.toml, config/)")
 
+# Binaries built already (the test script's `cargo test` build) are installed as they are:
+# another `cargo build --bins` would compile the dependencies again with other features.
+set(TQL_PLANNER_PREBUILT_BIN_DIR ""
+  CACHE PATH "a directory holding tql_planner_node and tql_planner to install instead of building them")
+
 if(TQL_PLANNER_BUILD_NODE)
-  find_program(CARGO cargo REQUIRED)
-  set(BIN_DIR "${TQL_PLANNER_CARGO_TARGET_DIR}/release")
-  add_custom_target(tql_planner_cargo ALL
-    COMMAND ${CARGO} build --release --locked --bins
-      --manifest-path "${TQL_PLANNER_SOURCE_DIR}/Cargo.toml"
-      --target-dir "${TQL_PLANNER_CARGO_TARGET_DIR}"
-    WORKING_DIRECTORY "${TQL_PLANNER_SOURCE_DIR}"
-    COMMENT "cargo build --release (tql_planner_node, tql_planner)"
-    USES_TERMINAL)
+  if(TQL_PLANNER_PREBUILT_BIN_DIR)
+    set(BIN_DIR "${TQL_PLANNER_PREBUILT_BIN_DIR}")
+  else()
+    find_program(CARGO cargo REQUIRED)
+    set(BIN_DIR "${TQL_PLANNER_CARGO_TARGET_DIR}/release")
+    add_custom_target(tql_planner_cargo ALL
+      COMMAND ${CARGO} build --release --locked --bins
+        --manifest-path "${TQL_PLANNER_SOURCE_DIR}/Cargo.toml"
+        --target-dir "${TQL_PLANNER_CARGO_TARGET_DIR}"
+      WORKING_DIRECTORY "${TQL_PLANNER_SOURCE_DIR}"
+      COMMENT "cargo build --release (tql_planner_node, tql_planner)"
+      USES_TERMINAL)
+  endif()
   install(PROGRAMS "${BIN_DIR}/tql_planner_node" "${BIN_DIR}/tql_planner"
     DESTINATION lib/${PROJECT_NAME})
   install(DIRECTORY "${TQL_PLANNER_SOURCE_DIR}/config/" DESTINATION share/${PROJECT_NAME}/config)

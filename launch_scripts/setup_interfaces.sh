@@ -46,6 +46,12 @@ mkdir -p "$stage"
 ln -sfn "$ROOT/CMakeLists.txt" "$stage/CMakeLists.txt"
 ln -sfn "$ROOT/package.xml" "$stage/package.xml"
 ln -sfn "$ROOT/msg" "$stage/msg"
+# With TQL_PLANNER_PREBUILT=1 (test.sh, after its `cargo test` build) the binaries in
+# target/release are installed as they are, not built again.
+PREBUILT=()
+if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+  PREBUILT=(-DTQL_PLANNER_PREBUILT_BIN_DIR="$ROOT/target/release")
+fi
 # A colcon build, as in a ROS 2 workspace: dependencies ordered from package.xml (tf2_msgs and
 # nav2_msgs, then tql_planner), one merged install prefix. cargo reuses the project's target/.
 if ! (cd "$W" && colcon --log-base "$W/log" build --merge-install \
@@ -54,6 +60,7 @@ if ! (cd "$W" && colcon --log-base "$W/log" build --merge-install \
         --event-handlers console_direct- console_stderr- \
         --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
           -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target" \
+          "${PREBUILT[@]}" \
         > "$W/build.log" 2>&1); then
   echo "colcon build failed; see .venv/interfaces/build.log" >&2
   tail -n 40 "$W/build.log" >&2

@@ -32,7 +32,7 @@ phase_done "the map-count check and cargo test"
 
 # .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
 # nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
-bash launch_scripts/setup_interfaces.sh
+TQL_PLANNER_PREBUILT=1 bash launch_scripts/setup_interfaces.sh
 # Debian's Chromium, for the live view's browser test.
 bash launch_scripts/setup_browser.sh
 phase_done "the venv, interfaces and browser"
