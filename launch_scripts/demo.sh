@@ -64,7 +64,13 @@ case "$PEOPLE" in ''|*[!0-9]*) echo "demo.sh: --people needs a whole number" >&2
 step() { printf '\033[1m[%s] %s\033[0m\n' "$1" "$2"; }
 t_start=$(date +%s)
 step 1/5 "building tql_planner (cargo build --release)"
-cargo build --release --quiet --bins
+# Under test.sh the binaries are built already (its `cargo test` build, TQL_PLANNER_PREBUILT=1):
+# a `cargo build --bins` would compile the dependencies again with other features.
+if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+  echo "using the binaries in target/release"
+else
+  cargo build --release --quiet --bins
+fi
 step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib)"
 bash launch_scripts/setup_python.sh
 step 3/5 "typed ROS interfaces (nav2_msgs, tf2_msgs, tql_planner) in .venv/interfaces"

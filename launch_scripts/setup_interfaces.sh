@@ -19,7 +19,9 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -f "$W/env.sh" ]; the
   # Interfaces unchanged: refresh the installed node as colcon's install step would.
   for bin in tql_planner_node tql_planner; do
     if [ -x "target/release/$bin" ]; then
-      install -m 755 "target/release/$bin" "$INSTALL/lib/tql_planner/$bin"
+      # Into place by a rename: two demos started at once may both refresh it.
+      install -m 755 "target/release/$bin" "$INSTALL/lib/tql_planner/.$bin.$$"
+      mv -f "$INSTALL/lib/tql_planner/.$bin.$$" "$INSTALL/lib/tql_planner/$bin"
     fi
   done
   exit 0

@@ -38,6 +38,8 @@ bash launch_scripts/setup_browser.sh
 phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# The demo tests use the binaries built above, as they are.
+export TQL_PLANNER_PREBUILT=1
 # Two tests at a time: each holds its own DDS domain, and most of a test is waiting.
 # The reliability tests measure the node's memory and responsiveness under floods: alone.
 .venv/bin/python -m pytest -p no:cacheprovider -q -n 2 tests/ros --ignore=tests/ros/test_reliability.py
