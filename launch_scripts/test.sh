@@ -40,8 +40,8 @@ source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # The demo tests use the binaries built above, as they are.
 export TQL_PLANNER_PREBUILT=1
-# Two tests at a time: each holds its own DDS domain, and most of a test is waiting.
-# The reliability tests measure the node's memory and responsiveness under floods: alone.
-.venv/bin/python -m pytest -p no:cacheprovider -q -n 2 tests/ros --ignore=tests/ros/test_reliability.py
-.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros/test_reliability.py
+# One test at a time: two at a time (`-n 2`, pytest-xdist, each test in its own domain) took
+# 104-165 s instead of 281 s, but failed now and then (a Cyclone DDS participant that would not
+# start, a goal unanswered, the flood test's memory), so it waits until those are understood.
+.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros
 phase_done "the rclpy and Cyclone DDS tests"
