@@ -8,12 +8,14 @@
 //! - [`msgs`]: message types.
 //! - [`tf`]: the TF buffer.
 //! - [`convert`]: between messages and the core.
+//! - [`costmap_raw`]: Nav2's raw costmap read as its OccupancyGrid.
 //! - [`jobs`]: planning jobs.
 //! - [`node`]: the node itself.
 
 pub mod args;
 pub mod bag;
 pub mod convert;
+pub mod costmap_raw;
 pub mod jobs;
 pub mod lifecycle;
 pub mod msgs;

@@ -384,11 +384,12 @@ impl NodeParams {
         Ok(())
     }
 
-    /// Whether the input is a nav2_costmap_2d costmap (its topic's last name is `costmap`):
-    /// its cost translation puts inscribed cells at 99 and lethal at 100, so both are obstacles
-    /// unless `occupied_threshold` is set.
+    /// Whether the input is a nav2_costmap_2d costmap (its topic's last name is `costmap`, or
+    /// `costmap_raw`, read through the same translation): its cost translation puts inscribed
+    /// cells at 99 and lethal at 100, so both are obstacles unless `occupied_threshold` is set.
     pub fn input_is_costmap(&self) -> bool {
         self.map_topic.rsplit('/').next() == Some("costmap")
+            || crate::ros::costmap_raw::is_raw_topic(&self.map_topic)
     }
 
     /// Obstacle inflation in cells for a map of this resolution.

@@ -113,6 +113,35 @@ class GetPlanResponse(IdlStruct, typename="nav_msgs::srv::dds_::GetPlan_Response
     plan: Path
 
 
+@dataclass
+class CostmapMetaData(IdlStruct, typename="nav2_msgs::msg::dds_::CostmapMetaData_"):
+    map_load_time: Time
+    update_time: Time
+    layer: str
+    resolution: float32
+    size_x: uint32
+    size_y: uint32
+    origin: Pose
+
+
+@dataclass
+class Costmap(IdlStruct, typename="nav2_msgs::msg::dds_::Costmap_"):
+    """nav2_msgs/msg/Costmap, as nav2_costmap_2d publishes on costmap_raw (costs 0..255)."""
+    header: Header
+    metadata: CostmapMetaData
+    data: sequence[uint8]
+
+
+@dataclass
+class CostmapUpdate(IdlStruct, typename="nav2_msgs::msg::dds_::CostmapUpdate_"):
+    header: Header
+    x: uint32
+    y: uint32
+    size_x: uint32
+    size_y: uint32
+    data: sequence[uint8]
+
+
 def grid_sample(width, height, resolution=0.1, frame="map"):
     """A free width x height OccupancyGrid with its origin at (0, 0), as conftest.grid_msg."""
     origin = Pose(Point(0.0, 0.0, 0.0), Quaternion(0.0, 0.0, 0.0, 1.0))
@@ -141,6 +170,7 @@ class PlannerStatus(IdlStruct, typename="tql_planner::msg::dds_::PlannerStatus_"
     cells_tested: uint64
     is_replan: bool
     fell_back: bool
+    goal_cached: bool
     astar_expanded: uint64
     message: str
 
@@ -187,6 +217,15 @@ class CyclonePeer:
         t = threading.Thread(target=loop, daemon=True)
         t.start()
         self._threads.append(t)
+
+    def raw_costmap_writers(self, topic="rt/global_costmap/costmap_raw"):
+        """Writers of a raw costmap and its patches with nav2_costmap_2d's QoS (reliable,
+        transient local, depth 1: `Costmap2DPublisher`'s custom_qos)."""
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
+                  Policy.History.KeepLast(1))
+        maps = DataWriter(self.dp, Topic(self.dp, topic, Costmap, qos=qos), qos=qos)
+        updates = DataWriter(self.dp, Topic(self.dp, topic + "_updates", CostmapUpdate, qos=qos), qos=qos)
+        return maps, updates
 
     def status_reader(self, topic="rt/planner_status"):
         qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,

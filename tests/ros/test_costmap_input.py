@@ -5,7 +5,8 @@ definition), published by rclpy with the generated types."""
 import time
 
 from conftest import LATCHED, RELIABLE, assert_valid_path, centre, grid_msg, initial_pose, path_cells, pose_stamped
-from cyclone_peer import REJECTED, SUCCEEDED, CyclonePeer
+from cyclone_peer import (REJECTED, SUCCEEDED, Costmap, CostmapMetaData, CostmapUpdate, CyclonePeer, Header,
+                          Point, Pose, Quaternion, now_stamp)
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Path
@@ -165,3 +166,59 @@ def test_updates_outside_the_grid_of_the_wrong_size_or_before_a_costmap_are_refu
         assert_valid_path(s.m, s.plans[-1], START, GOAL)
     finally:
         s.close()
+
+
+def raw_costmap(cost_of):
+    """The 16x12 costmap of costmap() in nav2_costmap_2d's raw values: lethal 254, inscribed 253,
+    the fall-off as raw costs (`cost_of` gives each OccupancyGrid value's raw cost)."""
+    m = costmap()
+    data = [cost_of[v] for v in m.data]
+    origin = Pose(Point(0.0, 0.0, 0.0), Quaternion(0.0, 0.0, 0.0, 1.0))
+    meta = CostmapMetaData(now_stamp(), now_stamp(), "master", m.info.resolution, W, H, origin)
+    return Costmap(Header(now_stamp(), "map"), meta, data)
+
+
+def test_the_raw_costmap_and_its_raw_patches_are_read_as_nav2_translates_them(peer, start_node, domain):
+    """`map_topic:=global_costmap/costmap_raw`: nav2_msgs/Costmap (0..255) from a Cyclone DDS peer
+    with nav2_costmap_2d's QoS, published before the node starts. 253 (inscribed) and 254 (lethal)
+    block as 99 and 100 do on `costmap`, raw costs are translated by Nav2's table (150 -> 58,
+    76 -> 29: the path is the one the translated costmap gives), and a nav2_msgs/CostmapUpdate
+    patch on `costmap_raw_updates` that closes the gap replans around it."""
+    cyclone = CyclonePeer(domain)
+    try:
+        maps, updates = cyclone.raw_costmap_writers()
+        cost_of = {0: 0, 100: 254, 99: 253, 60: 150, 30: 76}
+        maps.write(raw_costmap(cost_of))
+        status = cyclone.status_reader()
+        node = start_node("--ros-args", "-p", "map_topic:=global_costmap/costmap_raw")
+        node.wait_for(r"ready: map /global_costmap/costmap_raw")
+        node.wait_for(r"map 16x12 at")
+        status.wait_matched()
+        plans = peer.collect(Path, "/plan", LATCHED)
+        m = costmap()
+        # Nav2's translation of the raw costs above, which the node's grid should equal.
+        translated = {0: 0, 100: 100, 99: 99, 60: 1 + (97 * 149) // 251, 30: 1 + (97 * 75) // 251}
+        m.data = [translated[v] for v in m.data]
+        peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*centre(m, *START)), r"initial pose")
+        peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*centre(m, *GOAL)), r"new goal")
+        first = status.wait_for(lambda s: s.state == SUCCEEDED)
+        assert peer.spin_until(lambda: plans, 10)
+        cells = assert_valid_path(m, plans[-1], START, GOAL)
+        assert all(m.data[y * W + x] < 99 for x, y in cells)
+        gap = [(x, y) for x, y in cells if x == 7]
+        assert gap and all(y >= 8 for _, y in gap), cells
+        assert abs(first.path_cost - first.optimal_cost) <= 1e-6 * first.optimal_cost, first.message
+        mark = len(status.poll())
+        n_plans = len(plans)
+        updates.write(CostmapUpdate(Header(now_stamp(), "map"), 7, 8, 1, 2, [254, 254]))
+        node.wait_for(r"map update: 1x2 cells at \(7, 8\)")
+        st = status.wait_for(lambda s: s.state == SUCCEEDED and status.seen.index(s) >= mark)
+        assert peer.spin_until(lambda: len(plans) > n_plans, 10)
+        for y in (8, 9):
+            m.data[y * W + 7] = 100
+        new_cells = assert_valid_path(m, plans[-1], START, GOAL)
+        assert (7, 8) not in new_cells and (7, 9) not in new_cells
+        assert st.is_replan, st.message
+        assert node.alive()
+    finally:
+        cyclone.close()

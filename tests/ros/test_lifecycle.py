@@ -116,19 +116,25 @@ def test_shutdown_from_unconfigured_and_inactive_and_a_label_names_the_transitio
 
 
 def test_goals_are_served_only_while_active_and_cleanup_drops_the_map(peer, start_node):
+    """As nav2_planner's planner_server: the actions and services exist from configure to
+    cleanup (a client started first waits for them), reject goals while inactive, serve them
+    while active; cleanup drops the map and the servers, and configure takes the held map
+    message again."""
     node = start_node(*LIFECYCLE)
     publish_map(peer, node)
     lc = Lifecycle(peer)
     statuses = peer.collect(PlannerStatus, "/planner_status", RELIABLE)
     client = ActionClient(peer.node, ComputePathToPose, "/compute_path_to_pose")
-    assert peer.spin_until(client.server_is_ready, 20)
-    # UNCONFIGURED: the map is held, not taken; goals are refused.
-    assert not action_goal(peer, client).accepted
-    node.wait_for(r"goal rejected: the node is unconfigured")
+    plans = peer.node.create_client(GetPlan, "/get_plan")
+    # UNCONFIGURED: the map is held, not taken; no action server or service yet.
+    node.wait_for(r"lifecycle state unconfigured")
+    assert not peer.spin_until(lambda: client.server_is_ready() or plans.service_is_ready(), 3)
     assert lc.change(Transition.TRANSITION_CONFIGURE)
     node.wait_for(r"map 12x12")
+    assert peer.spin_until(lambda: client.server_is_ready() and plans.service_is_ready(), 20)
     # INACTIVE: the action rejects goals, goal_pose is refused with a status, get_plan is empty.
     assert not action_goal(peer, client).accepted
+    node.wait_for(r"goal rejected: the node is inactive")
     goals = peer.publisher(PoseStamped, "/goal_pose")
     assert peer.spin_until(lambda: peer.matched(goals), 10)
     req = GetPlan.Request()
@@ -145,16 +151,19 @@ def test_goals_are_served_only_while_active_and_cleanup_drops_the_map(peer, star
     assert peer.spin_until(result.done, 30)
     assert result.result().status == 4 and len(result.result().result.path.poses) > 0
     assert len(peer.call(GetPlan, "/get_plan", req).plan.poses) > 0
-    # Deactivate, cleanup: the map is dropped; configure takes the held map message again.
+    # Deactivate, cleanup: the map and the servers go; configure brings both back.
     assert lc.change(Transition.TRANSITION_DEACTIVATE)
     assert not action_goal(peer, client).accepted
     assert lc.change(Transition.TRANSITION_CLEANUP)
+    assert peer.spin_until(lambda: not client.server_is_ready() and not plans.service_is_ready(), 20)
     mark = node.mark()
     assert lc.change(Transition.TRANSITION_CONFIGURE)
     node.wait_for(r"map 12x12", 10, since=mark)
+    assert peer.spin_until(lambda: client.server_is_ready() and plans.service_is_ready(), 20)
     assert lc.change(Transition.TRANSITION_ACTIVATE)
     handle = action_goal(peer, client)
     assert handle.accepted
+    assert node.alive()
 
 
 class Manager:

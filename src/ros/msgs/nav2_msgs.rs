@@ -1,9 +1,11 @@
-//! `nav2_msgs`: the planner server's actions (`ComputePathToPose`, `ComputePathThroughPoses`)
-//! and the `IsPathValid` service, as Nav2 (Kilted) defines them.
+//! `nav2_msgs`: the planner server's actions (`ComputePathToPose`, `ComputePathThroughPoses`),
+//! the `IsPathValid` service and the costmap's raw messages (`Costmap`, `CostmapUpdate`), as
+//! Nav2 (Kilted) defines them.
 
-use super::builtin_interfaces::Duration;
-use super::geometry_msgs::PoseStamped;
+use super::builtin_interfaces::{Duration, Time};
+use super::geometry_msgs::{Pose, PoseStamped};
 use super::nav_msgs::{Goals, Path};
+use super::std_msgs::Header;
 use serde::{Deserialize, Serialize};
 
 /// `nav2_msgs/action/ComputePathToPose` goal.
@@ -141,7 +143,58 @@ pub struct IsPathValidResponse {
     pub invalid_pose_indices: Vec<i32>,
 }
 
+/// `nav2_msgs/msg/CostmapMetaData`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CostmapMetaData {
+    /// When the static map was loaded.
+    pub map_load_time: Time,
+    /// When the costmap was last updated.
+    pub update_time: Time,
+    /// The layer's name ("master" for the combined costmap).
+    pub layer: String,
+    /// Metres per cell.
+    pub resolution: f32,
+    /// Cells along x.
+    pub size_x: u32,
+    /// Cells along y.
+    pub size_y: u32,
+    /// Pose of cell (0,0)'s corner in the frame.
+    pub origin: Pose,
+}
+
+/// `nav2_msgs/msg/Costmap`, as nav2_costmap_2d publishes on `costmap_raw`: costs 0..255
+/// (0 free, 1..252 costs, 253 inscribed, 254 lethal, 255 unknown).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Costmap {
+    /// Frame and time.
+    pub header: Header,
+    /// Size, resolution, origin.
+    pub metadata: CostmapMetaData,
+    /// Row-major costs, row 0 first.
+    pub data: Vec<u8>,
+}
+
+/// `nav2_msgs/msg/CostmapUpdate`, as nav2_costmap_2d publishes on `costmap_raw_updates`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CostmapUpdate {
+    /// Frame and time.
+    pub header: Header,
+    /// Column of the patch's first cell.
+    pub x: u32,
+    /// Row of the patch's first cell.
+    pub y: u32,
+    /// Columns in the patch.
+    pub size_x: u32,
+    /// Rows in the patch.
+    pub size_y: u32,
+    /// Row-major costs 0..255, as in `Costmap.data`.
+    pub data: Vec<u8>,
+}
+
 super::messages!(
+    Costmap,
+    CostmapMetaData,
+    CostmapUpdate,
     ComputePathToPoseGoal,
     ComputePathToPoseResult,
     ComputePathToPoseFeedback,

@@ -15,7 +15,7 @@
 
 use super::action_server::{
     action_qos, cancel, early_end, resume_goal, serve, start_running, take_goal, warn_if_slow,
-    ActionGoal, ResultSender, Taken, Waited, DEACTIVATED, RUNNING,
+    ActionGoal, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
 };
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
@@ -62,6 +62,8 @@ pub(super) struct PathAction {
     results: ResultSender<ComputePathToPoseGoal, Res>,
     events: mpsc::UnboundedSender<ActionEvent>,
     running: Option<ActionGoal>,
+    /// The goal and cancel receivers, ended with the action.
+    _tasks: Tasks,
 }
 
 impl PathAction {
@@ -84,12 +86,13 @@ impl PathAction {
             )
             .map_err(setup)?,
         ));
-        let results = serve(&server, &events, ActionEvent::Goal, ActionEvent::Cancel);
+        let (results, tasks) = serve(&server, &events, ActionEvent::Goal, ActionEvent::Cancel);
         Ok(PathAction {
             server,
             results,
             events,
             running: None,
+            _tasks: tasks,
         })
     }
 

@@ -41,23 +41,46 @@ const RESULT_WAIT: Duration = Duration::from_secs(30);
 pub(super) type ResultSender<G, R> =
     mpsc::UnboundedSender<(ExecutingGoalHandle<G>, GoalEndStatus, R)>;
 
+/// Tasks that end when their owner goes: each holds a server, so a server whose tasks still
+/// ran would keep its DDS endpoints (lifecycle cleanup removes the servers).
+#[derive(Default)]
+pub(super) struct Tasks(Vec<tokio::task::AbortHandle>);
+
+impl Tasks {
+    /// Adds a task to end with the others.
+    pub(super) fn push(&mut self, task: tokio::task::JoinHandle<()>) {
+        self.0.push(task.abort_handle());
+    }
+}
+
+impl Drop for Tasks {
+    fn drop(&mut self) {
+        for t in &self.0 {
+            t.abort();
+        }
+    }
+}
+
 /// Starts an action server's receiving tasks (new goals and cancel requests, made into events
-/// by `goal` and `cancel` and sent to `events`) and its result task, whose sender is returned.
+/// by `goal` and `cancel` and sent to `events`; they end with the returned [`Tasks`]) and its
+/// result task, whose sender is returned. The result task ends once every sender has gone, so
+/// a goal stopped at cleanup still gets its result out.
 pub(super) fn serve<G, R, F, E>(
     server: &Arc<AsyncActionServer<G, R, F>>,
     events: &mpsc::UnboundedSender<E>,
     goal: fn(NewGoalHandle<G>) -> E,
     cancel: fn(CancelHandle) -> E,
-) -> ResultSender<G, R>
+) -> (ResultSender<G, R>, Tasks)
 where
     G: ros2_client::Message + Clone + Send + Sync + 'static,
     R: ros2_client::Message + Clone + Send + Sync + 'static,
     F: ros2_client::Message + Send + Sync + 'static,
     E: Send + 'static,
 {
+    let mut tasks = Tasks::default();
     let goals = Arc::clone(server);
     let goal_events = events.clone();
-    tokio::spawn(async move {
+    tasks.push(tokio::spawn(async move {
         loop {
             match goals.receive_new_goal().await {
                 Ok(h) => {
@@ -68,10 +91,10 @@ where
                 Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
             }
         }
-    });
+    }));
     let cancels = Arc::clone(server);
     let cancel_events = events.clone();
-    tokio::spawn(async move {
+    tasks.push(tokio::spawn(async move {
         loop {
             match cancels.receive_cancel_request().await {
                 Ok(h) => {
@@ -82,7 +105,7 @@ where
                 Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
             }
         }
-    });
+    }));
     let (results, mut finished) = mpsc::unbounded_channel();
     let sender = Arc::clone(server);
     tokio::spawn(async move {
@@ -91,7 +114,7 @@ where
             let _ = tokio::time::timeout(RESULT_WAIT, send).await;
         }
     });
-    results
+    (results, tasks)
 }
 
 /// The QoS of a planner action: reliable services and feedback, and the status reliable,

@@ -2,19 +2,19 @@
 //! nav2_lifecycle_manager drives it: `~/change_state`, `~/get_state`, `~/get_available_states`,
 //! `~/get_available_transitions` and `~/transition_event`, and what each transition does here.
 //!
-//! - configure: takes the last map message (maps are held, not planned on, while UNCONFIGURED);
+//! - configure: takes the last map message (maps are held, not planned on, while UNCONFIGURED)
+//!   and creates the planner's action servers and services (`servers.rs`);
 //! - activate: goals are served, and the bond to the manager starts (`bond.rs`);
 //! - deactivate: goals are refused, the running one is stopped, the bond is broken;
-//! - cleanup: the map, the held plan and every kept Q-table are dropped;
+//! - cleanup: the map, the held plan and every kept Q-table are dropped, and the servers go;
 //! - shutdown: as deactivate and cleanup; the node stays up, FINALIZED, until it is stopped.
 //!
 //! The services are answered whatever `lifecycle` says; with `lifecycle: false` the node starts
 //! ACTIVE (and without a bond until a manager activates it).
 
-use super::action::PathAction;
 use super::bond::Bond;
+use super::servers::{PlannerServers, ServerFactory};
 use super::state::{NodeState, Publishers};
-use super::through_poses::ThroughAction;
 use super::{setup, NodeError};
 use crate::ros::lifecycle::{Primary, Step, Taken};
 use crate::ros::msgs::lifecycle_msgs::{
@@ -29,12 +29,14 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use tokio::sync::mpsc;
 
-/// The planner actions a transition stops or clears.
-pub(super) struct Actions<'a> {
-    /// `compute_path_to_pose`.
-    pub(super) to_pose: &'a mut PathAction,
-    /// `compute_path_through_poses`.
-    pub(super) through_poses: &'a mut ThroughAction,
+/// The planner's servers, which a transition creates, stops or removes.
+pub(super) struct Servers<'a> {
+    /// The servers, while configured.
+    pub(super) servers: &'a mut Option<PlannerServers>,
+    /// How they are made.
+    pub(super) factory: &'a ServerFactory,
+    /// The node they are made on.
+    pub(super) node: &'a mut Node,
 }
 
 /// A lifecycle service request, forwarded to the node's loop.
@@ -155,7 +157,7 @@ impl LifecycleServices {
         req: LifecycleRequest,
         state: &mut NodeState,
         pubs: &Publishers,
-        actions: Actions<'_>,
+        servers: Servers<'_>,
         bond: &mut Bond,
     ) {
         let sent = match req {
@@ -185,7 +187,7 @@ impl LifecycleServices {
             LifecycleRequest::Change(id, req) => {
                 let success = match state.lifecycle.request(&req.transition) {
                     Some(taken) => {
-                        self.carry_out(&taken, state, pubs, actions, bond).await;
+                        self.carry_out(&taken, state, pubs, servers, bond).await;
                         true
                     }
                     None => {
@@ -216,7 +218,7 @@ impl LifecycleServices {
         taken: &Taken,
         state: &mut NodeState,
         pubs: &Publishers,
-        actions: Actions<'_>,
+        servers: Servers<'_>,
         bond: &mut Bond,
     ) {
         match taken.step {
@@ -225,16 +227,28 @@ impl LifecycleServices {
                     state.on_map(pubs, &msg).await;
                     state.last_map_msg = Some(msg);
                 }
+                if servers.servers.is_none() {
+                    match servers.factory.create(servers.node) {
+                        Ok(s) => *servers.servers = Some(s),
+                        Err(e) => state.log.warn(&format!(
+                            "lifecycle: the planner's servers not created: {e}"
+                        )),
+                    }
+                }
             }
             Step::Activate => bond.start(),
             Step::Deactivate => {
                 bond.stop().await;
-                state.stop_goals(actions);
+                state.stop_goals(servers.servers);
             }
-            Step::Cleanup => state.drop_learned(actions),
+            Step::Cleanup => {
+                state.drop_learned(servers.servers);
+                *servers.servers = None;
+            }
             Step::Shutdown => {
                 bond.stop().await;
-                state.drop_learned(actions);
+                state.drop_learned(servers.servers);
+                *servers.servers = None;
             }
         }
         let now = state.now();
@@ -292,19 +306,20 @@ impl NodeState {
 
     /// Stops the running goal (deactivate): its job is cancelled and the held goal forgotten, so
     /// no replan starts while inactive.
-    fn stop_goals(&mut self, actions: Actions<'_>) {
+    fn stop_goals(&mut self, servers: &Option<PlannerServers>) {
         if let Some(job) = self.active.take() {
             job.cancel.store(true, Ordering::Relaxed);
         }
         self.plan = None;
-        actions.to_pose.stop();
-        actions.through_poses.stop();
+        if let Some(s) = servers {
+            s.stop_goals();
+        }
     }
 
     /// Drops the map, the held plan and every kept Q-table (cleanup).
-    fn drop_learned(&mut self, actions: Actions<'_>) {
+    fn drop_learned(&mut self, servers: &Option<PlannerServers>) {
         self.value_cache.clear();
-        self.stop_goals(actions);
+        self.stop_goals(servers);
         self.map = None;
         self.map_ready.send_replace(false);
     }

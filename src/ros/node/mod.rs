@@ -6,12 +6,12 @@
 
 use crate::ros::args::{LogLevel, RosArgs};
 use crate::ros::convert::{self, MapFrame};
-use crate::ros::jobs::JobOutput;
+use crate::ros::costmap_raw;
 use crate::ros::msgs::bond::Status as BondStatus;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
-use crate::ros::msgs::nav2_msgs::{IsPathValidRequest, IsPathValidResponse};
-use crate::ros::msgs::nav_msgs::{GetPlanRequest, GetPlanResponse, OccupancyGrid, Path};
+use crate::ros::msgs::nav2_msgs::{Costmap, CostmapUpdate};
+use crate::ros::msgs::nav_msgs::OccupancyGrid;
 use crate::ros::msgs::rosgraph_msgs::Clock;
 use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::tql_planner::PlannerStatus;
@@ -22,7 +22,7 @@ use futures::StreamExt;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
     Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
-    Publisher, QosProfile, ServiceMapping, ServiceTypeName,
+    Publisher, QosProfile,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -32,16 +32,19 @@ mod action;
 mod action_server;
 mod bond;
 mod cache;
+mod get_plan;
 mod goal_pose;
 mod lifecycle;
 mod live;
 mod map_intake;
 pub mod replay;
 mod report;
+mod servers;
 mod state;
 mod through_poses;
 mod validity;
 
+use servers::ServiceRequest;
 use state::{DdsPublishers, Logger, NodeState, Publishers};
 /// Why the node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -123,6 +126,53 @@ fn subscribe<T: 'static>(
     topic: &ros2_client::dds::rustdds::Topic,
 ) -> Result<ros2_client::Subscription<T>, NodeError> {
     node.create_subscription::<T>(topic, None).map_err(setup)
+}
+
+/// The map subscriptions: an OccupancyGrid and its patches, or Nav2's raw costmap and its.
+enum MapInputs {
+    Grid(
+        ros2_client::Subscription<OccupancyGrid>,
+        ros2_client::Subscription<OccupancyGridUpdate>,
+    ),
+    Raw(
+        ros2_client::Subscription<Costmap>,
+        ros2_client::Subscription<CostmapUpdate>,
+    ),
+}
+
+/// A stream of maps or patches, each read or why not.
+type Inputs<'a, T> = std::pin::Pin<Box<dyn futures::Stream<Item = Result<T, String>> + Send + 'a>>;
+
+impl MapInputs {
+    /// The maps and the patches, as OccupancyGrid messages.
+    fn streams(&self) -> (Inputs<'_, OccupancyGrid>, Inputs<'_, OccupancyGridUpdate>) {
+        fn why<E: std::fmt::Debug>(e: E) -> String {
+            format!("{e:?}")
+        }
+        match self {
+            MapInputs::Grid(maps, updates) => (
+                Box::pin(
+                    maps.async_stream()
+                        .map(move |r| r.map(|(m, _)| m).map_err(why)),
+                ),
+                Box::pin(
+                    updates
+                        .async_stream()
+                        .map(move |r| r.map(|(m, _)| m).map_err(why)),
+                ),
+            ),
+            MapInputs::Raw(maps, updates) => (
+                Box::pin(
+                    maps.async_stream()
+                        .map(move |r| r.map(|(m, _)| costmap_raw::grid_of_costmap(m)).map_err(why)),
+                ),
+                Box::pin(updates.async_stream().map(move |r| {
+                    r.map_err(why)
+                        .and_then(|(u, _)| costmap_raw::update_of_costmap_update(u))
+                })),
+            ),
+        }
+    }
 }
 
 fn qos(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
@@ -229,23 +279,52 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     };
     let latched = qos(true, true, 1);
     let reliable = qos(true, false, 10);
+    // `map_topic` names an OccupancyGrid, or Nav2's raw costmap (`costmap_raw`), read as the
+    // grid the same costmap publishes (`crate::ros::costmap_raw`).
+    let raw = costmap_raw::is_raw_topic(&params.map_topic);
+    if raw && !params.map_yaml.is_empty() {
+        return Err(NodeError::Parameters(format!(
+            "map_yaml publishes an OccupancyGrid on map_topic, and map_topic '{}' is a raw costmap (nav2_msgs/Costmap)",
+            params.map_topic
+        )));
+    }
+    let map_topic = if raw {
+        ("nav2_msgs", "Costmap")
+    } else {
+        ("nav_msgs", "OccupancyGrid")
+    };
     let map_topic = topic(
         &node,
-        (params.map_topic.as_str(), "nav_msgs", "OccupancyGrid"),
+        (params.map_topic.as_str(), map_topic.0, map_topic.1),
         &latched,
     )?;
-    let map_sub = subscribe::<OccupancyGrid>(&mut node, &map_topic)?;
-    // nav2_costmap_2d publishes its patches reliable and volatile.
-    let t = topic(
+    let update_type = if raw {
+        ("nav2_msgs", "CostmapUpdate")
+    } else {
+        ("map_msgs", "OccupancyGridUpdate")
+    };
+    // nav2_costmap_2d publishes its patches reliable (volatile or transient local; a volatile
+    // reader matches both).
+    let update_topic = topic(
         &node,
         (
             &format!("{}_updates", params.map_topic),
-            "map_msgs",
-            "OccupancyGridUpdate",
+            update_type.0,
+            update_type.1,
         ),
         &reliable,
     )?;
-    let map_update_sub = subscribe::<OccupancyGridUpdate>(&mut node, &t)?;
+    let map_inputs = if raw {
+        MapInputs::Raw(
+            subscribe::<Costmap>(&mut node, &map_topic)?,
+            subscribe::<CostmapUpdate>(&mut node, &update_topic)?,
+        )
+    } else {
+        MapInputs::Grid(
+            subscribe::<OccupancyGrid>(&mut node, &map_topic)?,
+            subscribe::<OccupancyGridUpdate>(&mut node, &update_topic)?,
+        )
+    };
     let t = topic(
         &node,
         ("goal_pose", "geometry_msgs", "PoseStamped"),
@@ -299,35 +378,23 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     } else {
         Some(node.create_publisher(&map_topic, None).map_err(setup)?)
     };
-    let service_qos = qos(true, false, 10);
-    let server = Arc::new(
-        node.create_server::<GetPlanRequest, GetPlanResponse>(
-            ServiceMapping::Enhanced,
-            &name("get_plan")?,
-            &ServiceTypeName::new("nav_msgs", "GetPlan"),
-            service_qos.clone(),
-            service_qos.clone(),
-        )
-        .map_err(setup)?,
-    );
-    let validity_server = node
-        .create_server::<IsPathValidRequest, IsPathValidResponse>(
-            ServiceMapping::Enhanced,
-            &name("is_path_valid")?,
-            &ServiceTypeName::new("nav2_msgs", "IsPathValid"),
-            service_qos.clone(),
-            service_qos.clone(),
-        )
-        .map_err(setup)?;
     let (action_tx, mut action_rx) = mpsc::unbounded_channel();
-    // Action status: reliable, transient local, depth 1, as rclpy's action servers publish it.
-    let mut path_action = action::PathAction::create(
-        &mut node,
-        &name("compute_path_to_pose")?,
-        service_qos,
-        qos(true, true, 1),
-        action_tx,
-    )?;
+    let (through_tx, mut through_rx) = mpsc::unbounded_channel();
+    let (request_tx, mut request_rx) = mpsc::unbounded_channel();
+    let factory = servers::ServerFactory {
+        names: [
+            name("get_plan")?,
+            name("is_path_valid")?,
+            name("compute_path_to_pose")?,
+            name("compute_path_through_poses")?,
+        ],
+        service_qos: qos(true, false, 10),
+        // Action status: reliable, transient local, depth 1, as rclpy's action servers publish it.
+        status_qos: qos(true, true, 1),
+        to_pose: action_tx,
+        through_poses: through_tx,
+        requests: request_tx.clone(),
+    };
     let (lifecycle_tx, mut lifecycle_rx) = mpsc::unbounded_channel();
     let t = topic(
         &node,
@@ -346,14 +413,6 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let bond_sub = node
         .create_subscription::<BondStatus>(&bond_topic, Some(qos(true, false, 100)))
         .map_err(setup)?;
-    let (through_tx, mut through_rx) = mpsc::unbounded_channel();
-    let mut through_action = through_poses::ThroughAction::create(
-        &mut node,
-        &name("compute_path_through_poses")?,
-        qos(true, false, 10),
-        qos(true, true, 1),
-        through_tx,
-    )?;
     let spinner = node.spinner().map_err(setup)?;
     let spinner_task = tokio::spawn(spinner.spin());
 
@@ -373,6 +432,13 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         ));
     }
     state.live = live;
+    // Managed, the servers come with configure; unmanaged, the node starts ACTIVE with them.
+    let mut planner_servers = if state.lifecycle.current() == crate::ros::lifecycle::Primary::Active
+    {
+        Some(factory.create(&mut node)?)
+    } else {
+        None
+    };
     if let Some(publisher) = &map_pub {
         let map = crate::io::load_map(std::path::Path::new(&params.map_yaml))
             .map_err(|e| NodeError::MapYaml(e.to_string()))?;
@@ -394,33 +460,24 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
 
     let mut service_cancels: Vec<Arc<AtomicBool>> = Vec::new();
     {
-        let mut maps = std::pin::pin!(map_sub.async_stream());
-        let mut map_updates = std::pin::pin!(map_update_sub.async_stream());
+        let (mut maps, mut map_updates) = map_inputs.streams();
         let mut goals = std::pin::pin!(goal_sub.async_stream());
         let mut inits = std::pin::pin!(init_sub.async_stream());
         let mut tfs = std::pin::pin!(tf_sub.async_stream());
         let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
         let mut clocks = std::pin::pin!(clock_sub.async_stream());
-        // get_plan requests, and those back from waiting for a first map (`costmap_update_timeout`).
-        let (waited_tx, waited_rx) = tokio::sync::mpsc::unbounded_channel();
-        let waited_requests = tokio_stream_of(waited_rx).map(|r| (Ok(r), true));
-        let mut requests = std::pin::pin!(futures::stream::select(
-            server.receive_request_stream().map(|r| (r, false)),
-            waited_requests
-        ));
         let mut bond_statuses = std::pin::pin!(bond_sub.async_stream());
-        let mut validity_requests = std::pin::pin!(validity_server.receive_request_stream());
         loop {
             tokio::select! {
                 _ = sigint.recv() => break,
                 _ = sigterm.recv() => break,
                 Some(m) = maps.next() => match m {
-                    Ok((msg, _)) => state.on_map_message(&pubs, msg).await,
-                    Err(e) => state.reject(&pubs, &format!("map message could not be read: {e:?}")).await,
+                    Ok(msg) => state.on_map_message(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("map message could not be read: {e}")).await,
                 },
                 Some(u) = map_updates.next() => match u {
-                    Ok((msg, _)) => state.on_map_update(&pubs, msg).await,
-                    Err(e) => state.reject(&pubs, &format!("map update could not be read: {e:?}")).await,
+                    Ok(msg) => state.on_map_update(&pubs, msg).await,
+                    Err(e) => state.reject(&pubs, &format!("map update could not be read: {e}")).await,
                 },
                 Some(g) = goals.next() => match g {
                     Ok((msg, _)) => state.on_goal(&pubs, msg).await,
@@ -430,116 +487,74 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                 Some(Ok((msg, _))) = tfs.next() => state.on_tf(&msg.transforms, false),
                 Some(Ok((msg, _))) = tf_statics.next() => state.on_tf(&msg.transforms, true),
                 Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
-                Some((req, waited)) = requests.next() => {
-                    let (req_id, req) = match req {
-                        Ok(r) => r,
-                        Err(e) => {
-                            state.reject(&pubs, &format!("get_plan request could not be read: {e:?}")).await;
-                            continue;
+                Some(request) = request_rx.recv() => {
+                    let Some(servers) = &planner_servers else { continue };
+                    match request {
+                        ServiceRequest::GetPlan { id, req, waited } => {
+                            let server = Arc::clone(&servers.get_plan);
+                            state.on_get_plan(&pubs, &server, (id, req, waited), &request_tx, &mut service_cancels).await;
                         }
-                    };
-                    let params = state.params();
-                    let header = state.header(&params.global_frame);
-                    let wait = params.costmap_update_timeout;
-                    if state.map.is_none() && !waited && wait > 0.0 && state.not_serving().is_none() {
-                        // As for the actions: wait up to costmap_update_timeout for a first map.
-                        let mut ready = state.map_ready.subscribe();
-                        let back = waited_tx.clone();
-                        tokio::spawn(async move {
-                            let limit = std::time::Duration::from_secs_f64(wait);
-                            let _ = tokio::time::timeout(limit, ready.wait_for(|&r| r)).await;
-                            let _ = back.send((req_id, req));
-                        });
-                        continue;
-                    }
-                    let query = match state.not_serving() {
-                        Some(why) => Err(why),
-                        None if waited && state.map.is_none() => {
-                            Err("costmap timed out waiting for update".to_string())
+                        ServiceRequest::IsPathValid(id, req) => {
+                            let answer = state.is_path_valid(&req);
+                            if let Err(e) = servers.is_path_valid.async_send_response(id, answer).await {
+                                state.log.warn(&format!("is_path_valid response not sent: {e:?}"));
+                            }
                         }
-                        None => state.service_query(&req),
-                    };
-                    match query {
-                        Err(e) => {
-                            state.reject(&pubs, &format!("get_plan rejected: {e}")).await;
-                            let _ = server.async_send_response(req_id, GetPlanResponse { plan: Path { header, poses: Vec::new() } }).await;
-                        }
-                        Ok((input, yaw)) => {
-                            let cancel = Arc::new(AtomicBool::new(false));
-                            service_cancels.retain(|c| Arc::strong_count(c) > 1);
-                            service_cancels.push(Arc::clone(&cancel));
-                            let Some(map) = &state.map else { continue };
-                            let frame = map.frame.clone();
-                            let final_approach = params.use_final_approach_orientation;
-                            let smoother = params.settings.smoother;
-                            let server = Arc::clone(&server);
-                            let log = state.log.clone();
-                            let live = state.live.clone();
-                            tokio::spawn(async move {
-                                let grid = Arc::clone(&input.grid);
-                                let out = tokio::task::spawn_blocking(move || {
-                                    live::run_job(live.as_deref(), "get_plan", input, &cancel, &mut |_| {})
-                                }).await;
-                                let poses = match out {
-                                    Ok(JobOutput { result: Ok(plan), .. }) => plan.learning.path.map(|p| {
-                                        convert::path_msg(&frame, &grid, &[p.cells()], smoother, header.clone(), yaw, final_approach).poses
-                                    }),
-                                    Ok(JobOutput { result: Err(e), .. }) => {
-                                        log.warn(&format!("get_plan failed: {e}"));
-                                        None
-                                    }
-                                    Err(_) => None,
-                                };
-                                let plan = Path { header, poses: poses.unwrap_or_default() };
-                                if let Err(e) = server.async_send_response(req_id, GetPlanResponse { plan }).await {
-                                    log.warn(&format!("get_plan response not sent: {e:?}"));
-                                }
-                            });
+                        ServiceRequest::Unreadable(what, e) => {
+                            state.reject(&pubs, &format!("{what} request could not be read: {e}")).await;
                         }
                     }
                 }
                 Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
-                Some(event) = action_rx.recv() => match event {
-                    action::ActionEvent::Goal(h) => state.on_action_goal(&mut path_action, h).await,
-                    action::ActionEvent::Cancel(h) => state.on_action_cancel(&mut path_action, h).await,
-                    action::ActionEvent::Done(id, learned) => {
-                        path_action.finished(id);
-                        state.keep_learned(learned.map(|l| vec![*l]).unwrap_or_default());
+                Some(event) = action_rx.recv() => {
+                    let action = planner_servers.as_mut().map(|s| &mut s.to_pose);
+                    match (event, action) {
+                        (action::ActionEvent::Goal(h), Some(a)) => state.on_action_goal(a, h).await,
+                        (action::ActionEvent::Cancel(h), Some(a)) => state.on_action_cancel(a, h).await,
+                        (action::ActionEvent::Done(id, learned), a) => {
+                            if let Some(a) = a {
+                                a.finished(id);
+                            }
+                            state.keep_learned(learned.map(|l| vec![*l]).unwrap_or_default());
+                        }
+                        (action::ActionEvent::Waited(w), Some(a)) => state.on_action_waited(a, *w),
+                        // From servers removed since (cleanup): nobody to answer.
+                        (_, None) => {}
                     }
-                    action::ActionEvent::Waited(w) => state.on_action_waited(&mut path_action, *w),
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
-                Some(event) = through_rx.recv() => match event {
-                    through_poses::ThroughEvent::Goal(h) => state.on_through_goal(&mut through_action, h).await,
-                    through_poses::ThroughEvent::Cancel(h) => state.on_through_cancel(&mut through_action, h).await,
-                    through_poses::ThroughEvent::Done(id, learned) => {
-                        through_action.finished(id);
-                        state.keep_learned(learned);
+                Some(event) = through_rx.recv() => {
+                    let action = planner_servers.as_mut().map(|s| &mut s.through_poses);
+                    match (event, action) {
+                        (through_poses::ThroughEvent::Goal(h), Some(a)) => state.on_through_goal(a, h).await,
+                        (through_poses::ThroughEvent::Cancel(h), Some(a)) => state.on_through_cancel(a, h).await,
+                        (through_poses::ThroughEvent::Done(id, learned), a) => {
+                            if let Some(a) = a {
+                                a.finished(id);
+                            }
+                            state.keep_learned(learned);
+                        }
+                        (through_poses::ThroughEvent::Waited(w), Some(a)) => state.on_through_waited(a, *w),
+                        (_, None) => {}
                     }
-                    through_poses::ThroughEvent::Waited(w) => state.on_through_waited(&mut through_action, *w),
                 },
                 Some(req) = lifecycle_rx.recv() => {
-                    let actions = lifecycle::Actions { to_pose: &mut path_action, through_poses: &mut through_action };
-                    lifecycle_services.handle(req, &mut state, &pubs, actions, &mut bond).await;
+                    let servers = lifecycle::Servers { servers: &mut planner_servers, factory: &factory, node: &mut node };
+                    lifecycle_services.handle(req, &mut state, &pubs, servers, &mut bond).await;
                 }
                 Some(Ok((msg, _))) = bond_statuses.next() => bond.on_status(&msg).await,
-                Some(Ok((id, req))) = validity_requests.next() => {
-                    let answer = state.is_path_valid(&req);
-                    if let Err(e) = validity_server.async_send_response(id, answer).await {
-                        state.log.warn(&format!("is_path_valid response not sent: {e:?}"));
-                    }
-                }
             }
         }
     }
     state.log.info("shutting down");
     if let Some(taken) = state.lifecycle.shut_down() {
-        let actions = lifecycle::Actions {
-            to_pose: &mut path_action,
-            through_poses: &mut through_action,
+        let servers = lifecycle::Servers {
+            servers: &mut planner_servers,
+            factory: &factory,
+            node: &mut node,
         };
         lifecycle_services
-            .carry_out(&taken, &mut state, &pubs, actions, &mut bond)
+            .carry_out(&taken, &mut state, &pubs, servers, &mut bond)
             .await;
     }
     if let Some(a) = &state.active {
@@ -548,13 +563,13 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     for c in &service_cancels {
         c.store(true, Ordering::Relaxed);
     }
-    path_action.stop();
-    through_action.stop();
+    if let Some(s) = &planner_servers {
+        s.stop_goals();
+    }
     // Remove every endpoint and the participant explicitly, then give the DDS threads a moment
     // to tell the peers, so that they see the node leave instead of waiting for a lease timeout.
     drop((
-        map_sub,
-        map_update_sub,
+        map_inputs,
         goal_sub,
         init_sub,
         tf_sub,
@@ -566,10 +581,8 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         map_pub,
         state,
     ));
-    drop(server);
-    drop(validity_server);
-    drop(path_action);
-    drop(through_action);
+    drop(planner_servers);
+    drop(factory);
     drop(lifecycle_services);
     // RustDDS sends an endpoint's dispose from its event loop; let it run before the participant
     // goes (its own shutdown stops the loop right after queueing the disposes).
@@ -580,11 +593,4 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     drop(context);
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
     Ok(())
-}
-
-/// The messages of `rx` as a stream.
-fn tokio_stream_of<T>(
-    mut rx: tokio::sync::mpsc::UnboundedReceiver<T>,
-) -> impl futures::Stream<Item = T> {
-    futures::stream::poll_fn(move |cx| rx.poll_recv(cx))
 }

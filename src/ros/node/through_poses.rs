@@ -11,7 +11,7 @@
 use super::action::{code_of, duration_of, Failure};
 use super::action_server::{
     action_qos, cancel, early_end, resume_goal, serve, start_running, take_goal, warn_if_slow,
-    ActionGoal, ResultSender, Taken, Waited, DEACTIVATED, RUNNING,
+    ActionGoal, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
 };
 use super::live::NodeLive;
 use super::state::{ActionOutput, Event, NodeState};
@@ -57,6 +57,8 @@ pub(super) struct ThroughAction {
     results: ResultSender<Goal, Res>,
     events: mpsc::UnboundedSender<ThroughEvent>,
     running: Option<ActionGoal>,
+    /// The goal and cancel receivers, ended with the action.
+    _tasks: Tasks,
 }
 
 fn failed(code: u16, message: impl Into<String>, header: Header) -> Res {
@@ -95,12 +97,13 @@ impl ThroughAction {
             )
             .map_err(setup)?,
         ));
-        let results = serve(&server, &events, ThroughEvent::Goal, ThroughEvent::Cancel);
+        let (results, tasks) = serve(&server, &events, ThroughEvent::Goal, ThroughEvent::Cancel);
         Ok(ThroughAction {
             server,
             results,
             events,
             running: None,
+            _tasks: tasks,
         })
     }
 
