@@ -8,7 +8,12 @@
 #
 #   launch_scripts/demo.sh [--map YAML] [--goals N] [--seed N] [--out DIR] [--headless]
 #                          [--start X,Y] [--speed M_PER_S] [--config PARAMS] [--managed]
-#                          [--people N]
+#                          [--people N] [--on-map]
+#
+# The planner plans on the global costmap of a costmap server (static and inflation layers, as
+# Nav2 plans), so its paths keep the robot's radius and the inflation's costs off walls; the
+# injected obstacle reaches it as a costmap_updates patch. --on-map plans on map_server's map
+# instead, as before.
 #
 # --managed runs it Nav2's way: the node as planner_server (lifecycle: true, Nav2's
 # nav2_params.yaml after PARAMS, whose section must then be `planner_server` or `/**`) planning
@@ -39,6 +44,7 @@ CONFIG=$ROOT/config/tql_planner.yaml
 usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 MANAGED=0
 PEOPLE=3
+COSTMAP=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --map) MAP=$(from_caller "${2:?--map needs a file}"); shift 2 ;;
@@ -51,6 +57,7 @@ while [ $# -gt 0 ]; do
     --headless) HEADLESS=1; shift ;;
     --managed) MANAGED=1; shift ;;
     --people) PEOPLE=${2:?--people needs N}; shift 2 ;;
+    --on-map) COSTMAP=0; shift ;;
     -h|--help) usage 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
   esac
@@ -59,6 +66,9 @@ case "$GOALS" in ''|*[!0-9]*|0) echo "demo.sh: --goals needs a whole number >= 1
 case "$SEED" in ''|*[!0-9]*) echo "demo.sh: --seed needs a whole number" >&2; exit 2 ;; esac
 case "$PEOPLE" in ''|*[!0-9]*) echo "demo.sh: --people needs a whole number" >&2; exit 2 ;; esac
 [ -f "$MAP" ] || { echo "demo.sh: no map file '$MAP'" >&2; exit 2; }
+if [ "$MANAGED" = 1 ] && [ "$COSTMAP" = 0 ]; then
+  echo "demo.sh: --managed plans on the costmap (Nav2's way); --on-map does not go with it" >&2; exit 2
+fi
 [ -f "$CONFIG" ] || { echo "demo.sh: no parameters file '$CONFIG'" >&2; exit 2; }
 
 step() { printf '\033[1m[%s] %s\033[0m\n' "$1" "$2"; }
@@ -104,6 +114,9 @@ if [ "$MANAGED" = 1 ]; then
   start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
     --params-file "$ROOT/config/nav2/nav2_params.yaml" -r __node:=planner_server \
     -p lifecycle:=true -p map_topic:=global_costmap/costmap -r goal_pose:=tql_planner/goal_pose
+elif [ "$COSTMAP" = 1 ]; then
+  start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
+    -p map_topic:=global_costmap/costmap -r goal_pose:=tql_planner/goal_pose
 else
   start node target/release/tql_planner_node --ros-args --params-file "$CONFIG" \
     -r goal_pose:=tql_planner/goal_pose
@@ -118,19 +131,19 @@ if [ "$MANAGED" = 1 ]; then
 else
   start sim_robot "$PY" sim_robot.py --x "$SX" --y "$SY" --speed "$SPEED" --scan-rate 0
 fi
-if [ "$MANAGED" = 1 ]; then
+if [ "$COSTMAP" = 1 ]; then
   start navigator "$PY" navigator.py --record "$OUT/record.jsonl" --map-topic global_costmap/costmap
 else
   start navigator "$PY" navigator.py --record "$OUT/record.jsonl"
 fi
-# The wall goes far enough ahead that the robot is not at it (nor, under Nav2's way, inside its
-# inflation: a start in an inscribed cell is START_OCCUPIED) by the time the planner has it.
+# The wall goes far enough ahead that the robot is not at it (nor, on the costmap, inside its
+# inflation) by the time the planner has it.
 # Under load the injector's pose and the map's way to the planner each lagged 0.15 s (a wall
-# 0.4 m ahead of a robot at 1.5 m/s was under it by the replan); under Nav2's way the costmap
-# server's patch and a replan refused for a late transform took 1.3 s. So: 0.6 s of driving
-# ahead (at least 0.4 m), under Nav2's way 1.2 s (at least 0.9 m).
-AHEAD=$(awk -v speed="$SPEED" -v managed="$MANAGED" 'BEGIN {
-  least = managed == 1 ? 0.9 : 0.4; ahead = (managed == 1 ? 1.2 : 0.6) * speed
+# 0.4 m ahead of a robot at 1.5 m/s was under it by the replan); on the costmap (Nav2's way) the
+# costmap server's patch and a replan refused for a late transform took 1.3 s. So: 0.6 s of
+# driving ahead (at least 0.4 m), on the costmap 1.2 s (at least 0.9 m).
+AHEAD=$(awk -v speed="$SPEED" -v costmap="$COSTMAP" 'BEGIN {
+  least = costmap == 1 ? 0.9 : 0.4; ahead = (costmap == 1 ? 1.2 : 0.6) * speed
   if (ahead < least) ahead = least; printf "%.2f", ahead }')
 start obstacle_injector "$PY" obstacle_injector.py --goal-index "$INJECT_AT" --ahead "$AHEAD" --save "$OUT"
 if [ "$HEADLESS" = 0 ]; then
@@ -144,6 +157,10 @@ if [ "$MANAGED" = 1 ]; then
   start costmap_server "$PY" costmap_server.py --cli "$ROOT/target/release/tql_planner" --save "$OUT"
   start lifecycle_manager "$PY" lifecycle_manager.py planner_server
   stack_wait_active
+elif [ "$COSTMAP" = 1 ]; then
+  # No laser in this form (the robot's --scan-rate 0): the static and inflation layers only.
+  start costmap_server "$PY" costmap_server.py --cli "$ROOT/target/release/tql_planner" --scan-topic "" \
+    --save "$OUT"
 fi
 stack_wait_map
 ok=0

@@ -1,7 +1,7 @@
 """The simulated robot stack of launch_scripts/demo.sh, run for real in a shorter form: the
-node, map server, kinematic robot, navigator, obstacle injector, goal sender and recorder; under
-Nav2's way also the costmap server (with the laser's obstacle layer, people walking), the
-lifecycle manager."""
+node planning on a costmap server's global costmap (static and inflation layers), map server,
+kinematic robot, navigator, obstacle injector, goal sender and recorder; under Nav2's way also the
+costmap's obstacle layer fed by the laser (people walking) and the lifecycle manager."""
 import json
 import os
 import signal
@@ -34,10 +34,10 @@ def test_demo_reaches_every_goal_and_replans_around_the_injected_obstacle(domain
     assert len(replanned) == 1 and summary["obstacle"]["cells"], goals
     r = replanned[0]
     # The replan learns from the kept table with formula 5 and is optimal on the changed map.
-    # Under the default profile a fresh learner converges in one episode here too, so the
-    # transfer cannot take fewer; it must not take more.
+    # The demo plans on the costmap, where the goal-rooted layer repairs the values and the path
+    # is read out of it (0 episodes); it must never take more episodes than a fresh learner.
     assert r["replan_path_length"] == r["replan_optimal_length"] == r["cold_path_length"], r
-    assert 1 <= r["replan_episodes"] <= r["cold_episodes"], r
+    assert 0 <= r["replan_episodes"] <= r["cold_episodes"], r
     for png in ("run.png", "learning.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "bag" / "metadata.yaml").exists()
