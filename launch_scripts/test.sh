@@ -16,6 +16,13 @@ phase_done() {
   T_LAST=$now
 }
 
+# The venv's and the browser's downloads wait on the network, not the cores: they run beside the
+# Rust phases (their output in target/test-setup.log) and are waited for before the interfaces.
+mkdir -p target
+( bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh ) \
+  > target/test-setup.log 2>&1 &
+SETUP_PID=$!
+
 cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
 phase_done "fmt and clippy"
@@ -30,11 +37,15 @@ python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps
 cargo test --release
 phase_done "the map-count check and cargo test"
 
-# .venv (setup_python.sh) and the typed interfaces the rclpy peers use (our PlannerStatus,
-# nav2_msgs ComputePathToPose, tf2_msgs), built once with the root CMakeLists.txt and cached.
+# .venv (setup_python.sh) and Debian's Chromium (setup_browser.sh, for the live view's browser
+# test), started above; then the typed interfaces the rclpy peers use (our PlannerStatus,
+# nav2_msgs, tf2_msgs, ...), built once with the root CMakeLists.txt and cached.
+if ! wait "$SETUP_PID"; then
+  cat target/test-setup.log >&2
+  echo "test.sh: setting up the venv or the browser failed (above)" >&2
+  exit 1
+fi
 TQL_PLANNER_PREBUILT=1 bash launch_scripts/setup_interfaces.sh
-# Debian's Chromium, for the live view's browser test.
-bash launch_scripts/setup_browser.sh
 phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
