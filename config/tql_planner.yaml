@@ -69,7 +69,9 @@ tql_planner:
     value_cache_complete: true
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free
     # cell of value v costs length * (1 + cost_travel_multiplier * v / 100), as Smac 2D.
-    occupied_threshold: 65
+    # occupied_threshold is left at its default, 65 (map_server's occupied_thresh 0.65), and not
+    # set here: on a costmap input (map_topic global_costmap/costmap or costmap_raw) an unset
+    # threshold becomes 99, so only inscribed (99) and lethal (100) cells block, as in Nav2.
     allow_unknown: false
     connectivity: 8
     cost_travel_multiplier: 2.0

@@ -213,7 +213,9 @@ def main():
             rs = replan.get("status") or {}
             # From the cell the node planned from (its first cell), as a fresh learner would.
             start = cell_of(changed, *replan["path"][0])
-            cold = offline(a.cli, out / "injected_map.yaml", a.config, start, gcell)
+            # On the costmap the planner had when it replanned, when it planned on one.
+            cold = fresh.plan_json(replan["t"], start, gcell) if fresh else \
+                offline(a.cli, out / "injected_map.yaml", a.config, start, gcell)
             if cold.get("status") != "ok":
                 problems.append(f"goal {i}: the fresh learner on the changed map failed: {cold.get('error')}")
             row.update(replan_ms=learn_ms(replan), fresh_ms=cold.get("learn_ms") and round(cold["learn_ms"], 1),
@@ -331,6 +333,11 @@ class FreshPlanner:
 
     def plan(self, t, start, goal):
         """A fresh plan's learner ms from cell `start` to `goal` on the costmap at `t`, or None."""
+        res = self.plan_json(t, start, goal)
+        return round(res["learn_ms"], 3) if res.get("status") == "ok" and res.get("learn_ms") is not None else None
+
+    def plan_json(self, t, start, goal):
+        """`tql_planner plan --json` from cell `start` to `goal` on the costmap at `t`."""
         import numpy as np
 
         values = self.history.at(t)
@@ -342,8 +349,7 @@ class FreshPlanner:
         (self.work / "costmap.yaml").write_text(
             f"image: costmap.pgm\nmode: raw\nresolution: {self.res}\norigin: [{self.origin[0]}, {self.origin[1]}, 0]\n"
             "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n")
-        res = offline(self.cli, self.work / "costmap.yaml", self.config, start, goal, self.settings)
-        return round(res["learn_ms"], 3) if res.get("status") == "ok" and res.get("learn_ms") is not None else None
+        return offline(self.cli, self.work / "costmap.yaml", self.config, start, goal, self.settings)
 
 
 def metres(cost, grid):
