@@ -8,6 +8,7 @@ import pathlib
 import re
 import signal
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -19,6 +20,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+# Vendored Python modules (Nav2's nav2_simple_commander, see vendor/*/SOURCES.md), importable as a
+# Nav2 user imports them, from the tests and from the tools in tests/tools that import this file.
+VENDOR = ROOT / "tests" / "ros" / "vendor"
+if str(VENDOR) not in sys.path:
+    sys.path.insert(0, str(VENDOR))
 NODE_BIN = ROOT / "target" / "release" / "tql_planner_node"
 CLI_BIN = ROOT / "target" / "release" / "tql_planner"
 MAPS = ROOT / "config" / "maps"

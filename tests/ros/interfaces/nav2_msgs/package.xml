@@ -3,7 +3,7 @@
 <package format="3">
   <name>nav2_msgs</name>
   <version>0.1.0</version>
-  <description>Subset of nav2_msgs (Nav2, Kilted): the planner server's actions and IsPathValid, NavigateToPose, and the costmap's ClearEntireCostmap, for the tests</description>
+  <description>Subset of nav2_msgs (Nav2, Kilted): the planner server's actions and IsPathValid, NavigateToPose, the costmap's ClearEntireCostmap, and the rest of what Nav2's BasicNavigator (nav2_simple_commander) imports, for the tests</description>
   <maintainer email="maintainers@tql-planner.invalid">tql_planner maintainers</maintainer>
   <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>
@@ -13,6 +13,7 @@
   <depend>nav_msgs</depend>
   <depend>action_msgs</depend>
   <depend>std_msgs</depend>
+  <depend>geographic_msgs</depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
   <export><build_type>ament_cmake</build_type></export>

@@ -1,0 +1,13 @@
+# The two geographic_msgs interfaces nav2_msgs' FollowGPSWaypoints needs (so that Nav2's BasicNavigator imports), built from their official definitions (see SOURCES.md).
+cmake_minimum_required(VERSION 3.16)
+project(geographic_msgs)
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(geometry_msgs REQUIRED)
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/GeoPoint.msg"
+  "msg/GeoPose.msg"
+  DEPENDENCIES geometry_msgs
+)
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
