@@ -26,7 +26,8 @@
 //!   where this one stopped, and this one plans afresh.
 //! - **Moves and costs** are the grid's: octile lengths without corner cutting, times the
 //!   entered cell's factor ([`crate::core::grid`]), as the learners and the reference A*.
-//! - **Memory.** Two `f64` per cell (16 bytes) and the queue's entries (24 bytes each).
+//! - **Memory.** Two `u64` per cell (16 bytes), a byte for the state the values assume, and
+//!   the queue's entries (24 bytes each).
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
@@ -36,6 +37,9 @@ use crate::core::moves::REFUSED;
 use crate::core::path::Path;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+
+mod completion;
+mod intake;
 
 /// A queue entry: the smallest key first (the heap pops the largest).
 #[derive(Clone, Copy, Debug)]
@@ -81,6 +85,9 @@ const UNIT: f64 = (1u64 << 24) as f64;
 
 /// No known way to the goal.
 const NONE: u64 = u64::MAX;
+
+/// A blocked cell's state in [`GoalValues`]'s `assumed` (cost values are 0..=100).
+const BLOCKED: u8 = u8::MAX;
 
 /// `a + b`, [`NONE`] when either is.
 #[inline]
@@ -132,6 +139,9 @@ pub struct GoalValues {
     /// from the values, [`NO_MOVE`] for none), so that a path is read a byte a cell instead
     /// of from eight neighbours' values; empty once anything changed since.
     next: Vec<u8>,
+    /// Each cell's state (cost value or [`BLOCKED`]) as the values were computed for: a rise
+    /// then recomputes only the lookaheads that went through the cell at its old cost.
+    assumed: Vec<u8>,
 }
 
 /// No cheapest move recorded for the cell.
@@ -164,6 +174,12 @@ impl FixedCosts {
         self.table[usize::from(action >= 4)][grid.cost_value(next) as usize]
     }
 
+    /// The cost of the move `action` into a cell of cost value `value`.
+    #[inline]
+    fn by_value(&self, action: usize, value: u8) -> u64 {
+        self.table[usize::from(action >= 4)][usize::from(value.min(100))]
+    }
+
     /// Whether the table is `grid`'s (the same factors).
     fn fits(&self, grid: &Grid) -> bool {
         self.factors == *grid.cost_factors()
@@ -183,7 +199,7 @@ impl std::fmt::Debug for GoalValues {
 
 impl GoalValues {
     /// Bytes per cell of the dense arrays (the queue comes on top, 24 bytes an entry).
-    pub const BYTES_PER_CELL: usize = 16;
+    pub const BYTES_PER_CELL: usize = 17;
 
     /// A fresh layer for `goal` on `grid`, nothing computed yet (the robot at `start`).
     pub fn new(grid: &Grid, goal: CellId, start: CellId) -> Self {
@@ -202,7 +218,9 @@ impl GoalValues {
             complete: false,
             costs: FixedCosts::of(grid),
             next: Vec::new(),
+            assumed: Vec::new(),
         };
+        layer.assume(grid);
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
         layer.queue.push(Entry {
@@ -211,6 +229,13 @@ impl GoalValues {
             cell: goal.0,
         });
         layer
+    }
+
+    /// The values are for `grid` as it is: every cell's state assumed.
+    fn assume(&mut self, grid: &Grid) {
+        self.assumed = (0..grid.len() as u32)
+            .map(|c| intake::state_of(grid, CellId(c)))
+            .collect();
     }
 
     /// A layer for `goal` on `grid` with the values from `start` computed: a backward search.
@@ -240,94 +265,6 @@ impl GoalValues {
         self.queue.len()
     }
 
-    /// Computes every cell's value, not only those a start needs (the goal-value cache does this
-    /// between requests, so that a request from any start reads its path out). A layer never
-    /// completed is replaced by a Dijkstra search from the goal over every cell that reaches
-    /// it (exact, as D* Lite's values, at a fraction of its cost a cell); a completed one
-    /// processes the changes queued since until none is left. Returns the cells processed.
-    pub fn complete(&mut self, grid: &Grid) -> u64 {
-        if !self.costs.fits(grid) {
-            self.costs = FixedCosts::of(grid);
-            self.complete = false;
-        }
-        if self.complete {
-            let mut work = Work::default();
-            let _ = self.compute_until(grid, self.last, None, u64::MAX, &mut work);
-            self.record_moves(grid);
-            return work.processed;
-        }
-        self.g.fill(NONE);
-        self.rhs.fill(NONE);
-        self.queue.clear();
-        self.k_m = 0;
-        let goal = self.goal.index();
-        self.g[goal] = 0;
-        self.rhs[goal] = 0;
-        let mut open: BinaryHeap<std::cmp::Reverse<(u64, u32)>> = BinaryHeap::new();
-        open.push(std::cmp::Reverse((0, self.goal.0)));
-        let mut processed = 0;
-        let mut preds: Vec<(CellId, u64)> = Vec::with_capacity(8);
-        while let Some(std::cmp::Reverse((gu, u))) = open.pop() {
-            if gu > self.g[u as usize] {
-                continue;
-            }
-            processed += 1;
-            preds.clear();
-            preds.extend(self.predecessors(grid, CellId(u)));
-            for &(p, c) in &preds {
-                let via = add(c, gu);
-                if via < self.g[p.index()] {
-                    self.g[p.index()] = via;
-                    open.push(std::cmp::Reverse((via, p.0)));
-                }
-            }
-        }
-        // Every settled cell's lookahead is its value (Bellman's equation at the fixed point).
-        self.rhs.copy_from_slice(&self.g);
-        self.complete = true;
-        self.record_moves(grid);
-        processed
-    }
-
-    /// Records every cell's cheapest move from the values (first of the cheapest, as
-    /// [`GoalValues::path`] reads them).
-    fn record_moves(&mut self, grid: &Grid) {
-        let moves = grid.moves();
-        let mut next = vec![NO_MOVE; self.g.len()];
-        for (c, slot) in next.iter_mut().enumerate() {
-            if self.g[c] == NONE || c == self.goal.index() {
-                continue;
-            }
-            let mut best = NONE;
-            for a in 0..self.actions {
-                let n = moves.get(CellId(c as u32), a);
-                if n >= REFUSED {
-                    continue;
-                }
-                let via = add(self.costs.get(grid, a, CellId(n)), self.g[n as usize]);
-                if via < best {
-                    best = via;
-                    *slot = a as u8;
-                }
-            }
-        }
-        self.next = next;
-    }
-
-    /// Whether every cell's value was computed once (changes since may wait in the queue).
-    pub fn was_completed(&self) -> bool {
-        self.complete
-    }
-
-    /// Whether every cell's value is computed and no change waits in the queue.
-    pub fn is_complete(&self) -> bool {
-        self.complete
-            && self
-                .queue
-                .iter()
-                .all(|e| self.g[e.cell as usize] == self.rhs[e.cell as usize])
-    }
-
     /// The robot's cell the keys were last computed from (where the last replan started).
     pub fn robot(&self) -> CellId {
         self.last
@@ -338,6 +275,7 @@ impl GoalValues {
         (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<u64>()
             + self.queue.capacity() * std::mem::size_of::<Entry>()
             + self.next.capacity()
+            + self.assumed.capacity()
     }
 
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
@@ -367,89 +305,6 @@ impl GoalValues {
         };
         self.compute(grid, start, bound, &mut work)?;
         Ok((self.path(grid, start, prefer), work))
-    }
-
-    /// Takes in `change` (now `grid`, the robot at `start`) without replanning: a change the
-    /// robot's plan does not need to answer (off its path) must still reach the layer, or the
-    /// next replan would read values of a map that is gone. Returns the cells whose lookahead
-    /// was recomputed.
-    ///
-    /// A cell's cost is paid on entering it, so a cost that changed touches only the moves
-    /// into the cell, and only when its value is known (`g` finite: otherwise no lookahead
-    /// reads it yet, and it is read with the new cost once it is computed): a fall lowers
-    /// each predecessor's lookahead in one comparison, a rise recomputes it. A cell that
-    /// became blocked or free also changes its own moves and the diagonals past it, so it and
-    /// its eight neighbours are recomputed.
-    pub fn absorb(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
-        self.k_m += self.heuristic(self.last, start);
-        self.last = start;
-        if !change.is_empty() {
-            self.next = Vec::new();
-        }
-        let mut touched: Vec<u32> = Vec::new();
-        let mut around: Vec<u32> = Vec::with_capacity(9);
-        for &c in change.new_obstacles().iter().chain(change.freed()) {
-            around.clear();
-            around.push(c.0);
-            around.extend(
-                (0..self.actions)
-                    .filter_map(|a| grid.target(c, a))
-                    .map(|n| n.0),
-            );
-            // The cell and its neighbours: its own moves, the moves into it and the diagonals
-            // past it. Lookaheads read values: with none known there, none of those moves is
-            // read by a known lookahead, and none changes.
-            if around.iter().any(|&n| self.g[n as usize] != NONE) {
-                touched.extend_from_slice(&around);
-            }
-        }
-        touched.sort_unstable();
-        touched.dedup();
-        // A cell whose lookahead is recomputed anyway; a cell that flipped (its moves in and
-        // out are all recomputed with its neighbours').
-        let recomputed = |c: CellId| touched.binary_search(&c.0).is_ok();
-        let flipped = |c: CellId| {
-            change.new_obstacles().binary_search(&c).is_ok()
-                || change.freed().binary_search(&c).is_ok()
-        };
-        let mut raised: Vec<u32> = Vec::new();
-        for (&c, fell) in change
-            .raised()
-            .iter()
-            .map(|c| (c, false))
-            .chain(change.lowered().iter().map(|c| (c, true)))
-        {
-            let gc = self.g[c.index()];
-            if gc == NONE || flipped(c) {
-                continue;
-            }
-            let mut preds = [(CellId(0), 0u64); 8];
-            let mut n = 0;
-            for pc in self.predecessors(grid, c) {
-                preds[n] = pc;
-                n += 1;
-            }
-            for &(p, cost) in &preds[..n] {
-                if p == self.goal || recomputed(p) {
-                    continue;
-                }
-                if fell {
-                    if add(cost, gc) < self.rhs[p.index()] {
-                        self.rhs[p.index()] = add(cost, gc);
-                        self.push(p, start);
-                    }
-                } else {
-                    raised.push(p.0);
-                }
-            }
-        }
-        raised.sort_unstable();
-        raised.dedup();
-        let count = touched.len() + raised.len();
-        for c in touched.into_iter().chain(raised) {
-            self.update(grid, CellId(c), start);
-        }
-        count as u64
     }
 
     /// The cheapest path from `start` read from the values: the cheapest move (`c + g`) at
@@ -585,6 +440,16 @@ impl GoalValues {
         grid: &'a Grid,
         c: CellId,
     ) -> impl Iterator<Item = (CellId, u64)> + 'a {
+        self.predecessor_moves(grid, c)
+            .map(move |(p, a)| (p, self.costs.get(grid, a, c)))
+    }
+
+    /// The cells with a legal move into `c`, and the move's action.
+    fn predecessor_moves<'a>(
+        &'a self,
+        grid: &'a Grid,
+        c: CellId,
+    ) -> impl Iterator<Item = (CellId, usize)> + 'a {
         let moves = grid.moves();
         let (x, y) = self.xy(c.0);
         let offsets = grid.connectivity().offsets();
@@ -596,7 +461,7 @@ impl GoalValues {
             }
             let p = CellId((py * self.width + px) as u32);
             // The move table holds moves out of blocked cells too; no value is kept for them.
-            (moves.get(p, a) == c.0 && !grid.is_blocked(p)).then(|| (p, self.costs.get(grid, a, c)))
+            (moves.get(p, a) == c.0 && !grid.is_blocked(p)).then_some((p, a))
         })
     }
 

@@ -1,0 +1,109 @@
+//! Taking a map change into the layer: the lookaheads the changed cells' costs reach are
+//! brought up to date and the inconsistent cells queued.
+
+use super::{add, GoalValues, BLOCKED, NONE};
+use crate::core::cell::CellId;
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+
+/// What the layer's values assume of `c`: its cost value, or [`BLOCKED`].
+#[inline]
+pub(super) fn state_of(grid: &Grid, c: CellId) -> u8 {
+    if grid.is_blocked(c) {
+        BLOCKED
+    } else {
+        grid.cost_value(c)
+    }
+}
+
+impl GoalValues {
+    /// Takes in `change` (now `grid`, the robot at `start`) without replanning: a change the
+    /// robot's plan does not need to answer (off its path) must still reach the layer, or the
+    /// next replan would read values of a map that is gone. Returns the cells whose lookahead
+    /// was recomputed.
+    ///
+    /// A cell's cost is paid on entering it, so a cost that changed touches only the moves
+    /// into the cell, and only when its value is known (`g` finite: otherwise no lookahead
+    /// reads it yet, and it is read with the new cost once it is computed): a fall lowers
+    /// each predecessor's lookahead in one comparison, a rise recomputes those that went through
+    /// the cell at its old cost (`rhs(p) == c_old(p, c) + g(c)`). A cell that
+    /// became blocked or free also changes its own moves and the diagonals past it, so it and
+    /// its eight neighbours are recomputed.
+    pub fn absorb(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
+        self.k_m += self.heuristic(self.last, start);
+        self.last = start;
+        if !change.is_empty() {
+            self.next = Vec::new();
+        }
+        let mut touched: Vec<u32> = Vec::new();
+        let mut around: Vec<u32> = Vec::with_capacity(9);
+        for &c in change.new_obstacles().iter().chain(change.freed()) {
+            around.clear();
+            around.push(c.0);
+            around.extend(
+                (0..self.actions)
+                    .filter_map(|a| grid.target(c, a))
+                    .map(|n| n.0),
+            );
+            // The cell and its neighbours: its own moves, the moves into it and the diagonals
+            // past it. Lookaheads read values: with none known there, none of those moves is
+            // read by a known lookahead, and none changes.
+            if around.iter().any(|&n| self.g[n as usize] != NONE) {
+                touched.extend_from_slice(&around);
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        // A cell whose lookahead is recomputed anyway; a cell that flipped (its moves in and
+        // out are all recomputed with its neighbours').
+        let recomputed = |c: CellId| touched.binary_search(&c.0).is_ok();
+        let flipped = |c: CellId| {
+            change.new_obstacles().binary_search(&c).is_ok()
+                || change.freed().binary_search(&c).is_ok()
+        };
+        let mut raised: Vec<u32> = Vec::new();
+        for (&c, fell) in change
+            .raised()
+            .iter()
+            .map(|c| (c, false))
+            .chain(change.lowered().iter().map(|c| (c, true)))
+        {
+            let gc = self.g[c.index()];
+            if gc == NONE || flipped(c) {
+                continue;
+            }
+            let mut preds = [(CellId(0), 0usize); 8];
+            let mut n = 0;
+            for pa in self.predecessor_moves(grid, c) {
+                preds[n] = pa;
+                n += 1;
+            }
+            let was = self.assumed[c.index()];
+            for &(p, a) in &preds[..n] {
+                if p == self.goal || recomputed(p) {
+                    continue;
+                }
+                if fell {
+                    let via = add(self.costs.get(grid, a, c), gc);
+                    if via < self.rhs[p.index()] {
+                        self.rhs[p.index()] = via;
+                        self.push(p, start);
+                    }
+                } else if self.rhs[p.index()] == add(self.costs.by_value(a, was), gc) {
+                    // Only a lookahead that went through `c` at its old cost can rise.
+                    raised.push(p.0);
+                }
+            }
+        }
+        raised.sort_unstable();
+        raised.dedup();
+        let count = touched.len() + raised.len();
+        for c in touched.into_iter().chain(raised) {
+            self.update(grid, CellId(c), start);
+        }
+        for &c in change.raised().iter().chain(change.lowered()) {
+            self.assumed[c.index()] = state_of(grid, c);
+        }
+        count as u64
+    }
+}
