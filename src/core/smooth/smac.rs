@@ -1,19 +1,19 @@
 //! Nav2 Smac Planner 2D's smoother (the `smac` section of [`super`]'s docs).
 //!
 //! Smac's `smoothImpl` updates `new_path` in place, checks every interior point after each
-//! sweep and copies the path to `last_path` when the sweep is admitted. Here the path is kept
-//! as a structure of arrays ([`Axis`]) in buffers reused over every sweep and pass, and a sweep
-//! is made in three tight loops, with the same arithmetic in the same order, so the results are
-//! Smac's to the bit (`tests/smoothing.rs` pins them to the literal sweep-by-sweep version):
-//! - the terms that need only the last admitted path and the pass's input (everything but the
-//!   point before's), for every point at once: no point waits for another here;
-//! - the point before's term, added in order (Gauss-Seidel: it is the one just computed), into
-//!   a second buffer, which becomes the last admitted path when the sweep is admitted (a swap,
-//!   not a copy), while the last admitted path stays as it was for a revert;
-//! - the refusal check, only for points that left the cell they were last checked on: an
-//!   admitted sweep has no interior point on a refused cell, so a point still on its cell of
-//!   then cannot be refused now. Every point is checked once first, since the grid path given
-//!   may cross refused cells.
+//! sweep and copies the path to `last_path` when the sweep is admitted. The results here are
+//! Smac's to the bit (`tests/smoothing.rs` pins them to that literal sweep-by-sweep version),
+//! made with the same arithmetic in the same order, but:
+//! - A sweep writes into a second buffer (reading the point before from it, the point after
+//!   and the point itself from the last admitted path: the same in-place order), which becomes
+//!   the last admitted path by a swap when the sweep is admitted; a refused sweep leaves the
+//!   last admitted path as it was. The buffers are reused over every sweep and pass.
+//! - A sweep is one tight loop without a map lookup: each point waits for the one before it
+//!   (Gauss-Seidel: a multiplication and an addition), and the rest of the point's work, the
+//!   refusal test included, fits in that wait. A point is looked up on the map only when it
+//!   has left the cell it was last checked on: an admitted sweep has no interior point on a
+//!   refused cell, so a point still on its cell of then cannot be refused now. Every point is
+//!   looked up on the first sweep, since the grid path given may cross refused cells.
 
 use super::{
     refused, Point, Smoothed, MAX_ITERATIONS, MIN_SMOOTHED_POSES, REFINEMENT_NUM, TOLERANCE,
@@ -33,49 +33,16 @@ enum Pass {
     },
 }
 
-/// One coordinate of the smoothed span, all points, in buffers reused over every sweep.
-struct Axis {
+/// The smoothed span in the buffers its sweeps use, reused over every sweep and pass.
+struct Sweeps {
     /// The pass's input (Smac's `x_i`).
-    data: Vec<f64>,
-    /// The last admitted sweep's points (`last_path`).
-    last: Vec<f64>,
-    /// The sweep being made (`new_path`); its ends are the fixed ends, as in `last`.
-    new: Vec<f64>,
-    /// Each interior point's update without the point before's term.
-    part: Vec<f64>,
-    /// The lower edge of the cell each point was last checked on (NaN: not yet checked).
-    edge: Vec<f64>,
-}
-
-impl Axis {
-    fn new(values: Vec<f64>) -> Axis {
-        let n = values.len();
-        Axis {
-            data: values.clone(),
-            new: values.clone(),
-            last: values,
-            part: vec![0.0; n],
-            edge: vec![f64::NAN; n],
-        }
-    }
-
-    /// A pass starts from the last one's output, which is also its input.
-    fn start_pass(&mut self) {
-        self.data.clone_from(&self.last);
-        self.new.clone_from(&self.last);
-    }
-
-    /// `part[i] = y_i + w_data (x_i - y_i) + w_smooth (y_{i+1} - 2 y_i)` for every interior
-    /// point, from the last admitted sweep: Smac's update but for `+ w_smooth y_{i-1}`, which
-    /// [`sweep`] adds last.
-    fn prepare(&mut self) {
-        let n = self.last.len();
-        let (old, next) = (&self.last[1..n - 1], &self.last[2..]);
-        let (data, part) = (&self.data[1..n - 1], &mut self.part[1..n - 1]);
-        for (((p, &o), &nx), &d) in part.iter_mut().zip(old).zip(next).zip(data) {
-            *p = o + W_DATA * (d - o) + W_SMOOTH * (nx - 2.0 * o);
-        }
-    }
+    data: Vec<Point>,
+    /// The last admitted sweep (`last_path`).
+    last: Vec<Point>,
+    /// The sweep being made (`new_path`); its ends are the span's, as in `last`.
+    new: Vec<Point>,
+    /// The lower corner of the cell each point was last checked on (NaN: not yet checked).
+    edge: Vec<Point>,
 }
 
 /// Smooths `path` as Smac does, in place where it is smoothed (module docs of [`super`]).
@@ -97,23 +64,29 @@ pub(super) fn smac(grid: &Grid, mut path: Vec<Point>) -> Smoothed {
         return unsmoothed(path);
     }
     let span = &mut path[from..=to];
-    let mut x = Axis::new(span.iter().map(|p| p.x).collect());
-    let mut y = Axis::new(span.iter().map(|p| p.y).collect());
+    let unchecked = Point {
+        x: f64::NAN,
+        y: f64::NAN,
+    };
+    let mut sw = Sweeps {
+        data: span.to_vec(),
+        last: span.to_vec(),
+        new: span.to_vec(),
+        edge: vec![unchecked; span.len()],
+    };
     let mut sweeps = 0;
     let mut refused = false;
     for _ in 0..=REFINEMENT_NUM {
-        x.start_pass();
-        y.start_pass();
-        let (pass, n) = smac_pass(grid, &mut x, &mut y);
+        // A pass smooths the last one's output.
+        sw.data.clone_from(&sw.last);
+        let (pass, n) = sw.pass(grid);
         sweeps += n;
         if let Pass::Stopped { refused: r } = pass {
             refused = r;
             break;
         }
     }
-    for ((p, &px), &py) in span.iter_mut().zip(&x.last).zip(&y.last) {
-        *p = Point { x: px, y: py };
-    }
+    span.copy_from_slice(&sw.last);
     Smoothed {
         points: path,
         sweeps,
@@ -121,84 +94,82 @@ pub(super) fn smac(grid: &Grid, mut path: Vec<Point>) -> Smoothed {
     }
 }
 
-/// One `smoothImpl` pass: leaves its path in `last` and says how it ended and how many sweeps
-/// it admitted.
-fn smac_pass(grid: &Grid, x: &mut Axis, y: &mut Axis) -> (Pass, u32) {
-    let mut its = 0;
-    let mut admitted = 0;
-    let mut change = TOLERANCE;
-    while change >= TOLERANCE {
-        its += 1;
-        if its >= MAX_ITERATIONS {
-            return (Pass::Stopped { refused: false }, admitted);
+impl Sweeps {
+    /// One `smoothImpl` pass from `data`: leaves its path in `last` and says how it ended and
+    /// how many sweeps it admitted.
+    fn pass(&mut self, grid: &Grid) -> (Pass, u32) {
+        let mut its = 0;
+        let mut admitted = 0;
+        let mut change = TOLERANCE;
+        while change >= TOLERANCE {
+            its += 1;
+            if its >= MAX_ITERATIONS {
+                return (Pass::Stopped { refused: false }, admitted);
+            }
+            let left;
+            (change, left) = self.sweep();
+            if left && self.refused(grid) {
+                return (Pass::Stopped { refused: true }, admitted);
+            }
+            std::mem::swap(&mut self.last, &mut self.new);
+            admitted += 1;
         }
-        x.prepare();
-        y.prepare();
-        change = sweep(x, y);
-        if refused_sweep(grid, x, y) {
-            return (Pass::Stopped { refused: true }, admitted);
-        }
-        std::mem::swap(&mut x.last, &mut x.new);
-        std::mem::swap(&mut y.last, &mut y.new);
-        admitted += 1;
+        (Pass::Converged, admitted)
     }
-    (Pass::Converged, admitted)
+
+    /// One sweep from `last` into `new`: Smac's update (module docs of [`super`]) of each
+    /// interior point in order, the point before (just updated) added last so that the rest
+    /// does not wait for it (the same sum, rounded in another order than Smac's). Returns the
+    /// summed absolute change and whether a point left the cell it was last checked on.
+    fn sweep(&mut self) -> (f64, bool) {
+        let n = self.last.len();
+        let mut before = self.new[0];
+        let mut change = 0.0;
+        let mut left = false;
+        let points = self.new[1..n - 1]
+            .iter_mut()
+            .zip(self.last.windows(2).skip(1))
+            .zip(self.data[1..n - 1].iter().zip(&self.edge[1..n - 1]));
+        for ((new, last), (d, edge)) in points {
+            let (o, next) = (last[0], last[1]);
+            let x =
+                o.x + W_DATA * (d.x - o.x) + W_SMOOTH * (next.x - 2.0 * o.x) + W_SMOOTH * before.x;
+            let y =
+                o.y + W_DATA * (d.y - o.y) + W_SMOOTH * (next.y - 2.0 * o.y) + W_SMOOTH * before.y;
+            change += (x - o.x).abs() + (y - o.y).abs();
+            before = Point { x, y };
+            *new = before;
+            // No branch: a point rarely leaves its cell.
+            left |= !on_cell(before, *edge);
+        }
+        (change, left)
+    }
+
+    /// Whether a point of `new` is refused; looks up only points off the cell they were last
+    /// checked on (module docs), and notes the cell of each point it looks up and admits.
+    fn refused(&mut self, grid: &Grid) -> bool {
+        let n = self.new.len();
+        for (&p, edge) in self.new[1..n - 1].iter().zip(&mut self.edge[1..n - 1]) {
+            if on_cell(p, *edge) {
+                continue;
+            }
+            if refused_point(grid, p) {
+                return true;
+            }
+            // Not refused, so on the map: truncation is the floor.
+            *edge = Point {
+                x: (p.x as i64) as f64,
+                y: (p.y as i64) as f64,
+            };
+        }
+        false
+    }
 }
 
-/// Adds the point before's term to each interior point in order, into `new`; returns the
-/// sweep's summed absolute change.
-fn sweep(x: &mut Axis, y: &mut Axis) -> f64 {
-    let n = x.last.len();
-    let (mut before_x, mut before_y) = (x.new[0], y.new[0]);
-    let mut change = 0.0;
-    let points = x.new[1..n - 1]
-        .iter_mut()
-        .zip(&mut y.new[1..n - 1])
-        .zip(x.part[1..n - 1].iter().zip(&y.part[1..n - 1]))
-        .zip(x.last[1..n - 1].iter().zip(&y.last[1..n - 1]));
-    for (((nx, ny), (px, py)), (ox, oy)) in points {
-        let (vx, vy) = (px + W_SMOOTH * before_x, py + W_SMOOTH * before_y);
-        change += (vx - ox).abs() + (vy - oy).abs();
-        (*nx, *ny) = (vx, vy);
-        (before_x, before_y) = (vx, vy);
-    }
-    change
-}
-
-/// Whether a point of `new` is refused; checks only points off the cell they were last checked
-/// on (module docs), and notes the cell of each point it checks and admits.
-fn refused_sweep(grid: &Grid, x: &mut Axis, y: &mut Axis) -> bool {
-    let n = x.new.len();
-    let on_their_cells = x.new[1..n - 1]
-        .iter()
-        .zip(&x.edge[1..n - 1])
-        .zip(y.new[1..n - 1].iter().zip(&y.edge[1..n - 1]))
-        .all(|((&px, &ex), (&py, &ey))| on_cell(px, ex) & on_cell(py, ey));
-    if on_their_cells {
-        return false;
-    }
-    for i in 1..n - 1 {
-        let p = Point {
-            x: x.new[i],
-            y: y.new[i],
-        };
-        if on_cell(p.x, x.edge[i]) && on_cell(p.y, y.edge[i]) {
-            continue;
-        }
-        if refused_point(grid, p) {
-            return true;
-        }
-        // Not refused, so on the map: truncation is the floor.
-        x.edge[i] = (p.x as i64) as f64;
-        y.edge[i] = (p.y as i64) as f64;
-    }
-    false
-}
-
-/// Whether `v` lies on the cell whose lower edge is `edge` (false for a NaN edge).
+/// Whether `p` lies on the cell whose lower corner is `edge` (false for a NaN corner).
 #[inline]
-fn on_cell(v: f64, edge: f64) -> bool {
-    edge <= v && v < edge + 1.0
+fn on_cell(p: Point, edge: Point) -> bool {
+    (edge.x <= p.x) & (p.x < edge.x + 1.0) & (edge.y <= p.y) & (p.y < edge.y + 1.0)
 }
 
 /// [`refused`] for the cell a point lands in; truncation is the floor here, since a point left
