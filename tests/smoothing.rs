@@ -302,21 +302,28 @@ fn reference_smac(grid: &Grid, cells: &[CellId]) -> (Vec<Point>, u32, bool) {
     (path, sweeps, stopped_by_refusal)
 }
 
-/// Paths from free cells out of the inscribed band (the escape the planner drives first, then
-/// the tuned A* on to a free goal), on a costmap's grid with inscribed cells blocked.
+/// Paths from cells inside the inscribed band, two or three cells from free space (so that the
+/// escape the planner drives first crosses band cells between the path's ends), out of it and
+/// on by the tuned A* to a free goal, on a costmap's grid with inscribed cells blocked.
 fn band_paths(grid: &Grid, seed: u64) -> Vec<Vec<CellId>> {
     use tql_planner::core::cell::Coord;
     let goals = random_queries(grid, QUERIES, seed);
+    // The Chebyshev distance from `c` to the nearest free cell, up to `most`.
+    let to_free = |c: CellId, most: i64| {
+        let p = grid.coord(c);
+        (1..=most).find(|&d| {
+            (-d..=d).any(|dy| {
+                (-d..=d).any(|dx| {
+                    grid.cell(Coord::new(p.x + dx, p.y + dy))
+                        .is_some_and(|n| !grid.is_blocked(n))
+                })
+            })
+        })
+    };
     let band: Vec<CellId> = (0..grid.len() as u32)
         .map(CellId)
         .filter(|&c| grid.is_inscribed(c))
-        .filter(|&c| {
-            let p = grid.coord(c);
-            [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
-                grid.cell(Coord::new(p.x + dx, p.y + dy))
-                    .is_some_and(|n| !grid.is_blocked(n))
-            })
-        })
+        .filter(|&c| matches!(to_free(c, 3), Some(2..=3)))
         .collect();
     let stride = band.len().div_ceil(QUERIES).max(1);
     let mut scratch = astar::Scratch::default();
