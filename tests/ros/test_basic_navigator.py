@@ -28,7 +28,6 @@ import subprocess
 import sys
 import threading
 import time
-import warnings
 
 import pytest
 
@@ -150,14 +149,12 @@ def wait_until_nav2_active(nav, timeout, **wait):
     requests went unanswered for LOST_AFTER seconds and were cancelled, so that its loop asked
     again; an AssertionError if it had not returned after `timeout`.
 
-    Why the watch: the node answers a service request at once (ros2-client 0.12's
-    Server::send_response writes the reply without first waiting for the requester's reply
-    reader to be matched), so a client that sends as soon as it sees the service can lose the
-    reply, and Kilted's _waitForNodeToActivate then spins on that future forever (no timeout).
-    With tests/tools/basic_navigator_first.py, 6 of 72 fresh bring-ups lost BasicNavigator's
-    first get_state reply (the node said nothing of it; the navigator's debug log shows the
-    request and no result). Each cancelled request is reported (a warning in the tests,
-    `get_state_lost` in the figure), never hidden."""
+    Why the watch: Kilted's _waitForNodeToActivate spins on a get_state future forever (no
+    timeout), so a lost reply would hang the suite instead of failing it. Replies used to be
+    lost: ros2-client 0.12's Server::send_response wrote the reply without waiting for the
+    requester's reply reader to be matched, and 6 of 72 fresh bring-ups lost BasicNavigator's
+    first get_state reply (tests/tools/basic_navigator_first.py). The node now waits for that
+    match (vendor/ros2-client/PATCHED.md), and the tests require that nothing was lost."""
     from lifecycle_msgs.srv import GetState
     box = {}
 
@@ -231,9 +228,8 @@ def nav2(domain, start_node, tmp_path):
     server = MapServer(domain, map_yaml(tmp_path))
     try:
         with bring_up(domain, lambda *a: start_node(*a, ready=False)) as up:
-            if up.get_state_lost:
-                warnings.warn(f"the node lost {up.get_state_lost} get_state replies to BasicNavigator's "
-                              "waitUntilNav2Active; cancelled so that it asked again (see wait_until_nav2_active)")
+            assert up.get_state_lost == 0, (f"the node lost {up.get_state_lost} get_state replies to "
+                                            "BasicNavigator's waitUntilNav2Active (see wait_until_nav2_active)")
             yield up
     finally:
         server.stop()
