@@ -2,20 +2,33 @@
 # Builds, with colcon and the rosidl generators from PyPI wheels (no ROS install), the ROS 2
 # packages the typed rclpy peers use: this project's own (the root package.xml and CMakeLists.txt:
 # tql_planner/msg/PlannerStatus, and the node installed as lib/tql_planner/tql_planner_node) and
-# the official nav2_msgs ComputePathToPose and tf2_msgs TFMessage definitions in
+# the official nav2_msgs, tf2_msgs, map_msgs, bond and geographic_msgs definitions in
 # tests/ros/interfaces. Cached in .venv/interfaces: rebuilt only when a definition or build file
 # changes. Writes .venv/interfaces/env.sh to source.
+#
+#   setup_interfaces.sh [--all]
+#
+# --all (test.sh) also builds the nav2_msgs interfaces only Nav2's BasicNavigator imports (tests/ros/test_basic_navigator.py): most of the build's time, which
+# the demo does without. A build with them serves both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
+ALL=0
+case "${1:-}" in
+  --all) ALL=1 ;;
+  "") ;;
+  *) echo "setup_interfaces.sh: unknown argument '$1' (--all or nothing)" >&2; exit 2 ;;
+esac
 bash launch_scripts/setup_python.sh
 W=$ROOT/.venv/interfaces
 INSTALL=$W/install
 stamp=$W/.inputs.sha
 want=$(cat launch_scripts/setup_interfaces.sh CMakeLists.txt package.xml msg/*.msg \
-  tests/ros/interfaces/*/CMakeLists.txt tests/ros/interfaces/*/package.xml \
+  tests/ros/interfaces/*.cmake tests/ros/interfaces/*/CMakeLists.txt tests/ros/interfaces/*/package.xml \
   tests/ros/interfaces/*/*/* | sha256sum | cut -d' ' -f1)
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -f "$W/env.sh" ]; then
+# The stamp's second word says whether the build has BasicNavigator's interfaces too.
+have=$(cat "$stamp" 2>/dev/null || true)
+if [ -f "$W/env.sh" ] && { [ "$have" = "$want all" ] || { [ "$ALL" = 0 ] && [ "$have" = "$want min" ]; }; }; then
   # Interfaces unchanged: refresh the installed node as colcon's install step would.
   for bin in tql_planner_node tql_planner; do
     if [ -x "target/release/$bin" ]; then
@@ -56,12 +69,16 @@ if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node 
 fi
 # A colcon build, as in a ROS 2 workspace: dependencies ordered from package.xml (tf2_msgs and
 # nav2_msgs, then tql_planner), one merged install prefix. cargo reuses the project's target/.
+# nav2_msgs' CMakeLists.txt takes the extra interfaces with this option (geographic_msgs, two
+# messages, is built either way: nav2_msgs' package.xml names it).
+TQL_BASIC_NAVIGATOR=$([ "$ALL" = 1 ] && echo ON || echo OFF)
 if ! (cd "$W" && colcon --log-base "$W/log" build --merge-install \
         --base-paths "$W/src" "$ROOT/tests/ros/interfaces" \
         --build-base "$W/build" --install-base "$INSTALL" \
         --event-handlers console_direct- console_stderr- \
         --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
           -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target" \
+          -DTQL_BASIC_NAVIGATOR="$TQL_BASIC_NAVIGATOR" \
           "${PREBUILT[@]}" \
         > "$W/build.log" 2>&1); then
   echo "colcon build failed; see .venv/interfaces/build.log" >&2
@@ -73,5 +90,5 @@ export AMENT_PREFIX_PATH=$INSTALL:$VENV\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PAT
 export PYTHONPATH=$INSTALL/lib/python3.11/site-packages\${PYTHONPATH:+:\$PYTHONPATH}
 export LD_LIBRARY_PATH=$INSTALL/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}
 EOS
-echo "$want" > "$stamp"
+echo "$want $([ "$ALL" = 1 ] && echo all || echo min)" > "$stamp"
 echo "interfaces built in $(( $(date +%s) - t0 )) s" >&2

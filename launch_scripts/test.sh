@@ -39,13 +39,14 @@ phase_done "the map-count check and cargo test"
 
 # .venv (setup_python.sh) and Debian's Chromium (setup_browser.sh, for the live view's browser
 # test), started above; then the typed interfaces the rclpy peers use (our PlannerStatus,
-# nav2_msgs, tf2_msgs, ...), built once with the root CMakeLists.txt and cached.
+# nav2_msgs, tf2_msgs, ..., and with --all those BasicNavigator imports), built once with the
+# root CMakeLists.txt and cached.
 if ! wait "$SETUP_PID"; then
   cat target/test-setup.log >&2
   echo "test.sh: setting up the venv or the browser failed (above)" >&2
   exit 1
 fi
-TQL_PLANNER_PREBUILT=1 bash launch_scripts/setup_interfaces.sh
+TQL_PLANNER_PREBUILT=1 bash launch_scripts/setup_interfaces.sh --all
 phase_done "the venv, interfaces and browser"
 source .venv/interfaces/env.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp

@@ -3,6 +3,7 @@ cmake_minimum_required(VERSION 3.16)
 project(geographic_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+include("${CMAKE_CURRENT_SOURCE_DIR}/../python_only.cmake")
 find_package(geometry_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GeoPoint.msg"
