@@ -6,29 +6,50 @@
 # tests/ros/interfaces. Cached in .venv/interfaces: rebuilt only when a definition or build file
 # changes. Writes .venv/interfaces/env.sh to source.
 #
-#   setup_interfaces.sh [--all]
+#   setup_interfaces.sh [--all] [--messages-only]
 #
-# --all (test.sh) also builds the nav2_msgs interfaces only Nav2's BasicNavigator imports (tests/ros/test_basic_navigator.py): most of the build's time, which
-# the demo does without. A build with them serves both.
+# --all (test.sh) also builds the nav2_msgs interfaces only Nav2's BasicNavigator imports
+# (tests/ros/test_basic_navigator.py): most of the build's time, which the demo does without; a
+# build with them serves both. --messages-only builds the interface packages and not this
+# project's package (which installs the node's binaries, so it waits for them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 ALL=0
-case "${1:-}" in
-  --all) ALL=1 ;;
-  "") ;;
-  *) echo "setup_interfaces.sh: unknown argument '$1' (--all or nothing)" >&2; exit 2 ;;
-esac
+MESSAGES_ONLY=0
+for arg in "$@"; do
+  case "$arg" in
+    --all) ALL=1 ;;
+    --messages-only) MESSAGES_ONLY=1 ;;
+    *) echo "setup_interfaces.sh: unknown argument '$arg' (--all, --messages-only)" >&2; exit 2 ;;
+  esac
+done
 bash launch_scripts/setup_python.sh
 W=$ROOT/.venv/interfaces
 INSTALL=$W/install
-stamp=$W/.inputs.sha
-want=$(cat launch_scripts/setup_interfaces.sh CMakeLists.txt package.xml msg/*.msg \
-  tests/ros/interfaces/*.cmake tests/ros/interfaces/*/CMakeLists.txt tests/ros/interfaces/*/package.xml \
+# Two steps, each cached by what it is built from: the interface packages of tests/ros/interfaces
+# (all that --messages-only builds: test.sh starts them beside its Rust build), then this
+# project's package (its message and the node), which needs them.
+msgs_stamp=$W/.messages.sha
+pkg_stamp=$W/.package.sha
+msgs_want=$(cat launch_scripts/setup_interfaces.sh tests/ros/interfaces/*.cmake \
+  tests/ros/interfaces/*/CMakeLists.txt tests/ros/interfaces/*/package.xml \
   tests/ros/interfaces/*/*/* | sha256sum | cut -d' ' -f1)
-# The stamp's second word says whether the build has BasicNavigator's interfaces too.
-have=$(cat "$stamp" 2>/dev/null || true)
-if [ -f "$W/env.sh" ] && { [ "$have" = "$want all" ] || { [ "$ALL" = 0 ] && [ "$have" = "$want min" ]; }; }; then
+pkg_want=$(cat launch_scripts/setup_interfaces.sh CMakeLists.txt package.xml msg/*.msg | sha256sum | cut -d' ' -f1)
+# The messages' stamp's second word says whether they have BasicNavigator's interfaces too.
+have=$(cat "$msgs_stamp" 2>/dev/null || true)
+msgs_ok=0
+if [ "$have" = "$msgs_want all" ] || { [ "$ALL" = 0 ] && [ "$have" = "$msgs_want min" ]; }; then
+  msgs_ok=1
+fi
+pkg_ok=0
+if [ -f "$W/env.sh" ] && [ "$(cat "$pkg_stamp" 2>/dev/null || true)" = "$pkg_want" ]; then
+  pkg_ok=1
+fi
+if [ "$msgs_ok" = 1 ] && [ "$MESSAGES_ONLY" = 1 ]; then
+  exit 0
+fi
+if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ]; then
   # Interfaces unchanged: refresh the installed node as colcon's install step would.
   for bin in tql_planner_node tql_planner; do
     if [ -x "target/release/$bin" ]; then
@@ -39,11 +60,9 @@ if [ -f "$W/env.sh" ] && { [ "$have" = "$want all" ] || { [ "$ALL" = 0 ] && [ "$
   done
   exit 0
 fi
-echo "building ROS 2 interfaces into .venv/interfaces (once) ..." >&2
 t0=$(date +%s)
-rm -rf "$W"
-mkdir -p "$W"
 VENV=$ROOT/.venv
+mkdir -p "$W"
 touch "$ROOT/.venv/COLCON_IGNORE"  # a workspace that holds this clone must not see the venv
 # The message wheels' *__rosidl_generator_pyExport.cmake name the include directories of the
 # machine that built them; point them at this venv's own.
@@ -54,6 +73,32 @@ NPINC=$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')
   -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$NPINC#g"
 export PATH=$VENV/bin:$PATH
 export AMENT_PREFIX_PATH=$INSTALL:$VENV CMAKE_PREFIX_PATH=$INSTALL:$VENV
+# nav2_msgs' CMakeLists.txt takes the extra interfaces with this option (geographic_msgs, two
+# messages, is built either way: nav2_msgs' package.xml names it).
+TQL_BASIC_NAVIGATOR=$([ "$ALL" = 1 ] && echo ON || echo OFF)
+# A colcon build, as in a ROS 2 workspace: dependencies ordered from package.xml, one merged
+# install prefix; the packages are found under the --base-paths given.
+colcon_build() {
+  (cd "$W" && colcon --log-base "$W/log" build --merge-install \
+    --build-base "$W/build" --install-base "$INSTALL" \
+    --event-handlers console_direct- console_stderr- "$@") >> "$W/build.log" 2>&1 || {
+    echo "colcon build failed; see .venv/interfaces/build.log" >&2
+    tail -n 40 "$W/build.log" >&2
+    exit 1
+  }
+}
+if [ "$msgs_ok" = 0 ]; then
+  echo "building ROS 2 interfaces into .venv/interfaces (once) ..." >&2
+  rm -rf "$W"
+  mkdir -p "$W"
+  colcon_build --base-paths "$ROOT/tests/ros/interfaces" \
+    --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
+      -DTQL_BASIC_NAVIGATOR="$TQL_BASIC_NAVIGATOR"
+  echo "$msgs_want $([ "$ALL" = 1 ] && echo all || echo min)" > "$msgs_stamp"
+  echo "interface packages built in $(( $(date +%s) - t0 )) s" >&2
+  pkg_ok=0
+fi
+[ "$MESSAGES_ONLY" = 1 ] && exit 0
 # CMake refuses include directories inside the source tree, and .venv is inside it: the package
 # is built from a staging directory that links its files, with the crate itself named.
 stage=$W/src/tql_planner
@@ -62,33 +107,20 @@ ln -sfn "$ROOT/CMakeLists.txt" "$stage/CMakeLists.txt"
 ln -sfn "$ROOT/package.xml" "$stage/package.xml"
 ln -sfn "$ROOT/msg" "$stage/msg"
 # With TQL_PLANNER_PREBUILT=1 (test.sh, after its `cargo test` build) the binaries in
-# target/release are installed as they are, not built again.
+# target/release are installed as they are, not built again; otherwise cargo reuses target/.
 PREBUILT=()
 if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
   PREBUILT=(-DTQL_PLANNER_PREBUILT_BIN_DIR="$ROOT/target/release")
 fi
-# A colcon build, as in a ROS 2 workspace: dependencies ordered from package.xml (tf2_msgs and
-# nav2_msgs, then tql_planner), one merged install prefix. cargo reuses the project's target/.
-# nav2_msgs' CMakeLists.txt takes the extra interfaces with this option (geographic_msgs, two
-# messages, is built either way: nav2_msgs' package.xml names it).
-TQL_BASIC_NAVIGATOR=$([ "$ALL" = 1 ] && echo ON || echo OFF)
-if ! (cd "$W" && colcon --log-base "$W/log" build --merge-install \
-        --base-paths "$W/src" "$ROOT/tests/ros/interfaces" \
-        --build-base "$W/build" --install-base "$INSTALL" \
-        --event-handlers console_direct- console_stderr- \
-        --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
-          -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target" \
-          -DTQL_BASIC_NAVIGATOR="$TQL_BASIC_NAVIGATOR" \
-          "${PREBUILT[@]}" \
-        > "$W/build.log" 2>&1); then
-  echo "colcon build failed; see .venv/interfaces/build.log" >&2
-  tail -n 40 "$W/build.log" >&2
-  exit 1
-fi
+rm -rf "$W/build/tql_planner"
+colcon_build --base-paths "$W/src" \
+  --cmake-args -G Ninja -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
+    -DTQL_PLANNER_SOURCE_DIR="$ROOT" -DTQL_PLANNER_CARGO_TARGET_DIR="$ROOT/target" \
+    "${PREBUILT[@]}"
 cat > "$W/env.sh" <<EOS
 export AMENT_PREFIX_PATH=$INSTALL:$VENV\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}
 export PYTHONPATH=$INSTALL/lib/python3.11/site-packages\${PYTHONPATH:+:\$PYTHONPATH}
 export LD_LIBRARY_PATH=$INSTALL/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}
 EOS
-echo "$want $([ "$ALL" = 1 ] && echo all || echo min)" > "$stamp"
-echo "interfaces built in $(( $(date +%s) - t0 )) s" >&2
+echo "$pkg_want" > "$pkg_stamp"
+echo "interfaces ready in $(( $(date +%s) - t0 )) s" >&2

@@ -16,11 +16,13 @@ phase_done() {
   T_LAST=$now
 }
 
-# The venv's and the browser's downloads wait on the network, not the cores: they run beside the
-# Rust phases (their output in target/test-setup.log) and are waited for before the interfaces.
+# The venv, the browser and the interface packages the rclpy peers use run beside the Rust phases
+# (their output in target/test-setup.log): the downloads wait on the network, and the interface
+# build fills the cores where cargo leaves them idle. They are waited for before the DDS tests;
+# this project's package (the node's binaries installed) is built after cargo's.
 mkdir -p target
-( bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh ) \
-  > target/test-setup.log 2>&1 &
+( bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh &&
+  bash launch_scripts/setup_interfaces.sh --all --messages-only ) > target/test-setup.log 2>&1 &
 SETUP_PID=$!
 
 cargo fmt --all -- --check
@@ -43,7 +45,7 @@ phase_done "the map-count check and cargo test"
 # root CMakeLists.txt and cached.
 if ! wait "$SETUP_PID"; then
   cat target/test-setup.log >&2
-  echo "test.sh: setting up the venv or the browser failed (above)" >&2
+  echo "test.sh: setting up the venv, the browser or the interface packages failed (above)" >&2
   exit 1
 fi
 TQL_PLANNER_PREBUILT=1 bash launch_scripts/setup_interfaces.sh --all

@@ -13,7 +13,7 @@
 //! ACTIVE (and without a bond until a manager activates it).
 
 use super::bond::Bond;
-use super::servers::{PlannerServers, ServerFactory};
+use super::servers::{forward, PlannerServers, ServerFactory};
 use super::state::{NodeState, Publishers};
 use super::{setup, NodeError};
 use crate::ros::lifecycle::{Primary, Step, Taken};
@@ -58,32 +58,6 @@ pub(super) struct LifecycleServices {
     states: Arc<Server<EmptyRequest, GetAvailableStatesResponse>>,
     transitions: Arc<Server<EmptyRequest, GetAvailableTransitionsResponse>>,
     events: Publisher<TransitionEvent>,
-}
-
-/// Forwards each request of `server` to `tx`, made into a [`LifecycleRequest`] by `wrap`.
-fn forward<Req, Resp>(
-    server: &Arc<Server<Req, Resp>>,
-    tx: &mpsc::UnboundedSender<LifecycleRequest>,
-    wrap: fn(ros2_client::service::RmwRequestId, Req) -> LifecycleRequest,
-) where
-    Req: ros2_client::Message + Send + Sync + 'static,
-    Resp: ros2_client::Message + Send + Sync + 'static,
-{
-    let server = Arc::clone(server);
-    let tx = tx.clone();
-    tokio::spawn(async move {
-        loop {
-            match server.async_receive_request().await {
-                Ok((id, req)) => {
-                    if tx.send(wrap(id, req)).is_err() {
-                        break;
-                    }
-                }
-                // An unreadable request has no id to answer; the client times out.
-                Err(_) => tokio::time::sleep(std::time::Duration::from_millis(10)).await,
-            }
-        }
-    });
 }
 
 impl LifecycleServices {
@@ -138,10 +112,22 @@ impl LifecycleServices {
             )
             .map_err(setup)?,
         );
-        forward(&change_state, &tx, LifecycleRequest::Change);
-        forward(&get_state, &tx, |id, _| LifecycleRequest::GetState(id));
-        forward(&states, &tx, |id, _| LifecycleRequest::States(id));
-        forward(&transitions, &tx, |id, _| LifecycleRequest::Transitions(id));
+        // For the node's life (the lifecycle services are always there); an unreadable request
+        // has no id to answer, and its client times out.
+        forward(&change_state, &tx, LifecycleRequest::Change, |_| None);
+        forward(
+            &get_state,
+            &tx,
+            |id, _| LifecycleRequest::GetState(id),
+            |_| None,
+        );
+        forward(&states, &tx, |id, _| LifecycleRequest::States(id), |_| None);
+        forward(
+            &transitions,
+            &tx,
+            |id, _| LifecycleRequest::Transitions(id),
+            |_| None,
+        );
         Ok(LifecycleServices {
             change_state,
             get_state,

@@ -101,18 +101,21 @@ impl ServerFactory {
             .map_err(setup)?,
         );
         let mut forwarders = Tasks::default();
-        forwarders.push(forward(&get_plan, &self.requests, "get_plan", |id, req| {
-            ServiceRequest::GetPlan {
+        forwarders.push(forward(
+            &get_plan,
+            &self.requests,
+            |id, req| ServiceRequest::GetPlan {
                 id,
                 req,
                 waited: false,
-            }
-        }));
+            },
+            |e| Some(ServiceRequest::Unreadable("get_plan", e)),
+        ));
         forwarders.push(forward(
             &is_path_valid,
             &self.requests,
-            "is_path_valid",
             ServiceRequest::IsPathValid,
+            |e| Some(ServiceRequest::Unreadable("is_path_valid", e)),
         ));
         let to_pose = PathAction::create(
             node,
@@ -146,16 +149,19 @@ impl PlannerServers {
     }
 }
 
-/// Forwards each request of `server` to `tx`, made into a [`ServiceRequest`] by `wrap`.
-fn forward<Req, Resp>(
+/// Forwards each request of `server` to `tx`, made into an event by `wrap`; a request that
+/// could not be read (it has no id to answer) becomes `unreadable`'s event, if any. The task
+/// ends when `tx`'s receiver goes (or when aborted, [`Tasks`]).
+pub(super) fn forward<Req, Resp, E>(
     server: &Arc<Server<Req, Resp>>,
-    tx: &mpsc::UnboundedSender<ServiceRequest>,
-    what: &'static str,
-    wrap: fn(RmwRequestId, Req) -> ServiceRequest,
+    tx: &mpsc::UnboundedSender<E>,
+    wrap: fn(RmwRequestId, Req) -> E,
+    unreadable: fn(String) -> Option<E>,
 ) -> tokio::task::JoinHandle<()>
 where
     Req: ros2_client::Message + Send + Sync + 'static,
     Resp: ros2_client::Message + Send + Sync + 'static,
+    E: Send + 'static,
 {
     let server = Arc::clone(server);
     let tx = tx.clone();
@@ -164,7 +170,10 @@ where
             let sent = match server.async_receive_request().await {
                 Ok((id, req)) => tx.send(wrap(id, req)),
                 Err(e) => {
-                    let sent = tx.send(ServiceRequest::Unreadable(what, format!("{e:?}")));
+                    let sent = match unreadable(format!("{e:?}")) {
+                        Some(event) => tx.send(event),
+                        None => Ok(()),
+                    };
                     tokio::time::sleep(Duration::from_millis(10)).await;
                     sent
                 }
