@@ -130,20 +130,10 @@ pub(super) fn any_angle(grid: &Grid, cells: &[CellId]) -> Vec<Point> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_grids::{cells, open};
     use super::super::{length, refused, smooth, Point, Smoother};
     use super::*;
     use crate::core::actions::Connectivity;
-
-    fn open(w: u32, h: u32) -> Grid {
-        Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
-    }
-
-    fn cells(g: &Grid, coords: &[(i64, i64)]) -> Vec<CellId> {
-        coords
-            .iter()
-            .map(|&(x, y)| g.cell(Coord::new(x, y)).unwrap())
-            .collect()
-    }
 
     #[test]
     fn a_segment_is_traced_through_every_cell_it_crosses_with_its_lengths() {

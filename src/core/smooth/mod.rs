@@ -64,6 +64,27 @@ use crate::core::params::ParamError;
 mod any_angle;
 mod smac;
 
+/// Grids and paths the two smoothers' tests share.
+#[cfg(test)]
+mod test_grids {
+    use crate::core::actions::Connectivity;
+    use crate::core::cell::{CellId, Coord};
+    use crate::core::grid::Grid;
+
+    /// A free `w` x `h` 8-connected grid.
+    pub(super) fn open(w: u32, h: u32) -> Grid {
+        Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
+    }
+
+    /// The cells at `coords`.
+    pub(super) fn cells(g: &Grid, coords: &[(i64, i64)]) -> Vec<CellId> {
+        coords
+            .iter()
+            .map(|&(x, y)| g.cell(Coord::new(x, y)).unwrap())
+            .collect()
+    }
+}
+
 /// A point in cell coordinates (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Point {

@@ -184,21 +184,10 @@ fn refused_point(grid: &Grid, p: Point) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_grids::{cells, open};
     use super::super::{length, smooth, Smoother};
     use super::*;
     use crate::core::actions::Connectivity;
-    use crate::core::cell::CellId;
-
-    fn open(w: u32, h: u32) -> Grid {
-        Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
-    }
-
-    fn cells(g: &Grid, coords: &[(i64, i64)]) -> Vec<CellId> {
-        coords
-            .iter()
-            .map(|&(x, y)| g.cell(Coord::new(x, y)).unwrap())
-            .collect()
-    }
 
     #[test]
     fn smac_keeps_the_ends_and_leaves_short_paths_alone() {
