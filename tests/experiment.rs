@@ -158,12 +158,12 @@ fn bench_reports_every_method_against_astar() {
         assert!(r["max_cost_ratio"].as_f64() >= r["mean_cost_ratio"].as_f64());
         assert!(r["p95_learn_ms"].as_f64() >= r["median_learn_ms"].as_f64());
         // Pages of the table are allocated as learning writes them: never more than 8 actions of
-        // f64, a state value (8) and a remembered row best (16) a cell, plus the three page
-        // indices and three bits (written row, exact, next to exact; a zero table: 8 f32 and the
-        // row best, 36).
+        // f64, a state value (8), a remembered row best (16) and formula 5's counts (a byte a
+        // move, 8) a cell, plus the four page indices and three bits (written row, exact, next
+        // to exact; a zero table: 8 f32 and the row best, 36).
         let bytes = r["q_table_bytes_per_cell"].as_f64().unwrap();
         assert!(
-            bytes > 0.0 && bytes <= 64.0 + 8.0 + 16.0 + 3.0 * 16.0 / 256.0 + 3.0 / 8.0,
+            bytes > 0.0 && bytes <= 64.0 + 8.0 + 16.0 + 8.0 + 4.0 * 16.0 / 256.0 + 3.0 / 8.0,
             "{m}: {bytes}"
         );
     }

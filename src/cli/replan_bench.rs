@@ -177,6 +177,8 @@ pub(super) fn summarize(
     let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
     let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
     let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
+    // The transfer's whole work for the change and the replan, against A*'s search.
+    let with_take_in = ratio(|r| (r.take_in_ms + r.transfer_ms) / r.astar_once_ms.max(1e-6));
     let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
     let share = |f: fn(&Replan) -> bool| {
         if runs.is_empty() {
@@ -211,6 +213,10 @@ pub(super) fn summarize(
         "median_astar_ms": med(|r| r.astar_once_ms),
         "median_warm_astar_ms": med(|r| r.astar_ms),
         "median_intake_ms": med(|r| r.intake_ms),
+        "median_take_in_ms": med(|r| r.take_in_ms),
+        "p95_take_in_ms": percentile(&ratio(|r| r.take_in_ms), 0.95),
+        "median_with_take_in_over_fresh_astar": percentile(&with_take_in, 0.5),
+        "p95_with_take_in_over_fresh_astar": percentile(&with_take_in, 0.95),
         "median_transfer_cells_tested": med(|r| r.transfer_tested as f64),
         "median_fresh_learner_cells_tested": med(|r| r.fresh_tested as f64),
         "median_astar_expanded": med(|r| r.astar_expanded as f64),

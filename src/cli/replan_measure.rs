@@ -24,6 +24,9 @@ pub(super) struct Replan {
     pub(super) astar_once_ms: f64,
     /// Comparing the grids and preparing the new one (the map intake, the same for all three).
     pub(super) intake_ms: f64,
+    /// Taking the change into what the transfer kept, when it came ([`Kept::take_in`]):
+    /// formula 5 and the value layer's intake, work only the transfer does.
+    pub(super) take_in_ms: f64,
     pub(super) transfer_tested: u64,
     pub(super) fresh_tested: u64,
     pub(super) astar_expanded: usize,
@@ -48,7 +51,8 @@ pub(super) struct Replan {
 }
 
 /// Replans `q` on `changed` three ways, one after the other on this thread: with `kept` (the
-/// transfer), then the tuned A* once (under the same conditions, right after the map intake,
+/// transfer; the change taken into it first, timed apart as the node does it when the map
+/// comes), then the tuned A* once (under the same conditions, right after the map intake,
 /// nothing repeated), then a fresh learner, then A* repeated to a millisecond (warm caches, as
 /// the plain bench times it). The measured replan and the transfer's plan, or `None` when either
 /// the transfer or A* found no path.
@@ -62,6 +66,10 @@ pub(super) fn measure(
     scratch: &mut astar::Scratch,
 ) -> Result<Option<(Replan, Plan)>, CliError> {
     let learning = &settings.learning;
+    let mut kept = kept;
+    let t0 = Instant::now();
+    kept.take_in(changed, learning);
+    let take_in_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
     let mut deadline = Deadline::after(settings.time_budget_s);
     let t0 = Instant::now();
@@ -90,6 +98,7 @@ pub(super) fn measure(
         astar_ms,
         astar_once_ms,
         intake_ms,
+        take_in_ms,
         transfer_tested: transfer.learning.lookahead_tested,
         fresh_tested: fresh.as_ref().map_or(0, |p| p.learning.lookahead_tested),
         astar_expanded: found.expanded,

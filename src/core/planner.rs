@@ -6,6 +6,7 @@ use crate::core::episodes::{Learner, Learning, Monitor, StopReason};
 use crate::core::escape::{self, Escapes};
 use crate::core::goal_values::GoalValues;
 use crate::core::grid::Grid;
+pub use crate::core::kept::{FreshWork, Kept};
 use crate::core::params::{LearningParams, ParamError};
 use crate::core::path::Path;
 use crate::core::qtable::QTable;
@@ -179,33 +180,8 @@ impl Plan {
     }
 }
 
-/// What a fresh plan to a goal tested, and from how far: a replan's work bound is estimated
-/// from it (`replan_work_bound`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FreshWork {
-    /// Cells its deep tests tested.
-    pub tested: u64,
-    /// The octile (or Manhattan) distance from its start to the goal, in moves.
-    pub distance: f64,
-    /// Replans to this goal in a row whose repair fell back after it was tried.
-    pub failed_in_a_row: u32,
-    /// Replans still to plan afresh without trying the repair (after failures, twice as
-    /// many each time: a live costmap goes through spells where the repair never pays).
-    pub skips_left: u32,
-}
-
 /// Most replans planned afresh in a row after repairs that fell back.
 const MAX_SKIPS: u32 = 15;
-
-impl FreshWork {
-    /// The cells a fresh plan from `distance` moves away is estimated to test: this plan's in
-    /// proportion to the distance (a search's frontier grows with it on these maps), and never
-    /// fewer than the distance itself.
-    pub fn estimate(&self, distance: f64) -> u64 {
-        let scaled = self.tested as f64 * distance / self.distance.max(1.0);
-        scaled.max(distance).ceil() as u64
-    }
-}
 
 /// Fewest cells a replan's work bound allows: below it a fresh plan costs little more than the
 /// bookkeeping of deciding, and falling back would only add its cost.
@@ -234,23 +210,6 @@ fn free_distance(grid: &Grid, a: CellId, b: CellId) -> f64 {
     } else {
         dx + dy
     }
-}
-
-/// What a replan keeps from the last plan to the same goal on a grid of the same shape.
-#[derive(Clone, Debug)]
-pub struct Kept {
-    /// The Q-table that plan ended with.
-    pub q_table: QTable,
-    /// The cells that changed since (empty: the same map).
-    pub change: MapChange,
-    /// That plan's path, when it converged (the scaled learner's values are then exact along it).
-    pub previous: Option<Path>,
-    /// What the last fresh plan to this goal tested ([`Plan::fresh_work`]), if known; without
-    /// it a replan's work is not bounded.
-    pub fresh_work: Option<FreshWork>,
-    /// The goal-rooted value layer of the last plan to this goal ([`Plan::goal_values`]);
-    /// without it a replan with `replan_goal_values` builds one.
-    pub goal_values: Option<GoalValues>,
 }
 
 /// Checks `params` and `query`, then learns a path.

@@ -285,6 +285,46 @@ mod tests {
     }
 
     #[test]
+    fn formula_5_counted_on_unwritten_rows_reads_as_written_rows() {
+        // Two copies of one lazy table: one gets formula 5 by writing rows (get, then set),
+        // the other through `add`, which counts it beside unwritten rows.
+        let g = Grid::from_blocked(6, 6, vec![false; 36], Connectivity::Eight).unwrap();
+        let env = Env::new(&g, CellId(35), &LearningParams::default());
+        let prior = ObstacleFreePrior::new(&env, 1.0, -300.0);
+        let mut written = QTable::with_prior(36, 8, prior.clone());
+        let mut counted = written.clone();
+        written.set(CellId(7), 3, 12.5);
+        counted.set(CellId(7), 3, 12.5);
+        let moves = [(7, 2), (8, 2), (8, 2), (14, 5), (20, 0), (8, 6)];
+        let check = |a: &QTable, b: &mut QTable| {
+            for c in (0..36).map(CellId) {
+                assert_eq!(&*a.row(c), &*b.row(c), "{c:?}");
+                assert_eq!(a.get(c, 2), b.get(c, 2));
+                assert_eq!(a.max(c), b.max_remembered(c));
+            }
+        };
+        // A remembered best from before the addition is not read after it.
+        counted.max_remembered(CellId(8));
+        for &(c, a) in &moves {
+            let v = written.get(CellId(c), a);
+            written.set(CellId(c), a, v - 300.0);
+            counted.add(CellId(c), a, -300.0);
+        }
+        check(&written, &mut counted);
+        // Writing a counted row keeps its additions; a forgotten row reads the prior again.
+        written.set(CellId(8), 1, 3.0);
+        counted.set(CellId(8), 1, 3.0);
+        written.forget_row(CellId(14));
+        counted.forget_row(CellId(14));
+        check(&written, &mut counted);
+        // A new prior: rows written before keep the old prior's values and their additions.
+        let moved = Env::new(&g, CellId(0), &LearningParams::default());
+        written.rebind_prior(ObstacleFreePrior::new(&moved, 1.0, -300.0));
+        counted.rebind_prior(ObstacleFreePrior::new(&moved, 1.0, -300.0));
+        check(&written, &mut counted);
+    }
+
+    #[test]
     fn eight_connected_values_are_octile_distances_and_kept_state_values_replace_them() {
         let g = Grid::from_blocked(5, 5, vec![false; 25], Connectivity::Eight).unwrap();
         let goal = g.cell(Coord::new(4, 4)).unwrap();

@@ -249,8 +249,7 @@ pub fn penalize_moves_into(grid: &Grid, q: &mut QTable, new_obstacles: &[CellId]
                 continue;
             };
             if !grid.is_blocked(from) {
-                let v = q.get(from, a);
-                q.set(from, a, v + r_b);
+                q.add(from, a, r_b);
             }
         }
     }

@@ -31,6 +31,7 @@ impl GoalValues {
         self.k_m = 0;
         // Computed on `grid` as it is now.
         self.assume(grid);
+        self.known.all();
         let goal = self.goal.index();
         self.g[goal] = 0;
         self.rhs[goal] = 0;

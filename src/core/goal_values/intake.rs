@@ -38,6 +38,9 @@ impl GoalValues {
         let mut touched: Vec<u32> = Vec::new();
         let mut around: Vec<u32> = Vec::with_capacity(9);
         for &c in change.new_obstacles().iter().chain(change.freed()) {
+            if !self.known.may_hold_around(c.index()) {
+                continue;
+            }
             around.clear();
             around.push(c.0);
             around.extend(
@@ -54,13 +57,11 @@ impl GoalValues {
         }
         touched.sort_unstable();
         touched.dedup();
-        // A cell whose lookahead is recomputed anyway; a cell that flipped (its moves in and
-        // out are all recomputed with its neighbours').
-        let recomputed = |c: CellId| touched.binary_search(&c.0).is_ok();
-        let flipped = |c: CellId| {
-            change.new_obstacles().binary_search(&c).is_ok()
-                || change.freed().binary_search(&c).is_ok()
-        };
+        // A cell whose lookahead is recomputed anyway (marked for the loop below, unmarked
+        // after it).
+        for &c in &touched {
+            self.marks.set(c as usize, true);
+        }
         let mut raised: Vec<u32> = Vec::new();
         for (&c, fell) in change
             .raised()
@@ -68,8 +69,14 @@ impl GoalValues {
             .map(|c| (c, false))
             .chain(change.lowered().iter().map(|c| (c, true)))
         {
+            if !self.known.may_hold(c.index()) {
+                continue;
+            }
             let gc = self.g[c.index()];
-            if gc == NONE || flipped(c) {
+            // A cell that flipped (its moves in and out are all recomputed with its
+            // neighbours'). With a value its assumed state is exact.
+            let was = self.assumed[c.index()];
+            if gc == NONE || (was == BLOCKED) != grid.is_blocked(c) {
                 continue;
             }
             let mut preds = [(CellId(0), 0usize); 8];
@@ -78,9 +85,8 @@ impl GoalValues {
                 preds[n] = pa;
                 n += 1;
             }
-            let was = self.assumed[c.index()];
             for &(p, a) in &preds[..n] {
-                if p == self.goal || recomputed(p) {
+                if p == self.goal || self.marks.get(p.index()) {
                     continue;
                 }
                 if fell {
@@ -97,12 +103,18 @@ impl GoalValues {
         }
         raised.sort_unstable();
         raised.dedup();
+        for &c in &touched {
+            self.marks.set(c as usize, false);
+        }
         let count = touched.len() + raised.len();
         for c in touched.into_iter().chain(raised) {
             self.update(grid, CellId(c), start);
         }
+        // A cell without a value takes its state when it gets one.
         for &c in change.raised().iter().chain(change.lowered()) {
-            self.assumed[c.index()] = state_of(grid, c);
+            if self.known.may_hold(c.index()) && self.g[c.index()] != NONE {
+                self.assumed[c.index()] = state_of(grid, c);
+            }
         }
         count as u64
     }

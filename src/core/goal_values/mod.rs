@@ -40,6 +40,7 @@ use std::collections::BinaryHeap;
 
 mod completion;
 mod intake;
+mod known;
 
 /// A queue entry: the smallest key first (the heap pops the largest).
 #[derive(Clone, Copy, Debug)]
@@ -140,8 +141,13 @@ pub struct GoalValues {
     /// of from eight neighbours' values; empty once anything changed since.
     next: Vec<u8>,
     /// Each cell's state (cost value or [`BLOCKED`]) as the values were computed for: a rise
-    /// then recomputes only the lookaheads that went through the cell at its old cost.
+    /// then recomputes only the lookaheads that went through the cell at its old cost. Kept
+    /// for the cells with a value (`g` finite), set when the value is.
     assumed: Vec<u8>,
+    /// The blocks that may hold values: changes elsewhere are not looked at.
+    known: known::KnownRuns,
+    /// The cells a change's intake recomputes anyway (set and cleared within it).
+    marks: known::CellMarks,
 }
 
 /// No cheapest move recorded for the cell.
@@ -218,9 +224,11 @@ impl GoalValues {
             complete: false,
             costs: FixedCosts::of(grid),
             next: Vec::new(),
-            assumed: Vec::new(),
+            // Each cell's state is taken when it gets a value, as it is then.
+            assumed: vec![0; n],
+            known: known::KnownRuns::new(grid.width() as usize, n),
+            marks: known::CellMarks::new(n),
         };
-        layer.assume(grid);
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
         layer.queue.push(Entry {
@@ -276,6 +284,8 @@ impl GoalValues {
             + self.queue.capacity() * std::mem::size_of::<Entry>()
             + self.next.capacity()
             + self.assumed.capacity()
+            + self.known.bytes()
+            + self.marks.bytes()
     }
 
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
@@ -531,6 +541,9 @@ impl GoalValues {
             let ui = u.index();
             if self.g[ui] > self.rhs[ui] {
                 self.g[ui] = self.rhs[ui];
+                // The lookaheads below read its cost as it is now.
+                self.assumed[ui] = intake::state_of(grid, u);
+                self.known.mark(ui);
                 let gu = self.g[ui];
                 for &(p, c) in &preds {
                     if p != self.goal && add(c, gu) < self.rhs[p.index()] {
@@ -557,74 +570,4 @@ impl GoalValues {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::core::actions::Connectivity;
-    use crate::core::astar;
-    use crate::core::cell::Coord;
-
-    fn open(w: u32, h: u32) -> Grid {
-        Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
-    }
-
-    #[test]
-    fn the_built_layer_gives_the_a_star_cost() {
-        let g = open(20, 10);
-        let (s, t) = (CellId(0), g.cell(Coord::new(19, 7)).unwrap());
-        let (layer, _) = GoalValues::build(&g, t, s).unwrap();
-        let best = astar::search(&g, s, t, &mut astar::Scratch::default()).unwrap();
-        assert!((layer.cost_to_goal(s) - best.cost).abs() < 1e-6);
-        let path = layer.path(&g, s, None).unwrap();
-        assert!((path.cost(&g) - best.cost).abs() < 1e-9);
-    }
-
-    #[test]
-    fn a_wall_that_appears_and_goes_is_repaired_both_ways() {
-        let g = open(20, 20);
-        let (s, t) = (
-            g.cell(Coord::new(2, 10)).unwrap(),
-            g.cell(Coord::new(17, 10)).unwrap(),
-        );
-        let (mut layer, _) = GoalValues::build(&g, t, s).unwrap();
-        let mut walled = g.clone();
-        let wall: Vec<CellId> = (3..17)
-            .map(|y| g.cell(Coord::new(10, y)).unwrap())
-            .collect();
-        for &c in &wall {
-            walled.set_blocked(c, true);
-        }
-        let (path, _) = layer
-            .replan(
-                &walled,
-                s,
-                &MapChange::between(&g, &walled).unwrap(),
-                u64::MAX,
-                None,
-            )
-            .unwrap();
-        let best = astar::search(&walled, s, t, &mut astar::Scratch::default()).unwrap();
-        assert!((path.unwrap().cost(&walled) - best.cost).abs() < 1e-9);
-        let (path, _) = layer
-            .replan(
-                &g,
-                s,
-                &MapChange::between(&walled, &g).unwrap(),
-                u64::MAX,
-                None,
-            )
-            .unwrap();
-        assert!((path.unwrap().cost(&g) - 15.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn a_bounded_replan_stops_and_the_next_one_carries_on() {
-        let g = open(30, 30);
-        let (s, t) = (CellId(0), g.cell(Coord::new(29, 29)).unwrap());
-        let mut layer = GoalValues::new(&g, t, s);
-        assert!(layer.replan(&g, s, &MapChange::default(), 5, None).is_err());
-        let (path, _) = layer
-            .replan(&g, s, &MapChange::default(), u64::MAX, None)
-            .unwrap();
-        assert!((path.unwrap().cost(&g) - 29.0 * std::f64::consts::SQRT_2).abs() < 1e-9);
-    }
-}
+mod tests;

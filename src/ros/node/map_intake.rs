@@ -10,6 +10,7 @@ use crate::core::maps::OccupancyMap;
 use crate::core::path::Path as CellPath;
 use crate::core::planner::resolve_escaping;
 use crate::core::planner::{Kept, Query};
+use crate::core::transfer;
 use crate::ros::convert::{self, MapFrame};
 use crate::ros::lifecycle::Primary;
 use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
@@ -160,6 +161,7 @@ impl NodeState {
             }
             return;
         }
+        let r_b = self.params().settings.learning.r_b;
         let (Some(plan), Some(change)) = (self.plan.as_mut(), change) else {
             return;
         };
@@ -183,7 +185,13 @@ impl NodeState {
             .any(|m| change.touches_move(&grid, m[0], m[1]));
         if !on_path && change.lowered().is_empty() {
             // The layer still takes the change in, or the next replan would read values of a
-            // map that is gone.
+            // map that is gone; and formula 5 still reaches the kept table's moves into the
+            // new obstacles, as a replan would apply it (the next replan's change starts from
+            // this map).
+            let q = &mut plan.q_table;
+            if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
+                transfer::penalize_moves_into(&grid, q, change.new_obstacles(), r_b);
+            }
             if let (Some(layer), Some(&at)) = (plan.goal_values.as_mut(), plan.path.first()) {
                 layer.absorb(&grid, at, &change);
             }

@@ -3,9 +3,13 @@
 use super::cell::{CellId, Coord};
 use super::deferred::Deferred;
 use super::env::Env;
+use super::move_penalties::MovePenalties;
 use super::prior::ObstacleFreePrior;
 use rand::Rng;
 use std::sync::Arc;
+
+mod rows;
+pub use rows::{argmax_first, argmax_random, row_max, Row, Value};
 
 /// Rows per page of storage.
 pub const PAGE_CELLS: usize = 256;
@@ -54,6 +58,8 @@ pub struct QTable {
     /// Repairs after a map change that could not matter to that replan's query, for a later
     /// one ([`crate::core::relax`]).
     deferred: Deferred,
+    /// Tables with a prior: formula 5's additions to unwritten rows ([`QTable::add`]).
+    penalties: MovePenalties,
 }
 
 /// Sets `cell`'s bit in `bits`; false when `bits` does not cover it (a table without a prior).
@@ -78,20 +84,6 @@ fn bit(bits: &[u64], cell: CellId) -> bool {
 /// A remembered row best and the epoch it was computed at.
 type Remembered = (f64, u32);
 
-/// One row of action values, by value (a prior row is computed, not stored).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Row {
-    values: [f64; 8],
-    len: usize,
-}
-
-impl std::ops::Deref for Row {
-    type Target = [f64];
-    fn deref(&self) -> &[f64] {
-        &self.values[..self.len]
-    }
-}
-
 impl QTable {
     /// A table of zeros for `cells` cells with `actions` actions each.
     pub fn new(cells: usize, actions: usize) -> Self {
@@ -110,6 +102,7 @@ impl QTable {
             near_exact: Vec::new(),
             marked: Vec::new(),
             deferred: Deferred::default(),
+            penalties: MovePenalties::default(),
         }
     }
 
@@ -131,6 +124,7 @@ impl QTable {
             near_exact: vec![0; cells.div_ceil(64)],
             marked: Vec::new(),
             deferred: Deferred::default(),
+            penalties: MovePenalties::new(cells, actions),
         }
     }
 
@@ -162,6 +156,7 @@ impl QTable {
             + self.memo.iter().flatten().count() * memo_page
             + (self.pages.len() + self.values.len() + self.memo.len()) * slot
             + (self.written.len() + self.exact.len() + self.near_exact.len()) * 8
+            + self.penalties.bytes()
     }
 
     /// The stored row of `cell`, if its page exists (tables with a prior).
@@ -226,7 +221,7 @@ impl QTable {
             return self.dense[cell.index() * self.actions + action] as f64;
         }
         match self.pending(cell) {
-            Some(p) => self.lazy(p, cell, p.coord(cell), action),
+            Some(p) => self.lazy(p, cell, p.coord(cell), action) + self.penalties.get(cell, action),
             None => self.stored(cell).map_or(0.0, |row| row[action]),
         }
     }
@@ -243,10 +238,34 @@ impl QTable {
         if self.pending(cell).is_some() {
             let row = self.row(cell);
             self.stored_mut(cell).copy_from_slice(&row);
+            self.penalties.clear(cell);
             let i = cell.index();
             self.written[i / 64] |= 1 << (i % 64);
         }
         self.stored_mut(cell)[action] = value;
+    }
+
+    /// Adds `delta` to `Q(cell, action)` (formula 5): on a row still read from the prior the
+    /// addition is counted beside it ([`MovePenalties`]) instead of writing the whole row.
+    pub fn add(&mut self, cell: CellId, action: usize, delta: f64) {
+        if self.pending(cell).is_some() && self.penalties.add(cell, action, delta) {
+            self.forget_remembered(cell);
+            return;
+        }
+        let v = self.get(cell, action);
+        self.set(cell, action, v + delta);
+    }
+
+    /// Drops the remembered largest value of `cell`'s unwritten row ([`QTable::max_remembered`]).
+    fn forget_remembered(&mut self, cell: CellId) {
+        let i = cell.index();
+        if let Some(page) = self
+            .memo
+            .get_mut(i / PAGE_CELLS)
+            .and_then(Option::as_deref_mut)
+        {
+            page[i % PAGE_CELLS].1 = 0;
+        }
     }
 
     /// Leaves `value` as what a search learned of `cell`'s value (tables with a prior; returns
@@ -271,6 +290,13 @@ impl QTable {
         if self.prior.is_none() {
             return false;
         }
+        // Counted additions are to the old prior's values: those rows are written first.
+        for cell in self.penalties.cells() {
+            let row = self.row(cell);
+            self.stored_mut(cell).copy_from_slice(&row);
+            set_bit(&mut self.written, cell);
+            self.penalties.clear(cell);
+        }
         self.prior = Some(Arc::new(prior));
         self.epoch = self.epoch.wrapping_add(1).max(1);
         true
@@ -285,6 +311,7 @@ impl QTable {
         if self.prior.is_some() {
             let i = cell.index();
             self.written[i / 64] &= !(1 << (i % 64));
+            self.penalties.clear(cell);
         }
     }
 
@@ -468,6 +495,8 @@ impl QTable {
                     row.values[a] =
                         p.value_with(cell, at, a, own, |c, to| self.successor_estimate(p, c, to));
                 }
+                self.penalties
+                    .add_to_row(cell, &mut row.values[..self.actions]);
             }
             None => {
                 if let Some(stored) = self.stored(cell) {
@@ -515,62 +544,6 @@ impl QTable {
             .is_none()
             .then_some((self.dense.as_mut_slice(), self.best.as_mut_slice()))
     }
-}
-
-/// A stored Q-value type (`f32` in zero tables, `f64` with a prior).
-pub trait Value: Copy + PartialOrd {
-    /// Below every value.
-    const NEG_INFINITY: Self;
-}
-
-impl Value for f32 {
-    const NEG_INFINITY: Self = f32::NEG_INFINITY;
-}
-
-impl Value for f64 {
-    const NEG_INFINITY: Self = f64::NEG_INFINITY;
-}
-
-/// The largest value of `row` (`-inf` for an empty row). Values are never NaN.
-#[inline]
-pub fn row_max<T: Value>(row: &[T]) -> T {
-    row.iter()
-        .copied()
-        .fold(T::NEG_INFINITY, |m, x| if x > m { x } else { m })
-}
-
-/// The index of the largest value of `row`, the lowest among exact ties.
-#[inline]
-pub fn argmax_first<T: Value>(row: &[T]) -> usize {
-    let mut best = 0;
-    for (a, v) in row.iter().enumerate().skip(1) {
-        if *v > row[best] {
-            best = a;
-        }
-    }
-    best
-}
-
-/// The index of the largest value of `row`, exact ties broken uniformly at random (the RNG is
-/// drawn only when there is a tie).
-#[inline]
-pub fn argmax_random<T: Value>(row: &[T], rng: &mut impl Rng) -> usize {
-    let best = row_max(row);
-    let ties = row.iter().filter(|v| **v == best).count();
-    let mut pick = if ties > 1 {
-        rng.random_range(0..ties)
-    } else {
-        0
-    };
-    for (a, v) in row.iter().enumerate() {
-        if *v == best {
-            if pick == 0 {
-                return a;
-            }
-            pick -= 1;
-        }
-    }
-    0
 }
 
 /// Writes the obstacle-free prior with formula 5 into `q` for every free cell of `env`'s grid

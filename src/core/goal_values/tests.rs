@@ -1,0 +1,71 @@
+//! The layer against the reference A*: built, repaired both ways, cut short and resumed.
+
+use super::*;
+use crate::core::actions::Connectivity;
+use crate::core::astar;
+use crate::core::cell::Coord;
+
+fn open(w: u32, h: u32) -> Grid {
+    Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap()
+}
+
+#[test]
+fn the_built_layer_gives_the_a_star_cost() {
+    let g = open(20, 10);
+    let (s, t) = (CellId(0), g.cell(Coord::new(19, 7)).unwrap());
+    let (layer, _) = GoalValues::build(&g, t, s).unwrap();
+    let best = astar::search(&g, s, t, &mut astar::Scratch::default()).unwrap();
+    assert!((layer.cost_to_goal(s) - best.cost).abs() < 1e-6);
+    let path = layer.path(&g, s, None).unwrap();
+    assert!((path.cost(&g) - best.cost).abs() < 1e-9);
+}
+
+#[test]
+fn a_wall_that_appears_and_goes_is_repaired_both_ways() {
+    let g = open(20, 20);
+    let (s, t) = (
+        g.cell(Coord::new(2, 10)).unwrap(),
+        g.cell(Coord::new(17, 10)).unwrap(),
+    );
+    let (mut layer, _) = GoalValues::build(&g, t, s).unwrap();
+    let mut walled = g.clone();
+    let wall: Vec<CellId> = (3..17)
+        .map(|y| g.cell(Coord::new(10, y)).unwrap())
+        .collect();
+    for &c in &wall {
+        walled.set_blocked(c, true);
+    }
+    let (path, _) = layer
+        .replan(
+            &walled,
+            s,
+            &MapChange::between(&g, &walled).unwrap(),
+            u64::MAX,
+            None,
+        )
+        .unwrap();
+    let best = astar::search(&walled, s, t, &mut astar::Scratch::default()).unwrap();
+    assert!((path.unwrap().cost(&walled) - best.cost).abs() < 1e-9);
+    let (path, _) = layer
+        .replan(
+            &g,
+            s,
+            &MapChange::between(&walled, &g).unwrap(),
+            u64::MAX,
+            None,
+        )
+        .unwrap();
+    assert!((path.unwrap().cost(&g) - 15.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_bounded_replan_stops_and_the_next_one_carries_on() {
+    let g = open(30, 30);
+    let (s, t) = (CellId(0), g.cell(Coord::new(29, 29)).unwrap());
+    let mut layer = GoalValues::new(&g, t, s);
+    assert!(layer.replan(&g, s, &MapChange::default(), 5, None).is_err());
+    let (path, _) = layer
+        .replan(&g, s, &MapChange::default(), u64::MAX, None)
+        .unwrap();
+    assert!((path.unwrap().cost(&g) - 29.0 * std::f64::consts::SQRT_2).abs() < 1e-9);
+}
