@@ -32,8 +32,19 @@ def test_the_start_comes_from_tf_composed_through_the_tree_and_wins_over_initial
         # The goal is given in odom: (0.95, 0.85) in odom is (0.15, 0.95) in map, cell (1, 9).
         # Until the static map -> odom transform has reached the node the goal is refused
         # ("cannot transform"), so it is sent again until the node takes it.
-        peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.95, 0.85, frame="odom"), r"new goal")
-        assert peer.spin_until(lambda: plans, 20), "no plan; the node said:\n" + "\n".join(node.lines)
+        # The broadcast odom -> base_link can reach the node after the static transform: a goal
+        # taken before it starts from the initialpose, and the node says so. The goal is sent
+        # again until the node has the transform; from then on it must start from TF.
+        goals = peer.publisher(PoseStamped, "/goal_pose")
+        for _ in range(20):
+            mark, seen = node.mark(), len(plans)
+            peer.send(node, PoseStamped, "/goal_pose", pose_stamped(0.95, 0.85, frame="odom"), r"new goal", pub=goals)
+            assert peer.spin_until(lambda: len(plans) > seen, 20), "no plan; the node said:\n" + "\n".join(node.lines)
+            if not any("start from the last initialpose" in line for line in list(node.lines)[mark:]):
+                break
+            peer.spin_for(0.2)
+        else:
+            raise AssertionError("the node never had odom -> base_link; it said:\n" + "\n".join(node.lines))
         assert_valid_path(m, plans[-1], (9, 1), (1, 9))
     finally:
         cyclone.close()
