@@ -88,19 +88,12 @@ pub fn learning_curves(
                 c.runs.iter().flat_map(|r| r.iter()).map(|s| *s as f64),
                 optimal,
             );
-            let mut chart = ChartBuilder::on(panel)
-                .caption(c.label, ("sans-serif", 18))
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(55)
-                .build_cartesian_2d(1u32..episodes, (low..top * 1.2).log_scale())
-                .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .x_desc("episode")
-                .y_desc("path length (steps)")
-                .draw()
-                .map_err(plot_err)?;
+            let frame = CurveFrame {
+                caption: (c.label, 18),
+                margin: 10,
+                y_desc: "path length (steps)",
+            };
+            let mut chart = curve_chart(panel, &frame, episodes, low, top)?;
             let colour = COLOURS[i % COLOURS.len()];
             for run in &c.runs {
                 chart
@@ -132,19 +125,12 @@ pub fn mean_curves(
         let episodes = means.iter().map(Vec::len).max().unwrap_or(1).max(2) as u32;
         let top = means.iter().flatten().copied().fold(2.0, f64::max);
         let low = floor(means.iter().flatten().copied(), optimal);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(1u32..episodes, (low..top * 1.2).log_scale())
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("episode")
-            .y_desc("mean path length (steps)")
-            .draw()
-            .map_err(plot_err)?;
+        let frame = CurveFrame {
+            caption: (title, 20),
+            margin: 12,
+            y_desc: "mean path length (steps)",
+        };
+        let mut chart = curve_chart(&root, &frame, episodes, low, top)?;
         for (i, (c, m)) in curves.iter().zip(&means).enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             chart
@@ -167,6 +153,38 @@ pub fn mean_curves(
 
 type CurveChart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordu32, LogCoord<f64>>>;
+
+/// What differs between the curve charts: the caption and its size, the margin, the y label.
+struct CurveFrame<'t> {
+    caption: (&'t str, u32),
+    margin: u32,
+    y_desc: &'t str,
+}
+
+/// A chart of path lengths per episode on `area`, log scale on y from `low` to above `top`,
+/// its mesh drawn.
+fn curve_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    frame: &CurveFrame<'_>,
+    episodes: u32,
+    low: f64,
+    top: f64,
+) -> Result<CurveChart<'a, 'b>, CliError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(frame.caption.0, ("sans-serif", frame.caption.1))
+        .margin(frame.margin)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d(1u32..episodes, (low..top * 1.2).log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc(frame.y_desc)
+        .draw()
+        .map_err(plot_err)?;
+    Ok(chart)
+}
 
 /// The A* optimum as a horizontal line, and the legend.
 fn optimum_and_legend<'a, 'b: 'a>(

@@ -59,14 +59,13 @@ pub(super) struct Replan {
 pub(super) fn measure(
     changed: &Grid,
     q: Query,
-    kept: Kept,
+    mut kept: Kept,
     change: &MapChange,
     intake_ms: f64,
     settings: &Settings,
     scratch: &mut astar::Scratch,
 ) -> Result<Option<(Replan, Plan)>, CliError> {
     let learning = &settings.learning;
-    let mut kept = kept;
     let t0 = Instant::now();
     kept.take_in(changed, learning);
     let take_in_ms = t0.elapsed().as_secs_f64() * 1e3;

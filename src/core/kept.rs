@@ -69,19 +69,35 @@ impl Kept {
         if !params.replan_goal_values || self.change.is_empty() {
             return 0;
         }
-        let q = &mut self.q_table;
-        if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
-            transfer::penalize_moves_into(grid, q, self.change.new_obstacles(), params.r_b);
-        }
-        let touched = match self.goal_values.as_mut() {
-            Some(layer) if layer.fits(grid) => {
-                let robot = layer.robot();
-                layer.absorb(grid, robot, &self.change)
-            }
-            // A layer that does not fit is replaced by the replan, on the map as it is.
-            _ => 0,
-        };
+        let touched = take_in(
+            grid,
+            &mut self.q_table,
+            self.goal_values.as_mut(),
+            &self.change,
+            params.r_b,
+        );
         self.change = MapChange::default();
         touched
+    }
+}
+
+/// Takes `change` (now `grid`) into a kept table and layer: formula 5 on the table's moves into
+/// the new obstacles, and the layer's intake from the robot's cell of its last replan (a layer
+/// of another grid's shape is left for the replan to replace). Returns the lookaheads the layer
+/// recomputed. [`Kept::take_in`] and the node's intake of a change off the path both use it.
+pub fn take_in(
+    grid: &Grid,
+    q: &mut QTable,
+    layer: Option<&mut GoalValues>,
+    change: &MapChange,
+    r_b: f64,
+) -> u64 {
+    transfer::penalize_moves_into(grid, q, change.new_obstacles(), r_b);
+    match layer {
+        Some(layer) if layer.fits(grid) => {
+            let robot = layer.robot();
+            layer.absorb(grid, robot, change)
+        }
+        _ => 0,
     }
 }

@@ -19,7 +19,7 @@ pub struct MovePenalties {
     /// The addition counted (formula 5's `r_b`); 0 before the first.
     unit: f64,
     pages: Vec<Option<Box<[u8]>>>,
-    /// Pages holding any count (so that a row without any reads one slot).
+    /// Pages allocated: while none is, every read returns at once.
     any: usize,
 }
 

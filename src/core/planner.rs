@@ -317,14 +317,12 @@ fn replan_by_values(
         .map(|f| f.estimate(free_distance(grid, start, goal)));
     let bound = work_bound(params, estimate, PROCESSED_PER_TESTED);
     let mut q = kept.q_table;
-    if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
-        crate::core::transfer::penalize_moves_into(
-            grid,
-            &mut q,
-            kept.change.new_obstacles(),
-            params.r_b,
-        );
-    }
+    crate::core::transfer::penalize_moves_into(
+        grid,
+        &mut q,
+        kept.change.new_obstacles(),
+        params.r_b,
+    );
     let suffix = suffix_from(kept.previous.as_ref(), start, goal);
     let fresh_layer = MapChange::default();
     // A layer built here is a backward search, about a fresh plan: unbounded, as the fresh

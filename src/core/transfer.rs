@@ -239,8 +239,12 @@ impl Window {
 }
 
 /// Formula 5 for a map update: adds `r_b` to the value of every move from a free cell into one of
-/// `new_obstacles`, so that learning kept from the old map avoids them.
+/// `new_obstacles`, so that learning kept from the old map avoids them. A table of another
+/// grid's shape (cells or moves) is left as it is: it is not this map's learning.
 pub fn penalize_moves_into(grid: &Grid, q: &mut QTable, new_obstacles: &[CellId], r_b: f64) {
+    if q.cells() != grid.len() || q.actions() != grid.connectivity().action_count() {
+        return;
+    }
     let conn = grid.connectivity();
     for &obstacle in new_obstacles {
         let c = grid.coord(obstacle);

@@ -5,12 +5,12 @@ use super::state::{JobKind, MapState, NodeState, Publishers};
 use crate::core::change::MapChange;
 use crate::core::escape;
 use crate::core::grid::Grid;
+use crate::core::kept;
 use crate::core::maps::patch::Patch;
 use crate::core::maps::OccupancyMap;
 use crate::core::path::Path as CellPath;
 use crate::core::planner::resolve_escaping;
 use crate::core::planner::{Kept, Query};
-use crate::core::transfer;
 use crate::ros::convert::{self, MapFrame};
 use crate::ros::lifecycle::Primary;
 use crate::ros::msgs::map_msgs::OccupancyGridUpdate;
@@ -188,13 +188,13 @@ impl NodeState {
             // map that is gone; and formula 5 still reaches the kept table's moves into the
             // new obstacles, as a replan would apply it (the next replan's change starts from
             // this map).
-            let q = &mut plan.q_table;
-            if q.cells() == grid.len() && q.actions() == grid.connectivity().action_count() {
-                transfer::penalize_moves_into(&grid, q, change.new_obstacles(), r_b);
-            }
-            if let (Some(layer), Some(&at)) = (plan.goal_values.as_mut(), plan.path.first()) {
-                layer.absorb(&grid, at, &change);
-            }
+            kept::take_in(
+                &grid,
+                &mut plan.q_table,
+                plan.goal_values.as_mut(),
+                &change,
+                r_b,
+            );
             plan.grid = Arc::clone(&grid);
             return;
         }
