@@ -30,6 +30,7 @@ tql_planner:
     reverse_backups: false
     convergence: stable_path
     random_ties: true
+    bootstrap_state_values: false
     # The paper's agent starts on free cells only.
     escape_inscribed: false
     replan_repair: false

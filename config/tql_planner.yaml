@@ -35,6 +35,7 @@ tql_planner:
     reverse_backups: false
     convergence: bellman_residual
     random_ties: true
+    bootstrap_state_values: true
     # A start or goal in the inscribed band (beside a wall) plans out of it the cheapest way.
     escape_inscribed: true
     # A replan after a map change repairs the kept table and reuses the kept path's unchanged

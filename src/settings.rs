@@ -141,6 +141,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("reverse_backups", ParamType::Bool),
     ("convergence", ParamType::String),
     ("random_ties", ParamType::Bool),
+    ("bootstrap_state_values", ParamType::Bool),
     ("escape_inscribed", ParamType::Bool),
     ("replan_repair", ParamType::Bool),
     ("replan_fallback_share", ParamType::Double),
@@ -195,6 +196,7 @@ impl Settings {
             "reverse_backups" => Bool(l.reverse_backups),
             "convergence" => String(l.convergence.name().into()),
             "random_ties" => Bool(l.random_ties),
+            "bootstrap_state_values" => Bool(l.bootstrap_state_values),
             "escape_inscribed" => Bool(l.escape_inscribed),
             "replan_repair" => Bool(l.replan_repair),
             "replan_fallback_share" => Double(l.replan_fallback_share),
@@ -325,6 +327,7 @@ impl Settings {
             }
             "reverse_backups" => l.reverse_backups = boolean()?,
             "random_ties" => l.random_ties = boolean()?,
+            "bootstrap_state_values" => l.bootstrap_state_values = boolean()?,
             "escape_inscribed" => l.escape_inscribed = boolean()?,
             "replan_repair" => l.replan_repair = boolean()?,
             "replan_fallback_share" => l.replan_fallback_share = double()?,

@@ -10,17 +10,21 @@
 //! A row that gets written takes its additions with it.
 
 use super::cell::CellId;
-use super::qtable::PAGE_CELLS;
+use super::qtable::Paged;
 
 /// How many times `unit` was added to each move of unwritten rows.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MovePenalties {
     actions: usize,
     /// The addition counted (formula 5's `r_b`); 0 before the first.
     unit: f64,
-    pages: Vec<Option<Box<[u8]>>>,
-    /// Pages allocated: while none is, every read returns at once.
-    any: usize,
+    counts: Paged<u8>,
+}
+
+impl Default for MovePenalties {
+    fn default() -> Self {
+        MovePenalties::new(0, 0)
+    }
 }
 
 impl MovePenalties {
@@ -29,8 +33,7 @@ impl MovePenalties {
         MovePenalties {
             actions,
             unit: 0.0,
-            pages: vec![None; cells.div_ceil(PAGE_CELLS)],
-            any: 0,
+            counts: Paged::new(cells, actions, 0),
         }
     }
 
@@ -40,16 +43,10 @@ impl MovePenalties {
         if delta >= 0.0 || (self.unit != 0.0 && self.unit != delta) {
             return false;
         }
-        let i = cell.index();
-        let Some(slot) = self.pages.get_mut(i / PAGE_CELLS) else {
+        let Some(row) = self.counts.get_or_insert(cell.index()) else {
             return false;
         };
-        let actions = self.actions;
-        let page = slot.get_or_insert_with(|| {
-            self.any += 1;
-            vec![0; PAGE_CELLS * actions].into_boxed_slice()
-        });
-        let count = &mut page[(i % PAGE_CELLS) * actions + action];
+        let count = &mut row[action];
         if *count == u8::MAX {
             return false;
         }
@@ -61,26 +58,33 @@ impl MovePenalties {
     /// The additions counted on `cell`'s move `action`.
     #[inline]
     pub fn get(&self, cell: CellId, action: usize) -> f64 {
-        if self.any == 0 {
+        if self.counts.is_empty() {
             return 0.0;
         }
-        let i = cell.index();
-        match self.pages.get(i / PAGE_CELLS).and_then(Option::as_deref) {
-            Some(page) => page[(i % PAGE_CELLS) * self.actions + action] as f64 * self.unit,
+        match self.counts.get(cell.index()) {
+            Some(row) => row[action] as f64 * self.unit,
             None => 0.0,
         }
+    }
+
+    /// Whether any addition is counted on `cell`'s moves.
+    #[inline]
+    pub fn any_on(&self, cell: CellId) -> bool {
+        !self.counts.is_empty()
+            && self
+                .counts
+                .get(cell.index())
+                .is_some_and(|row| row.iter().any(|&n| n > 0))
     }
 
     /// Adds `cell`'s counted additions to its row's `values`.
     #[inline]
     pub fn add_to_row(&self, cell: CellId, values: &mut [f64]) {
-        if self.any == 0 {
+        if self.counts.is_empty() {
             return;
         }
-        let i = cell.index();
-        if let Some(page) = self.pages.get(i / PAGE_CELLS).and_then(Option::as_deref) {
-            let start = (i % PAGE_CELLS) * self.actions;
-            for (v, &n) in values.iter_mut().zip(&page[start..start + self.actions]) {
+        if let Some(row) = self.counts.get(cell.index()) {
+            for (v, &n) in values.iter_mut().zip(row) {
                 *v += n as f64 * self.unit;
             }
         }
@@ -89,40 +93,28 @@ impl MovePenalties {
     /// Forgets `cell`'s counts (its row was written with them, or reads the prior afresh).
     #[inline]
     pub fn clear(&mut self, cell: CellId) {
-        if self.any == 0 {
+        if self.counts.is_empty() {
             return;
         }
-        let i = cell.index();
-        if let Some(page) = self
-            .pages
-            .get_mut(i / PAGE_CELLS)
-            .and_then(Option::as_deref_mut)
-        {
-            let start = (i % PAGE_CELLS) * self.actions;
-            page[start..start + self.actions].fill(0);
+        if let Some(row) = self.counts.get_mut(cell.index()) {
+            row.fill(0);
         }
     }
 
     /// The cells with any count.
     pub fn cells(&self) -> Vec<CellId> {
         let mut cells = Vec::new();
-        for (p, page) in self.pages.iter().enumerate() {
-            let Some(page) = page.as_deref() else {
-                continue;
-            };
-            for (r, row) in page.chunks(self.actions.max(1)).enumerate() {
-                if row.iter().any(|&n| n > 0) {
-                    cells.push(CellId((p * PAGE_CELLS + r) as u32));
-                }
+        self.counts.for_each(|i, row| {
+            if row.iter().any(|&n| n > 0) {
+                cells.push(CellId(i as u32));
             }
-        }
+        });
         cells
     }
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.any * PAGE_CELLS * self.actions
-            + self.pages.len() * std::mem::size_of::<Option<Box<[u8]>>>()
+        self.counts.bytes()
     }
 }
 

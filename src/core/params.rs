@@ -241,6 +241,11 @@ pub struct LearningParams {
     /// Whether TQL breaks exact ties at random (the paper's reading) or by the lowest action, so
     /// that the robot walks the path the greedy read-out (and the convergence test) looks at.
     pub random_ties: bool,
+    /// Extension (tables with a prior): formula 2's successor value `max_a Q(s', a)`, for a
+    /// row never written, is read as the value that row is computed from (a search's state
+    /// value, else the prior's `V0`) instead of computing the row from `s'`'s own successors.
+    /// One read instead of eight for each tested move (see [`crate::core::learners::tql`]).
+    pub bootstrap_state_values: bool,
     /// Extension: a start (or goal) in the inscribed band (blocked only by the robot's
     /// footprint, [`crate::core::escape`]) plans out of it by the cheapest way to the first free
     /// cell instead of failing START_OCCUPIED (GOAL_OCCUPIED).
@@ -319,6 +324,7 @@ impl Default for LearningParams {
             reverse_backups: false,
             convergence: Convergence::StablePath,
             random_ties: true,
+            bootstrap_state_values: false,
             escape_inscribed: false,
             replan_repair: false,
             replan_fallback_share: DEFAULT_FALLBACK_SHARE,
@@ -365,6 +371,7 @@ impl LearningParams {
             replan_backoff: true,
             replan_goal_values: true,
             escape_inscribed: true,
+            bootstrap_state_values: true,
             ..LearningParams::default()
         }
     }

@@ -26,6 +26,16 @@
 //!   results"), not on the values before it.
 //! - **Ties.** Exact ties (above all the zeros of an untouched table) are broken uniformly at random
 //!   with the caller's RNG; with a fixed seed the run is still reproducible.
+//! - **Unwritten successors** (`bootstrap_state_values`, on in the scaled profile, off in the
+//!   paper's, where every row is stored and holds its best beside it). A table with a prior
+//!   computes a row it never wrote from the values of its cell's successors, so the bracket's
+//!   `max_a Q(s_ti, a)` for such a successor would read eight more values, and eight tests a
+//!   step made a short query's walk cost about eight A* expansions a path cell. With the setting
+//!   the bracket reads the one value that row is built from: a search's state value, else the
+//!   prior's `V0`. The table is optimistic, so this is never below the row's best, and it equals
+//!   it on the cells of a path the deep tests found (their values are exact); a row with formula
+//!   5 additions counted beside it is read in full. Measured (README, "Plans a robot can
+//!   drive"): every plan still cost-optimal in one episode, short queries about a third faster.
 //! - **Refused moves.** A test of a move into an obstacle or off the map earns `reward_obstacle` or
 //!   `reward_edge` with the robot's own cell as successor. The goal is terminal: its bootstrap is 0.
 
@@ -48,6 +58,9 @@ pub struct TqlRule {
     /// Whether exact ties among the tested values are broken at random (the paper's reading) or
     /// by the lowest action index, the order the greedy path is read in.
     pub random_ties: bool,
+    /// Whether formula 2 bootstraps from an unwritten row's state value (one read) instead of
+    /// the best of the row computed from its successors (`bootstrap_state_values`).
+    pub state_values: bool,
 }
 
 impl TqlRule {
@@ -58,6 +71,7 @@ impl TqlRule {
             gamma: params.gamma,
             bootstrap: params.tql_bootstrap,
             random_ties: params.random_ties,
+            state_values: params.bootstrap_state_values,
         }
     }
 
@@ -89,26 +103,58 @@ impl TqlRule {
             }
             _ => {}
         }
-        let tests = self.test_all(env, q, s);
+        self.step_lazy(env, q, s, rng, prefer)
+    }
+
+    /// [`TqlRule::step_preferring`] on a table with a prior: the row of `s` is read once
+    /// (computed from the prior when unwritten), tested and reinforced in place, and written
+    /// once, which leaves the values [`TqlRule::test_all`] and a write per action would, in the
+    /// same order (a refused move's successor is `s`, read off the row as it is being tested).
+    #[inline]
+    fn step_lazy(
+        &self,
+        env: &Env<'_>,
+        q: &mut QTable,
+        s: CellId,
+        rng: &mut impl Rng,
+        prefer: Option<usize>,
+    ) -> Transition {
+        let mut row = q.row(s);
+        let mut tests = [None; 8];
+        for (a, slot) in tests.iter_mut().enumerate().take(env.actions()) {
+            let t = env.step(s, a);
+            let old = row[a];
+            let bootstrap = match self.bootstrap {
+                Bootstrap::Printed => old,
+                Bootstrap::Successor if t.terminal => 0.0,
+                Bootstrap::Successor if t.next == s => qtable::row_max(&row),
+                Bootstrap::Successor => self.successor_value(q, t.next),
+            };
+            row[a] = self.blend(old, t.reward, bootstrap);
+            *slot = Some(t);
+        }
         // Tables with a prior (the only ones here) hold f64 sums taken in different orders:
         // the route's move counts as best within the residual tolerance of the best.
-        let best = q.max(s);
+        let best = qtable::row_max(&row);
         let tolerance = crate::core::settled::RESIDUAL_TOLERANCE * best.abs().max(1.0);
         let k = match prefer {
-            Some(a) if q.get(s, a) >= best - tolerance => a,
-            _ if self.random_ties => q.argmax_random(s, rng),
-            _ => q.argmax_first(s),
+            Some(a) if row[a] >= best - tolerance => a,
+            _ if self.random_ties => qtable::argmax_random(&row, rng),
+            _ => qtable::argmax_first(&row),
         };
         let Some(chosen) = tests[k] else {
+            q.set_row(s, &row);
             return env.step(s, k);
         };
         let v = match self.bootstrap {
-            Bootstrap::Printed => q.get(s, k),
+            Bootstrap::Printed => row[k],
             Bootstrap::Successor if chosen.terminal => 0.0,
-            Bootstrap::Successor => q.max_remembered(chosen.next),
+            Bootstrap::Successor if chosen.next == s => qtable::row_max(&row),
+            Bootstrap::Successor => self.successor_value(q, chosen.next),
         };
-        let old = q.get(s, k);
-        q.set(s, k, self.blend(old, chosen.reward, v));
+        let old = row[k];
+        row[k] = self.blend(old, chosen.reward, v);
+        q.set_row(s, &row);
         chosen
     }
 
@@ -166,6 +212,18 @@ impl TqlRule {
         v[base + k] = self.blend(old, chosen.reward, bootstrap) as f32;
         best[s.index()] = row_max(v);
         chosen
+    }
+
+    /// The successor value formula 2 bootstraps from on a table with a prior: `max_a Q(n, a)`,
+    /// or with `state_values` an unwritten row's state value ([`QTable::unwritten_value`]).
+    #[inline]
+    fn successor_value(&self, q: &mut QTable, n: CellId) -> f64 {
+        if self.state_values {
+            if let Some(v) = q.unwritten_value(n) {
+                return v;
+            }
+        }
+        q.max_remembered(n)
     }
 
     /// Formula 2: tests every action of `s` and returns the tests' transitions.
@@ -278,6 +336,7 @@ mod tests {
             gamma: 0.8,
             bootstrap: Bootstrap::Printed,
             random_ties: true,
+            state_values: false,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let t = rule.step(&env, &mut q, CellId(1), &mut rng);
@@ -302,6 +361,7 @@ mod tests {
             gamma: 0.8,
             bootstrap: Bootstrap::Successor,
             random_ties: true,
+            state_values: false,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let t = rule.step(&env, &mut q, CellId(0), &mut rng);
@@ -322,6 +382,7 @@ mod tests {
             gamma: 0.8,
             bootstrap: Bootstrap::Successor,
             random_ties: true,
+            state_values: false,
         };
         let mut rec = LoopErasedPath::new(3);
         let mut rng = ChaCha8Rng::seed_from_u64(5);

@@ -8,11 +8,10 @@ use super::prior::ObstacleFreePrior;
 use rand::Rng;
 use std::sync::Arc;
 
+mod paged;
 mod rows;
+pub use paged::{Paged, PAGE_CELLS};
 pub use rows::{argmax_first, argmax_random, row_max, Row, Value};
-
-/// Rows per page of storage.
-pub const PAGE_CELLS: usize = 256;
 
 /// Q-values, stored in one of two ways.
 ///
@@ -36,11 +35,11 @@ pub struct QTable {
     /// read one value instead of a row).
     best: Vec<f32>,
     /// Tables with a prior: the pages of rows written so far.
-    pages: Vec<Option<Box<[f64]>>>,
+    pages: Paged<f64>,
     /// Tables with a prior: pages of state values (NaN where none was set).
-    values: Vec<Option<Box<[f64]>>>,
+    values: Paged<f64>,
     /// Tables with a prior: the largest value of unwritten rows, as computed at `epoch`.
-    memo: Vec<Option<Box<[Remembered]>>>,
+    memo: Paged<Remembered>,
     /// Bumped whenever a state value changes (which changes unwritten rows); starts at 1.
     epoch: u32,
     prior: Option<Arc<ObstacleFreePrior>>,
@@ -92,9 +91,9 @@ impl QTable {
             cells,
             dense: vec![0.0; cells * actions],
             best: vec![0.0; cells],
-            pages: Vec::new(),
-            values: Vec::new(),
-            memo: Vec::new(),
+            pages: Paged::new(0, actions, 0.0),
+            values: Paged::new(0, 1, f64::NAN),
+            memo: Paged::new(0, 1, (0.0, 0)),
             epoch: 1,
             prior: None,
             written: Vec::new(),
@@ -108,15 +107,14 @@ impl QTable {
 
     /// A table that reads `prior` until a row is written.
     pub fn with_prior(cells: usize, actions: usize, prior: ObstacleFreePrior) -> Self {
-        let pages = cells.div_ceil(PAGE_CELLS);
         QTable {
             actions,
             cells,
             dense: Vec::new(),
             best: Vec::new(),
-            pages: vec![None; pages],
-            values: vec![None; pages],
-            memo: vec![None; pages],
+            pages: Paged::new(cells, actions, 0.0),
+            values: Paged::new(cells, 1, f64::NAN),
+            memo: Paged::new(cells, 1, (0.0, 0)),
             epoch: 1,
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
@@ -145,16 +143,10 @@ impl QTable {
 
     /// Bytes held: the allocated pages, the page indices and the written-row bits.
     pub fn bytes(&self) -> usize {
-        let f64s = std::mem::size_of::<f64>();
-        let row_page = PAGE_CELLS * self.actions * f64s;
-        let value_page = PAGE_CELLS * f64s;
-        let slot = std::mem::size_of::<Option<Box<[f64]>>>();
-        let memo_page = PAGE_CELLS * std::mem::size_of::<(f64, u32)>();
         (self.dense.len() + self.best.len()) * std::mem::size_of::<f32>()
-            + self.pages.iter().flatten().count() * row_page
-            + self.values.iter().flatten().count() * value_page
-            + self.memo.iter().flatten().count() * memo_page
-            + (self.pages.len() + self.values.len() + self.memo.len()) * slot
+            + self.pages.bytes()
+            + self.values.bytes()
+            + self.memo.bytes()
             + (self.written.len() + self.exact.len() + self.near_exact.len()) * 8
             + self.penalties.bytes()
     }
@@ -162,21 +154,14 @@ impl QTable {
     /// The stored row of `cell`, if its page exists (tables with a prior).
     #[inline]
     fn stored(&self, cell: CellId) -> Option<&[f64]> {
-        let i = cell.index();
-        let page = self.pages[i / PAGE_CELLS].as_deref()?;
-        let start = (i % PAGE_CELLS) * self.actions;
-        Some(&page[start..start + self.actions])
+        self.pages.get(cell.index())
     }
 
     /// The stored row of `cell` in a table with a prior, its page allocated (zeros) if need be.
     #[inline]
     fn stored_mut(&mut self, cell: CellId) -> &mut [f64] {
-        let i = cell.index();
-        let actions = self.actions;
-        let page = self.pages[i / PAGE_CELLS]
-            .get_or_insert_with(|| vec![0.0; PAGE_CELLS * actions].into_boxed_slice());
-        let start = (i % PAGE_CELLS) * actions;
-        &mut page[start..start + actions]
+        // Every cell of a table with a prior has a page slot.
+        self.pages.get_or_insert(cell.index()).unwrap_or_default()
     }
 
     /// The prior to read for `cell`, if its row is not written yet.
@@ -190,9 +175,7 @@ impl QTable {
     /// The state value a search left for `cell`, if any.
     #[inline]
     fn kept_value(&self, cell: CellId) -> Option<f64> {
-        let i = cell.index();
-        let page = self.values.get(i / PAGE_CELLS)?.as_deref()?;
-        let v = page[i % PAGE_CELLS];
+        let v = self.values.get(cell.index())?[0];
         (!v.is_nan()).then_some(v)
     }
 
@@ -245,6 +228,28 @@ impl QTable {
         self.stored_mut(cell)[action] = value;
     }
 
+    /// Sets the whole row of `cell` (`values`, one per action) in one write: what
+    /// [`QTable::set`] of every action in turn leaves, without reading the prior's row first.
+    pub fn set_row(&mut self, cell: CellId, values: &[f64]) {
+        if self.prior.is_none() {
+            let start = cell.index() * self.actions;
+            for (out, v) in self.dense[start..start + self.actions]
+                .iter_mut()
+                .zip(values)
+            {
+                *out = *v as f32;
+            }
+            self.best[cell.index()] = row_max(&self.dense[start..start + self.actions]);
+            return;
+        }
+        if self.pending(cell).is_some() {
+            self.penalties.clear(cell);
+            let i = cell.index();
+            self.written[i / 64] |= 1 << (i % 64);
+        }
+        self.stored_mut(cell).copy_from_slice(values);
+    }
+
     /// Adds `delta` to `Q(cell, action)` (formula 5): on a row still read from the prior the
     /// addition is counted beside it ([`MovePenalties`]) instead of writing the whole row.
     pub fn add(&mut self, cell: CellId, action: usize, delta: f64) {
@@ -258,13 +263,8 @@ impl QTable {
 
     /// Drops the remembered largest value of `cell`'s unwritten row ([`QTable::max_remembered`]).
     fn forget_remembered(&mut self, cell: CellId) {
-        let i = cell.index();
-        if let Some(page) = self
-            .memo
-            .get_mut(i / PAGE_CELLS)
-            .and_then(Option::as_deref_mut)
-        {
-            page[i % PAGE_CELLS].1 = 0;
+        if let Some(slot) = self.memo.get_mut(cell.index()) {
+            slot[0].1 = 0;
         }
     }
 
@@ -275,10 +275,9 @@ impl QTable {
         if self.prior.is_none() {
             return false;
         }
-        let i = cell.index();
-        let page = self.values[i / PAGE_CELLS]
-            .get_or_insert_with(|| vec![f64::NAN; PAGE_CELLS].into_boxed_slice());
-        page[i % PAGE_CELLS] = value;
+        if let Some(slot) = self.values.get_or_insert(cell.index()) {
+            slot[0] = value;
+        }
         self.epoch = self.epoch.wrapping_add(1).max(1);
         true
     }
@@ -376,22 +375,18 @@ impl QTable {
     /// values that are no longer optimistic this way ([`crate::core::repair`]).
     pub fn raise_state_values(&mut self, mut raise: impl FnMut(CellId, f64) -> f64) -> Vec<CellId> {
         let mut raised = Vec::new();
-        for (p, page) in self.values.iter_mut().enumerate() {
-            let Some(page) = page.as_deref_mut() else {
-                continue;
-            };
-            for (k, v) in page.iter_mut().enumerate() {
-                if v.is_nan() {
-                    continue;
-                }
-                let cell = CellId((p * PAGE_CELLS + k) as u32);
-                let up = raise(cell, *v);
-                if up > *v {
-                    *v = up;
-                    raised.push(cell);
-                }
+        self.values.for_each_mut(|i, slot| {
+            let v = &mut slot[0];
+            if v.is_nan() {
+                return;
             }
-        }
+            let cell = CellId(i as u32);
+            let up = raise(cell, *v);
+            if up > *v {
+                *v = up;
+                raised.push(cell);
+            }
+        });
         if !raised.is_empty() {
             self.epoch = self.epoch.wrapping_add(1).max(1);
         }
@@ -422,19 +417,30 @@ impl QTable {
         }
         let i = cell.index();
         let epoch = self.epoch;
-        if let Some(&(v, e)) = self.memo[i / PAGE_CELLS]
-            .as_deref()
-            .map(|page| &page[i % PAGE_CELLS])
-        {
+        if let Some(&[(v, e)]) = self.memo.get(i) {
             if e == epoch {
                 return v;
             }
         }
         let v = row_max(&self.row(cell));
-        let page = self.memo[i / PAGE_CELLS]
-            .get_or_insert_with(|| vec![(0.0, 0); PAGE_CELLS].into_boxed_slice());
-        page[i % PAGE_CELLS] = (v, epoch);
+        if let Some(slot) = self.memo.get_or_insert(i) {
+            slot[0] = (v, epoch);
+        }
         v
+    }
+
+    /// The value an unwritten row of `cell` is computed from, as its best in one read: the
+    /// state value a search left (else the prior's `V0`), when the row is unwritten and holds no
+    /// counted formula 5 additions; `None` otherwise (a written row, or one with additions, is
+    /// read with [`QTable::max_remembered`]). On an optimistic table it is at least the row's
+    /// best, and equal to it where the search's values are exact (a found path's cells).
+    #[inline]
+    pub fn unwritten_value(&self, cell: CellId) -> Option<f64> {
+        let prior = self.pending(cell)?;
+        if self.penalties.any_on(cell) {
+            return None;
+        }
+        Some(self.successor_estimate(prior, cell, prior.coord(cell)))
     }
 
     /// The prior's `V0` of `cell` (0 at the goal), an upper bound of its value on any map;

@@ -16,6 +16,12 @@ impl std::ops::Deref for Row {
     }
 }
 
+impl std::ops::DerefMut for Row {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.values[..self.len]
+    }
+}
+
 /// A stored Q-value type (`f32` in zero tables, `f64` with a prior).
 pub trait Value: Copy + PartialOrd {
     /// Below every value.
