@@ -30,6 +30,9 @@ pub fn run(args: &BenchArgs) -> Result<(Value, String), CliError> {
     }
     let methods = parse_methods(args.methods.as_deref())?;
     let queries = sample_queries(args, &grid, base.seed)?;
+    if let Some(path) = &args.export_grid {
+        super::grid_export::write(&grid, path)?;
+    }
     if args.replan {
         return super::replan_bench::run(args, &base, &map, &grid, &queries);
     }
@@ -415,7 +418,10 @@ pub fn summarize(runs: &[Measured], failed: usize, cells: usize) -> Value {
             "steps": m.learning.episode_lengths.iter().sum::<u64>(),
             "lookahead_tested": m.learning.lookahead_tested,
             "astar_expanded": m.astar_expanded,
+            "start": [m.query.start.x, m.query.start.y],
+            "goal": [m.query.goal.x, m.query.goal.y],
             "learn_ms": m.learn_ms,
+            "learn_ms_first": m.learn_ms_first,
             "astar_ms": m.astar_ms,
             "generic_astar_ms": m.generic_astar_ms,
         })).collect::<Vec<_>>(),

@@ -17,10 +17,16 @@ use std::time::Instant;
 /// A learned query and its reference.
 #[derive(Clone, Debug)]
 pub struct Measured {
+    /// The query measured.
+    pub query: Query,
     /// What learning did.
     pub learning: Learning,
-    /// Wall time of learning.
+    /// Wall time of learning, timed as the A* is: the mean over repeats of the whole plan (a
+    /// fresh table each time, the same seed) until at least a millisecond has passed. A plan of
+    /// a millisecond or more runs once; a watched plan always does.
     pub learn_ms: f64,
+    /// Wall time of the first of those runs alone.
+    pub learn_ms_first: f64,
     /// Cost of the learned path (cells; move lengths times cost factors).
     pub path_cost: Option<f64>,
     /// Cost of the tuned A*'s path: the optimum.
@@ -81,9 +87,23 @@ pub fn measure_watched(
         deadline: Deadline::after(settings.time_budget_s),
         view,
     };
+    let watched = monitor.view.is_some();
     let t0 = Instant::now();
     let mut plan = planner::plan(grid, query, &settings.learning, &mut rng, &mut monitor)?;
-    let learn_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let learn_ms_first = t0.elapsed().as_secs_f64() * 1e3;
+    // Timed as the A* below: short plans are repeated, so that both figures of a ratio are
+    // means over warm runs and neither is one run's timer noise or cold caches.
+    let mut repeats = 1u32;
+    while !watched && t0.elapsed().as_secs_f64() < 1e-3 {
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        let mut monitor = Watched {
+            deadline: Deadline::after(settings.time_budget_s),
+            view: None,
+        };
+        planner::plan(grid, query, &settings.learning, &mut rng, &mut monitor)?;
+        repeats += 1;
+    }
+    let learn_ms = t0.elapsed().as_secs_f64() * 1e3 / repeats as f64;
     // Out of (and into) the inscribed band first, when an end is there; A* between the ends.
     let path_cost = plan.drive_escapes(grid);
     let (start, goal, escapes) = planner::resolve_escaping(grid, query, &settings.learning)?;
@@ -108,9 +128,11 @@ pub fn measure_watched(
         ));
     }
     let measured = Measured {
+        query,
         path_cost,
         learning: plan.learning,
         learn_ms,
+        learn_ms_first,
         optimal_cost: found.cost + escapes.cost(),
         optimal_length: found.path.moves() + escapes.moves(),
         astar_expanded: found.expanded,

@@ -6,6 +6,7 @@ mod costmap;
 mod day_bench;
 mod error;
 mod experiment;
+mod grid_export;
 #[cfg(feature = "live")]
 mod live;
 mod map_changes;

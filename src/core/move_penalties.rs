@@ -67,6 +67,11 @@ impl MovePenalties {
         }
     }
 
+    /// Whether no addition was ever counted.
+    pub fn is_empty(&self) -> bool {
+        self.counts.is_empty()
+    }
+
     /// Whether any addition is counted on `cell`'s moves.
     #[inline]
     pub fn any_on(&self, cell: CellId) -> bool {

@@ -51,6 +51,7 @@ use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::env::Env;
 use crate::core::params::WindowUpdate;
+use crate::core::prior::ObstacleFreePrior;
 use crate::core::qtable::QTable;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -373,6 +374,34 @@ impl Lookahead {
     }
 
     fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
+        match q.blank_prior() {
+            Some(prior) => self.expand_with::<true>(env, q, Some(prior), root),
+            None => self.expand_with::<false>(env, q, None, root),
+        }
+    }
+
+    /// The best-first test. `BLANK`: the table holds nothing of its own yet (a fresh plan's
+    /// first window, [`QTable::blank_prior`]), so each cell's estimate is the prior's `V0`,
+    /// computed without a lookup, and no cell is marked exact; the same numbers either way.
+    #[inline]
+    fn expand_with<const BLANK: bool>(
+        &mut self,
+        env: &Env<'_>,
+        q: &QTable,
+        blank: Option<&ObstacleFreePrior>,
+        root: CellId,
+    ) {
+        let estimate = |c: CellId| match blank {
+            Some(prior) if BLANK => {
+                if c == env.goal {
+                    0.0
+                } else {
+                    prior.v0_cell(c)
+                }
+            }
+            _ => Self::estimate(env, q, c),
+        };
+        let undiscounted = self.gamma == 1.0;
         let w = self.window;
         let r = root.index();
         self.cell[r] = CellState {
@@ -382,7 +411,7 @@ impl Lookahead {
             reward: 0.0,
         };
         self.heap.push(Entry {
-            key: Self::estimate(env, q, root),
+            key: estimate(root),
             reward: 0.0,
             depth: 0,
             cell: root.0,
@@ -396,7 +425,7 @@ impl Lookahead {
             }
             // A cell marked exact (a kept path's tail after a map change) ends the search as
             // the goal does: its key is the optimal return through it (path reuse).
-            if c == env.goal || self.inside.len() >= self.limit || q.is_exact(c) {
+            if c == env.goal || self.inside.len() >= self.limit || (!BLANK && q.is_exact(c)) {
                 break;
             }
             if self.tested + self.inside.len() as u64 >= self.budget {
@@ -407,7 +436,11 @@ impl Lookahead {
             self.cell[i].mark = Mark::Tested;
             self.inside.push(c);
             let depth = (top.depth & ((1 << DEPTH_BITS) - 1)) + 1;
-            let (discount, ahead) = self.discounts(depth as usize - 1);
+            let (discount, ahead) = if undiscounted {
+                (1.0, 1.0)
+            } else {
+                self.discounts(depth as usize - 1)
+            };
             for a in 0..env.actions() {
                 let t = env.step(c, a);
                 if t.bumped {
@@ -429,7 +462,9 @@ impl Lookahead {
                 // The kept tail and the cells next to it win ties: where equally cheap ways
                 // lead on (open ground), the search steps onto the tail and stops there rather
                 // than carrying on to the goal along another of them.
-                let rank = if q.is_exact(t.next) {
+                let rank = if BLANK {
+                    0
+                } else if q.is_exact(t.next) {
                     RANK_EXACT
                 } else if q.is_near_exact(t.next) {
                     RANK_NEAR
@@ -437,7 +472,7 @@ impl Lookahead {
                     0
                 };
                 self.heap.push(Entry {
-                    key: reward + ahead * Self::estimate(env, q, t.next),
+                    key: reward + ahead * estimate(t.next),
                     reward,
                     depth: depth.min((1 << DEPTH_BITS) - 1) | rank,
                     cell: t.next.0,
