@@ -43,7 +43,7 @@ mod tests {
     fn costs_follow_the_costmap_translation() {
         assert_eq!(costmap_cost(0), 0);
         assert_eq!(costmap_cost(1), 1);
-        assert_eq!(costmap_cost(50), 1 + 251 * 49 / 97);
+        assert_eq!(u32::from(costmap_cost(50)), 1 + 251 * 49 / 97);
         assert_eq!(costmap_cost(98), 252);
     }
 }

@@ -6,7 +6,13 @@
 //! allocation per expansion; the scratch is kept between queries on one map. Same moves and costs
 //! as the learners ([`crate::core::grid`]): octile lengths without corner cutting, times each
 //! entered cell's cost factor. The heuristic is the octile (4-connected: Manhattan) distance,
-//! admissible since every factor is at least 1; ties in `f` go to the larger `g`.
+//! admissible since every factor is at least 1; ties in `f` go to the larger `g`. `f` is
+//! compared to [`F_QUANTUM`]: octile sums taken along different routes differ in their last
+//! bits, and compared exactly that noise, not `g`, breaks the ties of a plateau of equally good
+//! cells, so the search spreads over the plateau (on the Nav2 depot, 20 queries expanded
+//! 172,611 cells compared exactly).
+//!
+//! [`F_QUANTUM`]: F_QUANTUM
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
@@ -29,9 +35,20 @@ pub struct Found {
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
-    f: f64,
+    /// `f` to [`F_QUANTUM`] ([`order_of`]).
+    f: i64,
     g: f64,
     cell: u32,
+}
+
+/// Steps of `f` per cell the order tells apart: 2^24, about 6e-8 of a cell. The path found
+/// costs the optimum to one quantum.
+pub const F_QUANTUM: f64 = (1u64 << 24) as f64;
+
+/// `f` as an ordered integer, monotone, ties within [`F_QUANTUM`].
+#[inline]
+fn order_of(f: f64) -> i64 {
+    (f * F_QUANTUM) as i64
 }
 
 impl PartialEq for Node {
@@ -50,7 +67,7 @@ impl Ord for Node {
     fn cmp(&self, other: &Self) -> Ordering {
         other
             .f
-            .total_cmp(&self.f)
+            .cmp(&self.f)
             .then(self.g.total_cmp(&other.g))
             .then(other.cell.cmp(&self.cell))
     }
@@ -117,7 +134,7 @@ pub fn search(grid: &Grid, start: CellId, goal: CellId, scratch: &mut Scratch) -
     scratch.g[s] = 0.0;
     scratch.parent[s] = 0;
     scratch.heap.push(Node {
-        f: h(start.0),
+        f: order_of(h(start.0)),
         g: 0.0,
         cell: start.0,
     });
@@ -153,7 +170,7 @@ pub fn search(grid: &Grid, start: CellId, goal: CellId, scratch: &mut Scratch) -
             scratch.g[ni] = g;
             scratch.parent[ni] = a as u8;
             scratch.heap.push(Node {
-                f: g + h(n),
+                f: order_of(g + h(n)),
                 g,
                 cell: n,
             });

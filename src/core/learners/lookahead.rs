@@ -90,16 +90,44 @@ impl Default for CellState {
     }
 }
 
-/// A heap entry, largest key first; ties prefer a kept path's exact tail, then cells next to
-/// it, then deeper cells, then lower indices.
+/// A heap entry, largest `order` first; ties prefer a kept path's exact tail, then cells next
+/// to it, then deeper cells, then lower indices.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
-    key: f64,
+    /// The key as an ordered integer: a test's key to [`KEY_QUANTUM`] ([`quantized`]), a
+    /// backup value exactly ([`exact_order`]).
+    order: i64,
+    /// A test: the reward gathered from the root. A backup: the value itself.
     reward: f64,
     /// The depth in the low [`DEPTH_BITS`] bits, and above them the tie-break rank of the cell
     /// ([`RANK_EXACT`], [`RANK_NEAR`]).
     depth: u32,
     cell: u32,
+}
+
+/// Keys per unit of value the best-first order tells apart: 2^24, a step's cost to about 6e-8.
+///
+/// A key sums octile lengths (and cost factors) in an order that depends on the route, and
+/// the cells of a plateau of equally good cells on open ground differ in the last bits of
+/// theirs. Compared exactly, that rounding noise ordered them, and the search spread over the
+/// whole plateau (on the Nav2 depot it tested 179,305 cells for 20 queries where A* expanded
+/// 172,611). Compared to this quantum, they tie, ties go to the deeper cell, and the search
+/// runs along the plateau to the goal. The path found costs the optimum to one quantum: the
+/// goal is taken when no other key is more than a quantum above its own.
+const KEY_QUANTUM: f64 = (1u64 << 24) as f64;
+
+/// A test's key as an ordered integer (monotone, ties within [`KEY_QUANTUM`]).
+#[inline]
+fn quantized(key: f64) -> i64 {
+    (key * KEY_QUANTUM) as i64
+}
+
+/// `value` as an integer ordered as `f64::total_cmp` orders values: the Dijkstra backup's
+/// order is exact.
+#[inline]
+fn exact_order(value: f64) -> i64 {
+    let bits = value.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
 /// Bits of [`Entry::depth`] that hold the depth.
@@ -122,8 +150,8 @@ impl PartialOrd for Entry {
 }
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.key
-            .total_cmp(&other.key)
+        self.order
+            .cmp(&other.order)
             .then(self.depth.cmp(&other.depth))
             .then(other.cell.cmp(&self.cell))
     }
@@ -141,6 +169,9 @@ pub struct Lookahead {
     cell: Vec<CellState>,
     value: Vec<f64>,
     heap: BinaryHeap<Entry>,
+    /// The key of the cell the last best-first test stopped at (the goal, or the next cell it
+    /// would have tested), when there was one.
+    stop_key: Option<f64>,
     inside: Vec<CellId>,
     /// The route from the root to the best border cell (or the goal): cells and their moves.
     route: Vec<(CellId, u8)>,
@@ -176,6 +207,7 @@ impl Lookahead {
             cell: vec![CellState::default(); cells],
             value: vec![0.0; cells],
             heap: BinaryHeap::new(),
+            stop_key: None,
             inside: Vec::new(),
             route: Vec::new(),
             route_next: 0,
@@ -332,10 +364,9 @@ impl Lookahead {
         if !q.has_prior() {
             return false;
         }
-        let Some(top) = self.heap.peek() else {
+        let Some(f) = self.stop_key else {
             return true;
         };
-        let f = top.key;
         for &c in &self.inside {
             q.set_state_value(c, f - self.cell[c.index()].reward);
             q.forget_row(c);
@@ -403,6 +434,7 @@ impl Lookahead {
         };
         let undiscounted = self.gamma == 1.0;
         let w = self.window;
+        self.stop_key = None;
         let r = root.index();
         self.cell[r] = CellState {
             stamp: w,
@@ -411,7 +443,7 @@ impl Lookahead {
             reward: 0.0,
         };
         self.heap.push(Entry {
-            key: estimate(root),
+            order: quantized(estimate(root)),
             reward: 0.0,
             depth: 0,
             cell: root.0,
@@ -425,11 +457,15 @@ impl Lookahead {
             }
             // A cell marked exact (a kept path's tail after a map change) ends the search as
             // the goal does: its key is the optimal return through it (path reuse).
-            if c == env.goal || self.inside.len() >= self.limit || (!BLANK && q.is_exact(c)) {
-                break;
-            }
-            if self.tested + self.inside.len() as u64 >= self.budget {
-                self.exhausted = true;
+            let stops =
+                c == env.goal || self.inside.len() >= self.limit || (!BLANK && q.is_exact(c));
+            let exhausted = !stops && self.tested + self.inside.len() as u64 >= self.budget;
+            if stops || exhausted {
+                self.exhausted |= exhausted;
+                // The key this entry was pushed with, exactly: `reward + gamma^depth V`.
+                let d = (top.depth & ((1 << DEPTH_BITS) - 1)) as usize;
+                let ahead = if undiscounted { 1.0 } else { self.powers[d] };
+                self.stop_key = Some(top.reward + ahead * estimate(c));
                 break;
             }
             self.heap.pop();
@@ -472,7 +508,7 @@ impl Lookahead {
                     0
                 };
                 self.heap.push(Entry {
-                    key: reward + ahead * estimate(t.next),
+                    order: quantized(reward + ahead * estimate(t.next)),
                     reward,
                     depth: depth.min((1 << DEPTH_BITS) - 1) | rank,
                     cell: t.next.0,
@@ -510,8 +546,8 @@ impl Lookahead {
             self.value[p.index()] = v;
             if best > f64::NEG_INFINITY {
                 self.heap.push(Entry {
-                    key: v,
-                    reward: 0.0,
+                    order: exact_order(v),
+                    reward: v,
                     depth: 0,
                     cell: p.0,
                 });
@@ -521,7 +557,7 @@ impl Lookahead {
         while let Some(e) = self.heap.pop() {
             let p = CellId(e.cell);
             let i = p.index();
-            if self.cell[i].mark == Mark::Final || e.key != self.value[i] {
+            if self.cell[i].mark == Mark::Final || e.reward != self.value[i] {
                 continue;
             }
             self.cell[i].mark = Mark::Final;
@@ -534,13 +570,13 @@ impl Lookahead {
                 if back.next != p {
                     continue;
                 }
-                let v = back.reward + gamma * e.key;
+                let v = back.reward + gamma * e.reward;
                 let j = t.next.index();
                 if v > self.value[j] {
                     self.value[j] = v;
                     self.heap.push(Entry {
-                        key: v,
-                        reward: 0.0,
+                        order: exact_order(v),
+                        reward: v,
                         depth: 0,
                         cell: t.next.0,
                     });
