@@ -47,8 +47,8 @@ pub struct QTable {
     written: Vec<u64>,
     /// One bit per cell (tables with a prior): the cell's value is its exact return on the
     /// current map and its greedy moves lead to the goal with it (a kept path's tail after a map
-    /// change, [`crate::core::repair`]). Allocated with the table, so that marking a replan's
-    /// tail touches no fresh memory; cleared through `marked`.
+    /// change, [`crate::core::repair`]). Allocated with the first mark (a fresh plan marks
+    /// nothing); cleared through `marked`.
     exact: Vec<u64>,
     /// One bit per cell, as `exact`: the cell is next to an exact one (a search's tie-break).
     near_exact: Vec<u64>,
@@ -118,8 +118,8 @@ impl QTable {
             epoch: 1,
             prior: Some(Arc::new(prior)),
             written: vec![0; cells.div_ceil(64)],
-            exact: vec![0; cells.div_ceil(64)],
-            near_exact: vec![0; cells.div_ceil(64)],
+            exact: Vec::new(),
+            near_exact: Vec::new(),
             marked: Vec::new(),
             deferred: Deferred::default(),
             penalties: MovePenalties::new(cells, actions),
@@ -334,8 +334,18 @@ impl QTable {
 
     /// Marks `cell`'s value exact (see the `exact` field); tables with a prior only.
     pub fn mark_exact(&mut self, cell: CellId) {
+        self.allocate_marks();
         if set_bit(&mut self.exact, cell) {
             self.marked.push(cell);
+        }
+    }
+
+    /// The mark bits of a table with a prior, allocated with the first mark: a fresh plan marks
+    /// nothing, and a map's worth of bits each plan is a fixed cost on short queries.
+    fn allocate_marks(&mut self) {
+        if self.prior.is_some() && self.exact.is_empty() {
+            self.exact = vec![0; self.cells.div_ceil(64)];
+            self.near_exact = vec![0; self.cells.div_ceil(64)];
         }
     }
 
@@ -347,6 +357,7 @@ impl QTable {
 
     /// Marks `cell` as next to an exact one; tables with a prior only.
     pub fn mark_near_exact(&mut self, cell: CellId) {
+        self.allocate_marks();
         if set_bit(&mut self.near_exact, cell) {
             self.marked.push(cell);
         }

@@ -15,9 +15,11 @@ pub const PAGE_CELLS: usize = 16;
 /// pages read as absent.
 #[derive(Clone, Debug)]
 pub struct Paged<T> {
+    cells: usize,
     width: usize,
     fill: T,
-    /// Per page: 0 when absent, else 1 + its number in `arena`.
+    /// Per page: 0 when absent, else 1 + its number in `arena`; allocated with the first page
+    /// (a plan that writes nothing pays nothing for the map's size).
     index: Vec<u32>,
     arena: Vec<T>,
 }
@@ -26,9 +28,10 @@ impl<T: Copy> Paged<T> {
     /// No pages yet, for `cells` cells of `width` slots each; a new page starts as `fill`.
     pub fn new(cells: usize, width: usize, fill: T) -> Self {
         Paged {
+            cells,
             width,
             fill,
-            index: vec![0; cells.div_ceil(PAGE_CELLS)],
+            index: Vec::new(),
             arena: Vec::new(),
         }
     }
@@ -61,6 +64,12 @@ impl<T: Copy> Paged<T> {
     /// The slots of `cell`, its page added (as `fill`) if need be; `None` past the cells.
     #[inline]
     pub fn get_or_insert(&mut self, cell: usize) -> Option<&mut [T]> {
+        if self.index.is_empty() {
+            if cell >= self.cells.next_multiple_of(PAGE_CELLS) {
+                return None;
+            }
+            self.index = vec![0; self.cells.div_ceil(PAGE_CELLS)];
+        }
         let slot = self.index.get(cell / PAGE_CELLS).copied()?;
         if slot == 0 {
             let page = self.arena.len() / (PAGE_CELLS * self.width);
@@ -122,8 +131,8 @@ impl<T: Copy + PartialEq> PartialEq for Paged<T> {
     /// The same pages written with the same slots, whatever order they were written in.
     fn eq(&self, other: &Self) -> bool {
         self.width == other.width
-            && self.index.len() == other.index.len()
-            && (0..self.index.len()).all(|p| {
+            && self.cells == other.cells
+            && (0..self.index.len().max(other.index.len())).all(|p| {
                 let cell = p * PAGE_CELLS;
                 match (self.offset(cell), other.offset(cell)) {
                     (None, None) => true,
