@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 mod paged;
 mod rows;
-pub use paged::{Paged, PAGE_CELLS};
+pub use paged::{Paged, SparseBits, PAGE_CELLS};
 pub use rows::{argmax_first, argmax_random, row_max, Row, Value};
 
 /// Q-values, stored in one of two ways.
@@ -19,7 +19,7 @@ pub use rows::{argmax_first, argmax_random, row_max, Row, Value};
 ///   starting at 0, with each row's largest value kept beside it. The paper's learners touch most
 ///   of the map, and its reference curves are reproduced bit for bit in this precision.
 /// - **Tables with an [`ObstacleFreePrior`]**: a row not yet written reads the prior (one bit per
-///   cell says which); written rows are `f64`, in pages of [`PAGE_CELLS`] rows allocated on their
+///   cell, in blocks allocated where rows are written, says which); written rows are `f64`, in pages of [`PAGE_CELLS`] rows allocated on their
 ///   first write, so a query costs memory and time for the cells learning touches, not for the
 ///   map. `f64` because octile costs summed over thousands of moves lose the 1e-6 relative
 ///   accuracy the cost-optimality checks ask for in `f32`. Beside the rows, a search may leave a
@@ -44,7 +44,7 @@ pub struct QTable {
     epoch: u32,
     prior: Option<Arc<ObstacleFreePrior>>,
     /// One bit per cell: the row holds its own values (only with a prior).
-    written: Vec<u64>,
+    written: SparseBits,
     /// One bit per cell (tables with a prior): the cell's value is its exact return on the
     /// current map and its greedy moves lead to the goal with it (a kept path's tail after a map
     /// change, [`crate::core::repair`]). Allocated with the first mark (a fresh plan marks
@@ -96,7 +96,7 @@ impl QTable {
             memo: Paged::new(0, 1, (0.0, 0)),
             epoch: 1,
             prior: None,
-            written: Vec::new(),
+            written: SparseBits::new(0),
             exact: Vec::new(),
             near_exact: Vec::new(),
             marked: Vec::new(),
@@ -117,7 +117,7 @@ impl QTable {
             memo: Paged::new(cells, 1, (0.0, 0)),
             epoch: 1,
             prior: Some(Arc::new(prior)),
-            written: vec![0; cells.div_ceil(64)],
+            written: SparseBits::new(cells),
             exact: Vec::new(),
             near_exact: Vec::new(),
             marked: Vec::new(),
@@ -159,7 +159,8 @@ impl QTable {
             + self.pages.bytes()
             + self.values.bytes()
             + self.memo.bytes()
-            + (self.written.len() + self.exact.len() + self.near_exact.len()) * 8
+            + self.written.bytes()
+            + (self.exact.len() + self.near_exact.len()) * 8
             + self.penalties.bytes()
     }
 
@@ -181,7 +182,7 @@ impl QTable {
     fn pending(&self, cell: CellId) -> Option<&ObstacleFreePrior> {
         let prior = self.prior.as_deref()?;
         let i = cell.index();
-        (self.written[i / 64] >> (i % 64) & 1 == 0).then_some(prior)
+        (!self.written.get(i)).then_some(prior)
     }
 
     /// The state value a search left for `cell`, if any.
@@ -235,7 +236,7 @@ impl QTable {
             self.stored_mut(cell).copy_from_slice(&row);
             self.penalties.clear(cell);
             let i = cell.index();
-            self.written[i / 64] |= 1 << (i % 64);
+            self.written.set(i);
         }
         self.stored_mut(cell)[action] = value;
     }
@@ -257,7 +258,7 @@ impl QTable {
         if self.pending(cell).is_some() {
             self.penalties.clear(cell);
             let i = cell.index();
-            self.written[i / 64] |= 1 << (i % 64);
+            self.written.set(i);
         }
         self.stored_mut(cell).copy_from_slice(values);
     }
@@ -305,7 +306,7 @@ impl QTable {
         for cell in self.penalties.cells() {
             let row = self.row(cell);
             self.stored_mut(cell).copy_from_slice(&row);
-            set_bit(&mut self.written, cell);
+            self.written.set(cell.index());
             self.penalties.clear(cell);
         }
         self.prior = Some(Arc::new(prior));
@@ -321,7 +322,7 @@ impl QTable {
     pub fn forget_row(&mut self, cell: CellId) {
         if self.prior.is_some() {
             let i = cell.index();
-            self.written[i / 64] &= !(1 << (i % 64));
+            self.written.clear(i);
             self.penalties.clear(cell);
         }
     }
@@ -418,16 +419,7 @@ impl QTable {
 
     /// The cells whose rows hold their own values (tables with a prior), in index order.
     pub fn written_cells(&self) -> impl Iterator<Item = CellId> + '_ {
-        let words = self
-            .written
-            .iter()
-            .enumerate()
-            .filter(|(_, bits)| **bits != 0);
-        words.flat_map(|(w, &bits)| {
-            (0..64)
-                .filter(move |b| bits >> b & 1 == 1)
-                .map(move |b| CellId((w * 64 + b) as u32))
-        })
+        self.written.ones().map(|c| CellId(c as u32))
     }
 
     /// [`QTable::max`], remembering the largest value of an unwritten row until a state value
