@@ -80,6 +80,11 @@ proptest! {
                 let change = MapChange::between(&grid, &next).unwrap();
                 cache.absorb(&next, Some((&grid, &change)));
                 grid = next;
+                // A completion on this map, which the next changes may take back: the layer
+                // is then ahead of its entry's plan.
+                if complete && rng.random_bool(0.5) {
+                    cache.complete(grid.coord(goals[rng.random_range(0..goals.len())]));
+                }
             }
             let goal = goals[rng.random_range(0..goals.len())];
             let start = CellId(rng.random_range(0..n as u32));
@@ -184,4 +189,73 @@ fn the_budget_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
     assert_eq!(cache.put(in_use), 1, "b, the least recently used, goes");
     assert!(cache.contains(a) && cache.contains(c) && !cache.contains(b));
     assert!(cache.bytes() <= cache.budget());
+}
+
+/// A layer completed on a map that then changes back: the cell that differed at the completion
+/// but is as it was at the entry's plan by the next request still reaches the layer. Here a
+/// shortcut through a wall is open at the plan, closed while the layer is completed, and open
+/// again at the request, which starts off the plan's path (so that path cannot come back): the
+/// layer alone kept the shortcut closed and answered 10.66 against the optimum 7.83.
+#[test]
+fn a_completion_on_a_passing_map_does_not_outlive_it() {
+    let (w, h) = (9u32, 5u32);
+    let at = |x: u32, y: u32| (y * w + x) as usize;
+    let mut wall = vec![false; (w * h) as usize];
+    for y in 0..4 {
+        wall[at(4, y)] = true;
+    }
+    let mut open = wall.clone();
+    open[at(4, 2)] = false;
+    // The entry's plan and the request see the shortcut open; the completion, closed.
+    let planned = Arc::new(grid_of(w, h, &open, &vec![0; wall.len()]));
+    let completed = Arc::new(grid_of(w, h, &wall, &vec![0; wall.len()]));
+    let asked = Arc::new(grid_of(w, h, &open, &vec![0; wall.len()]));
+    let settings = Settings {
+        value_cache_complete: true,
+        ..Settings::default()
+    };
+    let query = Query {
+        start: Coord::new(0, 2),
+        goal: Coord::new(8, 2),
+    };
+    let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let plan = planner::plan(
+        &planned,
+        query,
+        &settings.learning,
+        &mut rng,
+        &mut Unmonitored,
+    )
+    .unwrap();
+    cache.put(CachedGoal::of_plan(Arc::clone(&planned), query.goal, plan));
+    let change = MapChange::between(&planned, &completed).unwrap();
+    cache.absorb(&completed, Some((&planned, &change)));
+    cache.complete(query.goal);
+    let change = MapChange::between(&completed, &asked).unwrap();
+    cache.absorb(&asked, Some((&completed, &change)));
+    // From a start off the first plan's path, so that its path cannot come back.
+    let query = Query {
+        start: Coord::new(1, 0),
+        ..query
+    };
+    let kept = cache.take(query.goal).unwrap().into_kept(&asked).unwrap();
+    let plan = planner::replan(
+        &asked,
+        query,
+        &settings.learning,
+        kept,
+        &mut rng,
+        &mut Unmonitored,
+    )
+    .unwrap();
+    let cost = plan.learning.path.as_ref().unwrap().cost(&asked);
+    let (s, g) = planner::resolve(&asked, query).unwrap();
+    let best = astar::search(&asked, s, g, &mut astar::Scratch::default())
+        .unwrap()
+        .cost;
+    assert!(
+        (cost - best).abs() <= KEEP_TOLERANCE * best,
+        "cost {cost} against the optimum {best}"
+    );
 }

@@ -24,8 +24,12 @@
 //! - **Completed apart.** With `value_cache_complete` the layer is completed for the whole map
 //!   between requests on a copy ([`Completion`]) while the entry keeps answering; the completed
 //!   layer, exact for its map, replaces the entry's, taking in the maps that came meanwhile.
-//!   The layer may then be ahead of the table's map: taking a change in again is idempotent
-//!   for D* Lite's lookaheads.
+//!   The layer may then be ahead of the table's map, so the entry records the states on the
+//!   layer's own map as well (`layer_before`), and the next request takes those into the layer
+//!   before the change since the plan (taking a change in again is idempotent for D* Lite's
+//!   lookaheads): a cell that differed at the completion and is back as it was at the plan is in
+//!   no change since the plan, and the layer alone answered a detour where the optimum ran
+//!   through it (`tests/value_cache.rs`, `a_completion_on_a_passing_map_does_not_outlive_it`).
 
 use crate::core::cell::Coord;
 use crate::core::change::{CellBefore, ChangeError, MapChange};
@@ -56,6 +60,13 @@ pub struct CachedGoal {
     pub goal_values: Option<GoalValues>,
     /// The state, on the map of the entry's last plan, of every cell changed since (sorted).
     before: Vec<CellBefore>,
+    /// The same for the map the layer's values are for, when a completion put in a layer of a
+    /// later map than the plan's: a cell that differed then and is back by the next request is
+    /// in no change since the plan, but the layer must hear of it. Kept only while
+    /// `layer_ahead`.
+    layer_before: Vec<CellBefore>,
+    /// The layer is for a later map than the plan's (a completion put it in after a change).
+    layer_ahead: bool,
 }
 
 impl CachedGoal {
@@ -70,7 +81,16 @@ impl CachedGoal {
             fresh_work: plan.fresh_work,
             goal_values: plan.goal_values,
             before: Vec::new(),
+            layer_before: Vec::new(),
+            layer_ahead: false,
         }
+    }
+
+    /// Puts in `layer`, completed for the entry's map as it is now.
+    fn put_completed_layer(&mut self, layer: GoalValues) {
+        self.goal_values = Some(layer);
+        self.layer_before.clear();
+        self.layer_ahead = !self.before.is_empty();
     }
 
     /// Bytes held: the table, the layer and the path (the grid is shared).
@@ -78,13 +98,22 @@ impl CachedGoal {
         self.q_table.bytes()
             + self.goal_values.as_ref().map_or(0, GoalValues::bytes)
             + self.path.as_ref().map_or(0, |p| p.cells().len() * 4)
-            + self.before.capacity() * std::mem::size_of::<CellBefore>()
+            + (self.before.capacity() + self.layer_before.capacity())
+                * std::mem::size_of::<CellBefore>()
             + std::mem::size_of::<CachedGoal>()
     }
 
     /// What a plan on `grid` keeps of this entry: the net change since its last plan.
     pub fn into_kept(mut self, grid: &Arc<Grid>) -> Result<Kept, ChangeError> {
         self.absorb(grid)?;
+        // The layer first takes in what changed since its own map; the change since the plan
+        // then finds those cells as the layer assumes them (taking a change in is idempotent).
+        if let Some(layer) = self.goal_values.as_mut() {
+            if self.layer_ahead && !self.layer_before.is_empty() && layer.fits(grid) {
+                let robot = layer.robot();
+                layer.absorb(grid, robot, &MapChange::since(grid, &self.layer_before));
+            }
+        }
         Ok(Kept {
             change: MapChange::since(grid, &self.before),
             q_table: self.q_table,
@@ -107,25 +136,10 @@ impl CachedGoal {
 
     /// [`CachedGoal::absorb`] with the change from the entry's map to `grid` already known.
     pub fn absorb_change(&mut self, grid: &Arc<Grid>, change: &MapChange) {
-        let old = &self.grid;
-        let mut merged = Vec::with_capacity(self.before.len() + change.len());
-        let mut kept = self.before.iter().peekable();
-        for c in change.cells() {
-            while let Some(b) = kept.next_if(|b| b.cell < c.0) {
-                merged.push(*b);
-            }
-            // A cell recorded already keeps its state from the entry's map.
-            if kept.peek().is_some_and(|b| b.cell == c.0) {
-                continue;
-            }
-            merged.push(CellBefore {
-                cell: c.0,
-                blocked: old.is_blocked(c),
-                factor: old.cost_factor(c),
-            });
+        self.before = merged_before(&self.grid, &self.before, change);
+        if self.layer_ahead {
+            self.layer_before = merged_before(&self.grid, &self.layer_before, change);
         }
-        merged.extend(kept);
-        self.before = merged;
         self.grid = Arc::clone(grid);
     }
 
@@ -136,7 +150,7 @@ impl CachedGoal {
             return 0;
         };
         let processed = job.run();
-        self.goal_values = Some(job.layer);
+        self.put_completed_layer(job.layer);
         processed
     }
 
@@ -157,6 +171,28 @@ impl CachedGoal {
             layer,
         })
     }
+}
+
+/// `before` with the cells of `change` (from `old`) that it does not name yet, recorded as
+/// they were on `old`: a cell recorded already keeps its earlier state.
+fn merged_before(old: &Grid, before: &[CellBefore], change: &MapChange) -> Vec<CellBefore> {
+    let mut merged = Vec::with_capacity(before.len() + change.len());
+    let mut kept = before.iter().peekable();
+    for c in change.cells() {
+        while let Some(b) = kept.next_if(|b| b.cell < c.0) {
+            merged.push(*b);
+        }
+        if kept.peek().is_some_and(|b| b.cell == c.0) {
+            continue;
+        }
+        merged.push(CellBefore {
+            cell: c.0,
+            blocked: old.is_blocked(c),
+            factor: old.cost_factor(c),
+        });
+    }
+    merged.extend(kept);
+    merged
 }
 
 /// A cached goal's value layer being completed apart from the cache ([`CachedGoal::completion`],
@@ -313,7 +349,7 @@ impl ValueCache {
             let at = layer.robot();
             layer.absorb(now, at, &change);
         }
-        slot.entry.goal_values = Some(layer);
+        slot.entry.put_completed_layer(layer);
         slot.bytes = slot.entry.bytes();
         self.trim();
         true
@@ -374,6 +410,8 @@ mod tests {
             fresh_work: None,
             goal_values: None,
             before: Vec::new(),
+            layer_before: Vec::new(),
+            layer_ahead: false,
         }
     }
 
