@@ -51,10 +51,10 @@ pub struct Kept {
     pub change: MapChange,
     /// That plan's path, when it converged (the scaled learner's values are then exact along it).
     pub previous: Option<Path>,
-    /// What the last fresh plan to this goal tested ([`Plan::fresh_work`]), if known; without
+    /// What the last fresh plan to this goal tested ([`Plan::fresh_work`](crate::core::planner::Plan::fresh_work)), if known; without
     /// it a replan's work is not bounded.
     pub fresh_work: Option<FreshWork>,
-    /// The goal-rooted value layer of the last plan to this goal ([`Plan::goal_values`]);
+    /// The goal-rooted value layer of the last plan to this goal ([`Plan::goal_values`](crate::core::planner::Plan::goal_values));
     /// without it a replan with `replan_goal_values` builds one.
     pub goal_values: Option<GoalValues>,
 }

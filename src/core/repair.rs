@@ -310,7 +310,7 @@ fn long_search_before_tail(
 }
 
 /// Whether a replan from `start` after `change` would search most of the way left before the
-/// kept path's unchanged tail ([`long_search_before_tail`]), told from the change alone, before
+/// kept path's unchanged tail (`long_search_before_tail`), told from the change alone, before
 /// formula 5 or any repair is spent on it.
 pub fn predicts_long_search(
     grid: &Grid,

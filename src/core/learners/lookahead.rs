@@ -43,7 +43,7 @@
 //!   ([`QTable::state_value`]: a written row's best, a kept state value, or the prior's `V0`),
 //!   not the best of its row, which costs a row of lookups per cell.
 //! - **Precision.** Rewards and values are `f64`: octile costs summed over thousands of moves.
-//!   The best-first order compares keys to 2^-24 of a step ([`KEY_QUANTUM`]), so that cells
+//!   The best-first order compares keys to 2^-24 of a step (`KEY_QUANTUM`), so that cells
 //!   of equal value tie and go deepest first; the values written are the `f64` ones.
 //! - **Memory.** Two dense per-cell arrays reused by every window (a 16-byte state per cell, read
 //!   in one cache line, and the Dijkstra backup's value, 24 bytes a cell): nothing is allocated

@@ -161,7 +161,7 @@ impl<T: Copy> Paged<T> {
     }
 }
 
-/// One bit per cell, stored in blocks of [`BLOCK_CELLS`] bits allocated where a bit is first
+/// One bit per cell, stored in blocks of 4,096 bits allocated where a bit is first
 /// set: which rows a table wrote, without a map's worth of bits per plan.
 #[derive(Clone, Debug, Default)]
 pub struct SparseBits {
