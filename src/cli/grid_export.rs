@@ -2,9 +2,11 @@
 //!
 //! The format is the one Nav2's NavFn takes in its standalone timing build: a text header
 //! `W H costs` and a newline, then `W * H` bytes, cell `(x, y)` at byte `y * W + x` (the cells'
-//! own indices, so queries need no conversion). A blocked cell is 255; a free cell holds its
-//! cost as nav2_costmap_2d's translation of an OccupancyGrid value `v` gives it: 0 for 0,
-//! `1 + 251 (v - 1) / 97` for 1..98 (`Costmap2D`'s cost translation table).
+//! own indices, so queries need no conversion). A blocked cell is 255; a free cell's value `v`
+//! (0..98, OccupancyGrid terms) goes back to the costmap cost it stands for: 0 for 0,
+//! `1 + 251 (v - 1) / 97` for 1..98, the inverse of the translation nav2_costmap_2d publishes
+//! costs with (`cost_translation_table_`, `1 + 97 (c - 1) / 251`; the node's reading of it is
+//! `crate::ros::costmap_raw`).
 
 use super::error::CliError;
 use crate::core::cell::CellId;
@@ -12,7 +14,7 @@ use crate::core::grid::Grid;
 use std::io::Write;
 use std::path::Path;
 
-/// nav2_costmap_2d's cost of an OccupancyGrid value of a free cell.
+/// The costmap cost an OccupancyGrid value of a free cell stands for (the module's formula).
 pub fn costmap_cost(value: u8) -> u8 {
     match value {
         0 => 0,

@@ -15,7 +15,6 @@ use super::qtable::Paged;
 /// How many times `unit` was added to each move of unwritten rows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MovePenalties {
-    actions: usize,
     /// The addition counted (formula 5's `r_b`); 0 before the first.
     unit: f64,
     counts: Paged<u8>,
@@ -31,7 +30,6 @@ impl MovePenalties {
     /// None yet, for `cells` cells of `actions` actions.
     pub fn new(cells: usize, actions: usize) -> Self {
         MovePenalties {
-            actions,
             unit: 0.0,
             counts: Paged::new(cells, actions, 0),
         }
@@ -65,11 +63,6 @@ impl MovePenalties {
             Some(row) => row[action] as f64 * self.unit,
             None => 0.0,
         }
-    }
-
-    /// Whether no addition was ever counted.
-    pub fn is_empty(&self) -> bool {
-        self.counts.is_empty()
     }
 
     /// Whether any addition is counted on `cell`'s moves.

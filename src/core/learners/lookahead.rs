@@ -53,7 +53,6 @@ use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::env::Env;
 use crate::core::params::WindowUpdate;
-use crate::core::prior::ObstacleFreePrior;
 use crate::core::qtable::QTable;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -407,33 +406,6 @@ impl Lookahead {
     }
 
     fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
-        match q.blank_prior() {
-            Some(prior) => self.expand_with::<true>(env, q, Some(prior), root),
-            None => self.expand_with::<false>(env, q, None, root),
-        }
-    }
-
-    /// The best-first test. `BLANK`: the table holds nothing of its own yet (a fresh plan's
-    /// first window, [`QTable::blank_prior`]), so each cell's estimate is the prior's `V0`,
-    /// computed without a lookup, and no cell is marked exact; the same numbers either way.
-    #[inline]
-    fn expand_with<const BLANK: bool>(
-        &mut self,
-        env: &Env<'_>,
-        q: &QTable,
-        blank: Option<&ObstacleFreePrior>,
-        root: CellId,
-    ) {
-        let estimate = |c: CellId| match blank {
-            Some(prior) if BLANK => {
-                if c == env.goal {
-                    0.0
-                } else {
-                    prior.v0_cell(c)
-                }
-            }
-            _ => Self::estimate(env, q, c),
-        };
         let undiscounted = self.gamma == 1.0;
         let w = self.window;
         self.stop_key = None;
@@ -445,7 +417,7 @@ impl Lookahead {
             reward: 0.0,
         };
         self.heap.push(Entry {
-            order: quantized(estimate(root)),
+            order: quantized(Self::estimate(env, q, root)),
             reward: 0.0,
             depth: 0,
             cell: root.0,
@@ -459,15 +431,14 @@ impl Lookahead {
             }
             // A cell marked exact (a kept path's tail after a map change) ends the search as
             // the goal does: its key is the optimal return through it (path reuse).
-            let stops =
-                c == env.goal || self.inside.len() >= self.limit || (!BLANK && q.is_exact(c));
+            let stops = c == env.goal || self.inside.len() >= self.limit || q.is_exact(c);
             let exhausted = !stops && self.tested + self.inside.len() as u64 >= self.budget;
             if stops || exhausted {
                 self.exhausted |= exhausted;
                 // The key this entry was pushed with, exactly: `reward + gamma^depth V`.
                 let d = (top.depth & ((1 << DEPTH_BITS) - 1)) as usize;
                 let ahead = if undiscounted { 1.0 } else { self.powers[d] };
-                self.stop_key = Some(top.reward + ahead * estimate(c));
+                self.stop_key = Some(top.reward + ahead * Self::estimate(env, q, c));
                 break;
             }
             self.heap.pop();
@@ -500,9 +471,7 @@ impl Lookahead {
                 // The kept tail and the cells next to it win ties: where equally cheap ways
                 // lead on (open ground), the search steps onto the tail and stops there rather
                 // than carrying on to the goal along another of them.
-                let rank = if BLANK {
-                    0
-                } else if q.is_exact(t.next) {
+                let rank = if q.is_exact(t.next) {
                     RANK_EXACT
                 } else if q.is_near_exact(t.next) {
                     RANK_NEAR
@@ -510,7 +479,7 @@ impl Lookahead {
                     0
                 };
                 self.heap.push(Entry {
-                    order: quantized(reward + ahead * estimate(t.next)),
+                    order: quantized(reward + ahead * Self::estimate(env, q, t.next)),
                     reward,
                     depth: depth.min((1 << DEPTH_BITS) - 1) | rank,
                     cell: t.next.0,

@@ -136,18 +136,6 @@ impl QTable {
         self.cells
     }
 
-    /// The prior, while the table holds nothing of its own: no page of rows, no state value, no
-    /// counted formula 5 addition, no exact mark. Every cell's [`QTable::state_value`] is then
-    /// the prior's `V0` (0 at the goal), so a search may compute it without looking anything up.
-    pub fn blank_prior(&self) -> Option<&ObstacleFreePrior> {
-        let prior = self.prior.as_deref()?;
-        (self.pages.is_empty()
-            && self.values.is_empty()
-            && self.penalties.is_empty()
-            && self.marked.is_empty())
-        .then_some(prior)
-    }
-
     /// Whether the table reads a prior (and keeps state values).
     pub fn has_prior(&self) -> bool {
         self.prior.is_some()

@@ -47,11 +47,6 @@ impl<T: Copy> Paged<T> {
         }
     }
 
-    /// Slots per cell.
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
     /// Where `cell`'s page number is in `index`, if its block was written.
     #[inline]
     fn slot(&self, cell: usize) -> Option<usize> {
@@ -162,7 +157,9 @@ impl<T: Copy> Paged<T> {
 }
 
 /// One bit per cell, stored in blocks of 4,096 bits allocated where a bit is first
-/// set: which rows a table wrote, without a map's worth of bits per plan.
+/// set: which rows a table wrote, without a map's worth of bits per plan. Not a [`Paged`] of
+/// words: every row read asks whether the row is written, and a block of words answers in two
+/// dependent loads where a page table takes three.
 #[derive(Clone, Debug, Default)]
 pub struct SparseBits {
     cells: usize,
