@@ -26,10 +26,7 @@ mkdir -p target
 SETUP_PID=$!
 
 cargo fmt --all -- --check
-cargo clippy --release --all-targets -- -D warnings
-phase_done "fmt and clippy"
-cargo check --release --no-default-features --all-targets
-phase_done "the core without ROS"
+phase_done "fmt"
 # One release build for the tests and the binaries: `cargo test` builds the binaries too (the
 # integration tests run them), with the dependencies' features unified with the dev-dependencies'
 # as a separate `cargo build --bins` would not, which made it compile them twice.
@@ -57,5 +54,22 @@ export TQL_PLANNER_PREBUILT=1
 # One test at a time: two at a time (`-n 2`, pytest-xdist, each test in its own domain) took
 # 104-165 s instead of 281 s, but failed now and then (a Cyclone DDS participant that would not
 # start, a goal unanswered, the flood test's memory), so it waits until those are understood.
-.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros
+# The lints and the core's build without ROS (check builds, CPU-bound) run beside the DDS tests
+# (mostly waiting on discovery, sockets and the node), at the lowest CPU priority so the tests
+# keep the cores they ask for; their output is in target/test-lints.log. Run first, they held
+# the cores alone for 190-290 s of a fresh clone's run. The DDS tests pass under a full rebuild
+# beside them (launch_scripts/stress_suite.sh --load cargo).
+( nice -n 19 cargo clippy --release --all-targets -- -D warnings &&
+  nice -n 19 cargo check --release --no-default-features --all-targets ) > target/test-lints.log 2>&1 &
+LINTS_PID=$!
+DDS_RC=0
+.venv/bin/python -m pytest -p no:cacheprovider -q tests/ros || DDS_RC=$?
 phase_done "the rclpy and Cyclone DDS tests"
+LINTS_RC=0
+wait "$LINTS_PID" || LINTS_RC=$?
+phase_done "the lints and the core without ROS (beside the DDS tests)"
+if [ "$LINTS_RC" != 0 ]; then
+  cat target/test-lints.log >&2
+  echo "test.sh: cargo clippy or the build without ROS failed (above)" >&2
+fi
+[ "$DDS_RC" = 0 ] && [ "$LINTS_RC" = 0 ]
