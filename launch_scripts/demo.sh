@@ -8,7 +8,7 @@
 #
 #   launch_scripts/demo.sh [--map YAML] [--goals N] [--seed N] [--out DIR] [--headless]
 #                          [--start X,Y] [--speed M_PER_S] [--config PARAMS] [--managed]
-#                          [--people N] [--on-map]
+#                          [--people N] [--on-map] [--fleet N]
 #
 # The planner plans on the global costmap of a costmap server (static and inflation layers, as
 # Nav2 plans), so its paths keep the robot's radius and the inflation's costs off walls; the
@@ -21,6 +21,14 @@
 # patch), brought up and bonded by a lifecycle manager. The robot's laser sees --people people
 # (default 3, seeded by --seed; 0: none) walking at 1 m/s, and the costmap's obstacle layer
 # sends what it marks and clears as costmap_updates patches, up to 5 a second.
+#
+# --fleet N runs one planner node for N robots (Nav2's multi-robot way: robot1, robot2, ...,
+# `robot_namespaces`) on the costmap of the AWS small warehouse (unless --map): each robot a
+# simulated robot and a navigator under its namespace (TF frames robotI/odom, robotI/base_link),
+# each driving --goals goals (default 5) from station to station among 6 stations shared by the
+# fleet, so that goals come back and the planner's cache of goals' values serves them. Prints the
+# table per robot, the cache's hit rate and the planner's time against a fresh A* on the same
+# requests; writes DIR/fleet_summary.json and DIR/fleet.png (each robot's driven paths).
 #
 # Without --headless, RViz is started with config/tql_planner.rviz when rviz2 is on the PATH.
 # Sets up what it needs on first use (cargo build, .venv, the typed interfaces). Ctrl-C stops
@@ -45,10 +53,13 @@ usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 MANAGED=0
 PEOPLE=3
 COSTMAP=1
+FLEET=0
+GOALS_GIVEN=0
+MAP_GIVEN=0
 while [ $# -gt 0 ]; do
   case "$1" in
-    --map) MAP=$(from_caller "${2:?--map needs a file}"); shift 2 ;;
-    --goals) GOALS=${2:?--goals needs N}; shift 2 ;;
+    --map) MAP=$(from_caller "${2:?--map needs a file}"); MAP_GIVEN=1; shift 2 ;;
+    --goals) GOALS=${2:?--goals needs N}; GOALS_GIVEN=1; shift 2 ;;
     --seed) SEED=${2:?--seed needs N}; shift 2 ;;
     --out) OUT=$(from_caller "${2:?--out needs a directory}"); shift 2 ;;
     --start) START=${2:?--start needs X,Y}; shift 2 ;;
@@ -58,6 +69,7 @@ while [ $# -gt 0 ]; do
     --managed) MANAGED=1; shift ;;
     --people) PEOPLE=${2:?--people needs N}; shift 2 ;;
     --on-map) COSTMAP=0; shift ;;
+    --fleet) FLEET=${2:?--fleet needs a number of robots}; shift 2 ;;
     -h|--help) usage 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage 2 ;;
   esac
@@ -65,6 +77,15 @@ done
 case "$GOALS" in ''|*[!0-9]*|0) echo "demo.sh: --goals needs a whole number >= 1" >&2; exit 2 ;; esac
 case "$SEED" in ''|*[!0-9]*) echo "demo.sh: --seed needs a whole number" >&2; exit 2 ;; esac
 case "$PEOPLE" in ''|*[!0-9]*) echo "demo.sh: --people needs a whole number" >&2; exit 2 ;; esac
+case "$FLEET" in ''|*[!0-9]*) echo "demo.sh: --fleet needs a number of robots (1 to 9)" >&2; exit 2 ;; esac
+if [ "$FLEET" -gt 9 ]; then echo "demo.sh: --fleet needs a number of robots (1 to 9)" >&2; exit 2; fi
+if [ "$FLEET" -gt 0 ]; then
+  if [ "$MANAGED" = 1 ] || [ "$COSTMAP" = 0 ]; then
+    echo "demo.sh: --fleet plans on the costmap, unmanaged; --managed and --on-map do not go with it" >&2; exit 2
+  fi
+  [ "$MAP_GIVEN" = 1 ] || MAP=$ROOT/config/maps/aws_small_warehouse_005.yaml
+  [ "$GOALS_GIVEN" = 1 ] || GOALS=5
+fi
 [ -f "$MAP" ] || { echo "demo.sh: no map file '$MAP'" >&2; exit 2; }
 if [ "$MANAGED" = 1 ] && [ "$COSTMAP" = 0 ]; then
   echo "demo.sh: --managed plans on the costmap (Nav2's way); --on-map does not go with it" >&2; exit 2
@@ -118,6 +139,12 @@ SX=${START%,*}; SY=${START#*,}
 
 stack_traps demo.sh
 start() { stack_start "$@"; }
+
+if [ "$FLEET" -gt 0 ]; then
+  source launch_scripts/fleet.sh
+  fleet_run
+  exit $?
+fi
 
 step 4/5 "starting the stack on $MAP (logs in $OUT/logs)"
 INJECT_AT=$(( (GOALS + 1) / 2 ))

@@ -9,7 +9,11 @@ tolerance. A refused plan is retried after clearing the global costmap's obstacl
 newer goal preempts the running one. With --record it writes one JSON line per goal, plan and
 result (what demo_report.py reads).
 
-  navigator.py [--replan-period 1.0] [--goal-tolerance 0.1] [--record FILE]
+  navigator.py [--replan-period 1.0] [--goal-tolerance 0.1] [--record FILE] [--ns /robot1]
+
+With --ns it is a fleet robot's navigator: its actions and topics under that namespace
+(`/robot1/navigate_to_pose`, `/robot1/compute_path_to_pose`, ...), the robot's pose from
+--base-frame (robot1/base_link).
 """
 import argparse
 import json
@@ -152,13 +156,16 @@ class Navigator:
             with self.lock:
                 for t, s in self.statuses:
                     stamp = s.stamp.sec + s.stamp.nanosec * 1e-9
-                    if s.message.startswith("compute_path_to_pose") and stamp >= sent - 0.05:
+                    # `compute_path_to_pose: ...`, or a fleet robot's `robot1/compute_path_to_pose: ...`.
+                    what = s.message.split(":", 1)[0]
+                    if what.split("/")[-1] == "compute_path_to_pose" and stamp >= sent - 0.05:
                         return dict(state=s.state, episode=s.episode, path_length=s.path_length,
                                     optimal_length=s.optimal_length, path_cost=s.path_cost,
                                     optimal_cost=s.optimal_cost, converged=s.converged,
                                     replan_episodes=s.replan_episodes, cells_tested=s.cells_tested,
                                     is_replan=s.is_replan, fell_back=s.fell_back,
-                                    astar_expanded=s.astar_expanded, message=s.message)
+                                    astar_expanded=s.astar_expanded, goal_cached=s.goal_cached,
+                                    message=s.message)
             time.sleep(0.005)
         return None
 
@@ -273,11 +280,12 @@ def main():
     ap.add_argument("--record", help="append one JSON line per goal, plan and result to this file")
     ap.add_argument("--clear-service", default="global_costmap/clear_entirely_global_costmap",
                     help="called (when served) after a refused plan, as Nav2's recovery does")
+    ap.add_argument("--ns", default="", help="the robot's namespace, e.g. /robot1 (a fleet robot)")
     a = ap.parse_args()
     stop = threading.Event()
     stop_on_signals(stop)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = rclpy.create_node("navigator")
+    node = rclpy.create_node("navigator", namespace=a.ns or None)
     nav = Navigator(node, a)
     executor = MultiThreadedExecutor(num_threads=8)
     executor.add_node(node)

@@ -13,6 +13,10 @@ sample it was taken at.
 
   sim_robot.py [--x -2.0] [--y -0.5] [--yaw 0] [--speed 0.5] [--turn-rate 2.0] [--rate 20]
                [--people 0] [--seed 1] [--scan-rate 5] [--beams 360] [--range-max 3.5] [--save DIR]
+               [--ns /robot1]
+
+With --ns its topics (`cmd_path`, `odom`, `scan`) are under that namespace, as a fleet robot's
+are; its frames are what --odom-frame and --base-frame name (robot1/odom, robot1/base_link).
 
 With --save DIR, the people's places go to DIR/people.jsonl with each scan (the demo's plot).
 """
@@ -182,6 +186,7 @@ def main():
     ap.add_argument("--range-max", type=float, default=3.5, help="m")
     ap.add_argument("--map-topic", default="map", help="the static map the laser's world is made of")
     ap.add_argument("--save", help="directory for people.jsonl")
+    ap.add_argument("--ns", default="", help="the robot's namespace, e.g. /robot1 (a fleet robot)")
     a = ap.parse_args()
     if not (a.speed > 0 and a.turn_rate > 0 and a.rate > 0):
         ap.error("--speed, --turn-rate and --rate must be positive")
@@ -190,7 +195,7 @@ def main():
     stop = threading.Event()
     stop_on_signals(stop)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = rclpy.create_node("sim_robot")
+    node = rclpy.create_node("sim_robot", namespace=a.ns or None)
     robot = Robot(node, a)
     node.get_logger().info(f"robot at ({a.x:.2f}, {a.y:.2f}), {a.speed} m/s")
     dt = 1.0 / a.rate

@@ -27,6 +27,8 @@ pub const NODE_PARAMETERS: &[(&str, ParamType)] = &[
     ("foxglove_host", ParamType::String),
     ("foxglove_rate", ParamType::Double),
     ("foxglove_max_cells", ParamType::Integer),
+    ("robot_namespaces", ParamType::String),
+    ("max_parallel_plans", ParamType::Integer),
 ];
 
 /// Planner settings the node does not expose (it takes `robot_radius` in metres instead).
@@ -73,6 +75,36 @@ fn plugin_ids(value: &FileValue) -> Result<Vec<String>, SettingsError> {
         return Err(invalid());
     }
     Ok(ids)
+}
+
+/// `robot_namespaces`: a list of namespaces, each one ROS name token (`robot1`), none twice.
+fn robot_namespaces(items: &[ParamValue]) -> Result<Vec<String>, SettingsError> {
+    let invalid = |reason: String| SettingsError::Invalid {
+        name: "robot_namespaces".into(),
+        reason,
+    };
+    let mut out: Vec<String> = Vec::with_capacity(items.len());
+    for v in items {
+        let ParamValue::String(s) = v else {
+            return Err(invalid(format!("{v:?} is not a namespace")));
+        };
+        let ns = s.trim().trim_matches('/');
+        let token = ns
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && ns.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !token {
+            return Err(invalid(format!(
+                "'{s}' is not a namespace (letters, digits and '_', not starting with a digit)"
+            )));
+        }
+        if out.iter().any(|o| o == ns) {
+            return Err(invalid(format!("'{ns}' is given twice")));
+        }
+        out.push(ns.to_string());
+    }
+    Ok(out)
 }
 
 /// All of the node's configuration.
@@ -133,6 +165,13 @@ pub struct NodeParams {
     pub foxglove_max_cells: i64,
     /// Stamp with the time on `/clock` (`rosgraph_msgs/Clock`); declared by ros2-client itself.
     pub use_sim_time: bool,
+    /// The robots one node plans for (`[robot1, robot2]`), each served under its namespace
+    /// with its start from `<namespace>/<robot_base_frame>`; empty: the node's own robot. A
+    /// list in a parameters file, or `-p robot_namespaces:=robot1,robot2`. Read at start.
+    pub robot_namespaces: Vec<String>,
+    /// Most plans learning at once (requests from different robots, or a robot's actions and
+    /// services); 0: one per core. Read at start.
+    pub max_parallel_plans: i64,
 }
 
 impl Default for NodeParams {
@@ -161,6 +200,8 @@ impl Default for NodeParams {
             foxglove_rate: 5.0,
             foxglove_max_cells: 262_144, // the live view's default, 512 x 512
             use_sim_time: false,
+            robot_namespaces: Vec::new(),
+            max_parallel_plans: 0,
         }
     }
 }
@@ -191,6 +232,8 @@ impl NodeParams {
             "foxglove_rate" => Double(self.foxglove_rate),
             "foxglove_max_cells" => Integer(self.foxglove_max_cells),
             "use_sim_time" => Bool(self.use_sim_time),
+            "robot_namespaces" => String(self.robot_namespaces.join(",")),
+            "max_parallel_plans" => Integer(self.max_parallel_plans),
             n if HIDDEN.contains(&n) => return None,
             n => return self.settings.get(n),
         })
@@ -301,6 +344,19 @@ impl NodeParams {
                 ParamValue::Bool(b) => self.use_sim_time = *b,
                 _ => return Err(wrong(ParamType::Bool)),
             },
+            "robot_namespaces" => match value {
+                ParamValue::String(s) => {
+                    let items: Vec<ParamValue> = s
+                        .split(',')
+                        .map(str::trim)
+                        .filter(|n| !n.is_empty())
+                        .map(|n| ParamValue::String(n.to_string()))
+                        .collect();
+                    self.robot_namespaces = robot_namespaces(&items)?;
+                }
+                _ => return Err(wrong(ParamType::String)),
+            },
+            "max_parallel_plans" => self.max_parallel_plans = count(value, 0)?,
             n if HIDDEN.contains(&n) => return Err(SettingsError::UnknownName(n.to_string())),
             n => self.settings.set(n, value)?,
         }
@@ -328,6 +384,11 @@ impl NodeParams {
         }
         for (name, value) in entries {
             if name == "planner_plugins" {
+                continue;
+            }
+            if let (true, FileValue::List(items)) = (name == "robot_namespaces", &value) {
+                self.robot_namespaces = robot_namespaces(items)?;
+                applied.given.push(name);
                 continue;
             }
             if let Some((id, key)) = name.split_once('.') {
@@ -392,6 +453,14 @@ impl NodeParams {
             || crate::ros::costmap_raw::is_raw_topic(&self.map_topic)
     }
 
+    /// How many plans may learn at once: `max_parallel_plans`, or one per core.
+    pub fn parallel_plans(&self) -> usize {
+        match usize::try_from(self.max_parallel_plans) {
+            Ok(n) if n > 0 => n,
+            _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        }
+    }
+
     /// Obstacle inflation in cells for a map of this resolution.
     pub fn radius_cells(&self, resolution: f64) -> u32 {
         if self.robot_radius <= 0.0 || resolution <= 0.0 {
@@ -441,6 +510,36 @@ mod tests {
         p.set("robot_radius", &ParamValue::Double(0.12)).unwrap();
         assert_eq!(p.radius_cells(0.05), 3);
         assert_eq!(p.radius_cells(0.06), 2);
+    }
+
+    #[test]
+    fn robot_namespaces_come_as_a_list_in_a_file_or_a_comma_list_and_bad_ones_are_named() {
+        let mut p = NodeParams::default();
+        let text = "tql_planner:\n  ros__parameters:\n    robot_namespaces: [robot1, /robot2]\n";
+        p.apply_params_file(text, "tql_planner").unwrap();
+        assert_eq!(p.robot_namespaces, vec!["robot1", "robot2"]);
+        p.set("robot_namespaces", &ParamValue::String("a, b_2".into()))
+            .unwrap();
+        assert_eq!(p.robot_namespaces, vec!["a", "b_2"]);
+        p.set("robot_namespaces", &ParamValue::String("".into()))
+            .unwrap();
+        assert!(p.robot_namespaces.is_empty());
+        for bad in ["r1,r1", "2robot", "robot 1", "a/b"] {
+            let e = p
+                .set("robot_namespaces", &ParamValue::String(bad.into()))
+                .unwrap_err();
+            assert!(e.to_string().contains("robot_namespaces"), "{bad}: {e}");
+        }
+        assert!(p.robot_namespaces.is_empty());
+        p.set("max_parallel_plans", &ParamValue::Integer(3))
+            .unwrap();
+        assert_eq!(p.parallel_plans(), 3);
+        p.set("max_parallel_plans", &ParamValue::Integer(0))
+            .unwrap();
+        assert!(p.parallel_plans() >= 1);
+        assert!(p
+            .set("max_parallel_plans", &ParamValue::Integer(-1))
+            .is_err());
     }
 
     #[test]

@@ -15,8 +15,9 @@
 
 use super::action_server::{
     action_qos, cancel, early_end, resume_goal, serve, start_running, take_goal, warn_if_slow,
-    ActionGoal, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
+    ActionGoal, Asked, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
 };
+use super::fleet::Robot;
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::params::Method;
@@ -62,6 +63,10 @@ pub(super) struct PathAction {
     results: ResultSender<ComputePathToPoseGoal, Res>,
     events: mpsc::UnboundedSender<ActionEvent>,
     running: Option<ActionGoal>,
+    /// The robot it plans for.
+    robot: Robot,
+    /// Its name in log lines and statuses (`robot1/compute_path_to_pose` for a fleet robot).
+    what: String,
     /// The goal and cancel receivers, ended with the action.
     _tasks: Tasks,
 }
@@ -72,9 +77,9 @@ impl PathAction {
     pub(super) fn create(
         node: &mut Node,
         name: &Name,
-        service_qos: QosProfile,
-        status_qos: QosProfile,
+        (service_qos, status_qos): (QosProfile, QosProfile),
         events: mpsc::UnboundedSender<ActionEvent>,
+        robot: Robot,
     ) -> Result<Self, NodeError> {
         let qos = action_qos(service_qos, status_qos);
         let server = Arc::new(AsyncActionServer::new(
@@ -92,6 +97,8 @@ impl PathAction {
             results,
             events,
             running: None,
+            what: robot.relative("compute_path_to_pose"),
+            robot,
             _tasks: tasks,
         })
     }
@@ -182,7 +189,7 @@ impl NodeState {
     /// Where an action plans from: `start` when `use_start`, else the robot's pose.
     pub(super) fn action_start(
         &self,
-        action: &str,
+        (action, robot): (&str, &Robot),
         start: &PoseStamped,
         use_start: bool,
     ) -> Result<(f64, f64), Failure> {
@@ -194,7 +201,7 @@ impl NodeState {
             let (x, y, _) = self.to_global(&s).map_err(|e| (Res::TF_ERROR, e))?;
             (x, y)
         } else {
-            self.robot_start().map_err(|e| (Res::TF_ERROR, e))?
+            self.robot_start_of(robot).map_err(|e| (Res::TF_ERROR, e))?
         };
         let whose = if use_start { " given" } else { " of the robot" };
         self.log
@@ -239,13 +246,17 @@ impl NodeState {
     }
 
     /// Checks a goal and resolves it into a job, or names Nav2's error code.
-    fn action_query(&self, goal: &ComputePathToPoseGoal) -> Result<(JobInput, f64), Failure> {
+    fn action_query(
+        &self,
+        goal: &ComputePathToPoseGoal,
+        (what, robot): (&str, &Robot),
+    ) -> Result<(JobInput, f64), Failure> {
         let method = self.planner_of(&goal.planner_id)?;
         if self.map.is_none() {
             return Err((Res::UNKNOWN, "no map received yet".to_string()));
         }
         let (gx, gy, gyaw) = self.action_goal_pose(&goal.goal)?;
-        let start = self.action_start("compute_path_to_pose", &goal.start, goal.use_start)?;
+        let start = self.action_start((what, robot), &goal.start, goal.use_start)?;
         Ok((self.action_job(start, (gx, gy), method)?, gyaw))
     }
 
@@ -256,13 +267,17 @@ impl NodeState {
         handle: NewGoalHandle<ComputePathToPoseGoal>,
     ) {
         let events = action.events.clone();
+        let asked = Asked {
+            what: &action.what,
+            robot: action.robot.index,
+        };
         let Some(taken) = take_goal(
             self,
             &action.server,
             &action.results,
             handle,
-            "compute_path_to_pose",
-            |goal| self.action_query(goal),
+            asked,
+            |goal| self.action_query(goal, (&action.what, &action.robot)),
             failed,
             move |w| {
                 let _ = events.send(ActionEvent::Waited(Box::new(w)));
@@ -282,10 +297,14 @@ impl NodeState {
         waited: Waited<ComputePathToPoseGoal>,
     ) {
         let codes = (Res::TIMEOUT, Res::UNKNOWN);
-        let what = "compute_path_to_pose";
-        let resolve = |goal: &ComputePathToPoseGoal| self.action_query(goal);
+        let asked = Asked {
+            what: &action.what,
+            robot: action.robot.index,
+        };
+        let resolve =
+            |goal: &ComputePathToPoseGoal| self.action_query(goal, (&action.what, &action.robot));
         if let Some(taken) =
-            resume_goal(self, &action.results, waited, what, codes, resolve, failed)
+            resume_goal(self, &action.results, waited, asked, codes, resolve, failed)
         {
             self.run_action_goal(action, taken);
         }
@@ -311,9 +330,11 @@ impl NodeState {
         let mut input = input;
         let mut replan = false;
         let mut cached = false;
+        let what = action.what.clone();
+        let robot = action.robot.index;
         if let Some(warm) = self.warm_from_cache(&input) {
             self.log.info(&format!(
-                "compute_path_to_pose: learning from the kept Q-table ({})",
+                "{what}: learning from the kept Q-table ({})",
                 warm.why
             ));
             input.warm = Some(warm.kept);
@@ -334,12 +355,17 @@ impl NodeState {
         let events = self.events.clone();
         let log = self.log.clone();
         let live = self.live.clone();
+        let slots = Arc::clone(&self.plan_slots);
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
             let t0 = Instant::now();
+            // A slot among `max_parallel_plans` first (the wait counts in planning_time, as a
+            // busy planner_server's queue does).
+            let slot = slots.acquire_owned().await;
+            let run = what.clone();
             let out = tokio::task::spawn_blocking(move || {
-                let run = "compute_path_to_pose";
-                super::live::run_job(live.as_deref(), run, input, &cancel, &mut |_| {})
+                let _slot = slot;
+                super::live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
             })
             .await;
             let elapsed = t0.elapsed().as_secs_f64();
@@ -377,17 +403,12 @@ impl NodeState {
                         );
                         if let Ok(plan) = &out.result {
                             let reference = super::report::Reference::of(&out);
-                            let mut message = super::report::plan_line(
-                                "compute_path_to_pose",
-                                plan,
-                                &p,
-                                &reference,
-                            );
+                            let mut message = super::report::plan_line(&what, plan, &p, &reference);
                             message.push_str(&lengths);
                             if cached {
                                 message.push_str(&super::report::cache_line(plan, &reference));
                             }
-                            message.push_str(&format!(", {:.1} ms", out.learn_ms));
+                            message.push_str(&format!(", {:.3} ms", out.learn_ms));
                             log.info(&message);
                             status.message = message;
                             super::report::fill(&mut status, plan, &p, &reference);
@@ -424,7 +445,7 @@ impl NodeState {
                     ),
                 },
                 (None, Ok(JobOutput { result: Err(e), .. })) => {
-                    log.warn(&format!("compute_path_to_pose aborted: {e}"));
+                    log.warn(&format!("{what} aborted: {e}"));
                     (
                         GoalEndStatus::Aborted,
                         failed(code_of(&e), e.to_string(), header),
@@ -440,13 +461,14 @@ impl NodeState {
                 let (path, markers) = report.unwrap_or_default();
                 if path.is_none() {
                     status.state = PlannerStatus::FAILED;
-                    status.message = format!("compute_path_to_pose: {}", result.error_msg);
+                    status.message = format!("{what}: {}", result.error_msg);
                 }
                 let out = ActionOutput {
                     path,
                     markers,
                     status,
                     replan,
+                    robot,
                 };
                 let _ = events.send(Event::Publish(Box::new(out)));
             }
@@ -462,7 +484,7 @@ impl NodeState {
             &mut action.running,
             handle,
             &self.log,
-            "compute_path_to_pose",
+            &action.what,
         )
         .await;
     }

@@ -27,6 +27,16 @@ pub(super) const PREEMPTED: u8 = 1;
 pub(super) const CANCELED: u8 = 2;
 pub(super) const DEACTIVATED: u8 = 3;
 
+/// A request's interface as log lines and statuses name it (`compute_path_to_pose`, or for a
+/// fleet robot `robot1/compute_path_to_pose`), and the fleet robot it is for.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Asked<'a> {
+    /// The interface's name.
+    pub(super) what: &'a str,
+    /// The robot's place in `robot_namespaces` (`None`: the node's own robot).
+    pub(super) robot: Option<usize>,
+}
+
 /// The goal being planned.
 pub(super) struct ActionGoal {
     pub(super) id: GoalId,
@@ -201,7 +211,7 @@ pub(super) async fn take_goal<G, R, F, T>(
     server: &AsyncActionServer<G, R, F>,
     results: &ResultSender<G, R>,
     handle: NewGoalHandle<G>,
-    what: &str,
+    asked: Asked<'_>,
     resolve: impl FnOnce(&G) -> Result<T, Failure>,
     failed: impl FnOnce(u16, String, Header) -> R,
     resume: impl FnOnce(Waited<G>) + Send + 'static,
@@ -211,11 +221,12 @@ where
     R: ros2_client::Message + Clone + Send + Sync + 'static,
     F: ros2_client::Message + Send + Sync + 'static,
 {
+    let what = asked.what;
     let goal = server.get_new_goal(handle.clone())?;
     let refusal = state.not_serving();
     if let Some(why) = &refusal {
         let message = format!("{what}: goal rejected: {why}");
-        publish_refusal(state, PlannerStatus::REJECTED, message);
+        publish_refusal(state, PlannerStatus::REJECTED, message, asked.robot);
     }
     let executing = accept(server, handle, refusal, &state.log, what).await?;
     let wait = state.params().costmap_update_timeout;
@@ -231,7 +242,7 @@ where
         });
         return None;
     }
-    resolved(state, results, executing, &goal, what, resolve, failed)
+    resolved(state, results, executing, &goal, asked, resolve, failed)
 }
 
 /// A goal back from waiting for a map: aborted with `codes.0` (the action's TIMEOUT) when none
@@ -242,7 +253,7 @@ pub(super) fn resume_goal<G, R, T>(
     state: &NodeState,
     results: &ResultSender<G, R>,
     waited: Waited<G>,
-    what: &str,
+    asked: Asked<'_>,
     codes: (u16, u16),
     resolve: impl FnOnce(&G) -> Result<T, Failure>,
     failed: impl FnOnce(u16, String, Header) -> R,
@@ -261,7 +272,7 @@ where
         Some(failure) => Err(failure),
         None => resolve(g),
     };
-    resolved(state, results, executing, &goal, what, resolve_now, failed)
+    resolved(state, results, executing, &goal, asked, resolve_now, failed)
 }
 
 /// `goal` resolved by `resolve` into what its plan needs, or aborted with the code.
@@ -270,7 +281,7 @@ fn resolved<G, R, T>(
     results: &ResultSender<G, R>,
     executing: ExecutingGoalHandle<G>,
     goal: &G,
-    what: &str,
+    asked: Asked<'_>,
     resolve: impl FnOnce(&G) -> Result<T, Failure>,
     failed: impl FnOnce(u16, String, Header) -> R,
 ) -> Option<Taken<G, T>>
@@ -288,9 +299,9 @@ where
             header,
         }),
         Err((code, message)) => {
-            let line = format!("{what} aborted ({code}): {message}");
+            let line = format!("{} aborted ({code}): {message}", asked.what);
             state.log.warn(&line);
-            publish_refusal(state, PlannerStatus::FAILED, line);
+            publish_refusal(state, PlannerStatus::FAILED, line, asked.robot);
             let result = failed(code, message, header);
             let _ = results.send((executing, GoalEndStatus::Aborted, result));
             None
@@ -299,12 +310,13 @@ where
 }
 
 /// Publishes a refused goal's `planner_status` (no path, no markers) through the node's loop.
-fn publish_refusal(state: &NodeState, status: u8, message: String) {
+fn publish_refusal(state: &NodeState, status: u8, message: String, robot: Option<usize>) {
     let out = ActionOutput {
         path: None,
         markers: None,
         status: state.status(status, &message),
         replan: false,
+        robot,
     };
     let _ = state.events.send(Event::Publish(Box::new(out)));
 }

@@ -3,7 +3,7 @@
 //! goes to the log and `planner_status`).
 
 use super::live;
-use super::servers::{GetPlanServer, ServiceRequest};
+use super::servers::{RobotServers, ServiceRequest};
 use super::state::{NodeState, Publishers};
 use crate::ros::convert;
 use crate::ros::jobs::JobOutput;
@@ -11,26 +11,26 @@ use crate::ros::msgs::nav_msgs::{GetPlanRequest, GetPlanResponse, Path};
 use ros2_client::service::RmwRequestId;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use tokio::sync::mpsc;
 
 impl NodeState {
     /// Answers a `get_plan` request. Before a first map it waits up to `costmap_update_timeout`
-    /// (as the actions do), coming back through `requests` with `waited` set; a running plan's
-    /// cancel flag goes to `cancels`, for shutdown.
+    /// (as the actions do), coming back through the robot's requests with `waited` set; a
+    /// running plan's cancel flag goes to `cancels`, for shutdown.
     pub(super) async fn on_get_plan(
         &mut self,
         pubs: &Publishers,
-        server: &Arc<GetPlanServer>,
+        servers: &RobotServers,
         (id, req, waited): (RmwRequestId, GetPlanRequest, bool),
-        requests: &mpsc::UnboundedSender<ServiceRequest>,
         cancels: &mut Vec<Arc<AtomicBool>>,
     ) {
+        let server = &servers.get_plan;
+        let what = servers.robot.relative("get_plan");
         let params = self.params();
         let header = self.header(&params.global_frame);
         let wait = params.costmap_update_timeout;
         if self.map.is_none() && !waited && wait > 0.0 && self.not_serving().is_none() {
             let mut ready = self.map_ready.subscribe();
-            let back = requests.clone();
+            let back = servers.requests.clone();
             tokio::spawn(async move {
                 let limit = std::time::Duration::from_secs_f64(wait);
                 let _ = tokio::time::timeout(limit, ready.wait_for(|&r| r)).await;
@@ -47,12 +47,12 @@ impl NodeState {
             None if waited && self.map.is_none() => {
                 Err("costmap timed out waiting for update".to_string())
             }
-            None => self.service_query(&req),
+            None => self.service_query(&req, &servers.robot),
         };
         let (input, yaw) = match query {
             Ok(q) => q,
             Err(e) => {
-                self.reject(pubs, &format!("get_plan rejected: {e}")).await;
+                self.reject(pubs, &format!("{what} rejected: {e}")).await;
                 let plan = Path {
                     header,
                     poses: Vec::new(),
@@ -61,7 +61,7 @@ impl NodeState {
                     .async_send_response(id, GetPlanResponse { plan })
                     .await
                 {
-                    self.log.warn(&format!("get_plan response not sent: {e:?}"));
+                    self.log.warn(&format!("{what} response not sent: {e:?}"));
                 }
                 return;
             }
@@ -76,10 +76,14 @@ impl NodeState {
         let server = Arc::clone(server);
         let log = self.log.clone();
         let live = self.live.clone();
+        let slots = Arc::clone(&self.plan_slots);
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
+            let slot = slots.acquire_owned().await;
+            let run = what.clone();
             let out = tokio::task::spawn_blocking(move || {
-                live::run_job(live.as_deref(), "get_plan", input, &cancel, &mut |_| {})
+                let _slot = slot;
+                live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
             })
             .await;
             let poses = match out {
@@ -92,7 +96,7 @@ impl NodeState {
                         .poses
                 }),
                 Ok(JobOutput { result: Err(e), .. }) => {
-                    log.warn(&format!("get_plan failed: {e}"));
+                    log.warn(&format!("{what} failed: {e}"));
                     None
                 }
                 Err(_) => None,
@@ -105,7 +109,7 @@ impl NodeState {
                 .async_send_response(id, GetPlanResponse { plan })
                 .await
             {
-                log.warn(&format!("get_plan response not sent: {e:?}"));
+                log.warn(&format!("{what} response not sent: {e:?}"));
             }
         });
     }

@@ -134,18 +134,19 @@ impl NodeState {
                     markers,
                     mut status,
                     replan,
+                    robot,
                 } = *out;
                 if replan {
                     self.last_replan_episodes = status.episode;
                 }
                 status.replan_episodes = self.last_replan_episodes;
                 if let Some(path) = path {
-                    pubs.plan(path).await;
+                    pubs.plan_for(robot, path).await;
                 }
                 if let Some(markers) = markers {
                     pubs.markers(markers).await;
                 }
-                pubs.status(status).await;
+                pubs.status_for(robot, status).await;
             }
         }
     }

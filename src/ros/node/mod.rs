@@ -32,11 +32,13 @@ mod action;
 mod action_server;
 mod bond;
 mod cache;
+mod fleet;
 mod get_plan;
 mod goal_pose;
 mod lifecycle;
 mod live;
 mod map_intake;
+mod publishers;
 pub mod replay;
 mod report;
 mod servers;
@@ -45,7 +47,7 @@ mod through_poses;
 mod validity;
 
 use servers::ServiceRequest;
-use state::{DdsPublishers, Logger, NodeState, Publishers};
+use state::{DdsPublishers, Logger, NodeState, Publishers, RobotPublishers};
 /// Why the node could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
@@ -367,11 +369,31 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         &qos(true, false, 20),
     )?;
     let live = live::NodeLive::start(&params, &node_name).await?;
+    // A fleet robot's plans and statuses go under its namespace too (`robot1/plan`).
+    let robots = fleet::Robot::all(&params);
+    let mut robot_pubs = Vec::new();
+    for r in robots.iter().filter(|r| r.index.is_some()) {
+        let plan = topic(&node, (&r.relative("plan"), "nav_msgs", "Path"), &latched)?;
+        let status = topic(
+            &node,
+            (
+                &r.relative("planner_status"),
+                "tql_planner",
+                "PlannerStatus",
+            ),
+            &qos(true, false, 20),
+        )?;
+        robot_pubs.push(RobotPublishers {
+            plan: node.create_publisher(&plan, None).map_err(setup)?,
+            status: node.create_publisher(&status, None).map_err(setup)?,
+        });
+    }
     let pubs = Publishers::Dds(Box::new(DdsPublishers {
         plan: node.create_publisher(&plan_topic, None).map_err(setup)?,
         markers: node.create_publisher(&markers_topic, None).map_err(setup)?,
         status: node.create_publisher(&status_topic, None).map_err(setup)?,
         live: live.clone(),
+        robots: robot_pubs,
     }));
     let map_pub: Option<Publisher<OccupancyGrid>> = if params.map_yaml.is_empty() {
         None
@@ -381,19 +403,24 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     let (action_tx, mut action_rx) = mpsc::unbounded_channel();
     let (through_tx, mut through_rx) = mpsc::unbounded_channel();
     let (request_tx, mut request_rx) = mpsc::unbounded_channel();
+    let mut server_names = Vec::with_capacity(robots.len());
+    for r in &robots {
+        let names = [
+            name(&r.relative("get_plan"))?,
+            name(&r.relative("is_path_valid"))?,
+            name(&r.relative("compute_path_to_pose"))?,
+            name(&r.relative("compute_path_through_poses"))?,
+        ];
+        server_names.push((r.clone(), names));
+    }
     let factory = servers::ServerFactory {
-        names: [
-            name("get_plan")?,
-            name("is_path_valid")?,
-            name("compute_path_to_pose")?,
-            name("compute_path_through_poses")?,
-        ],
+        robots: server_names,
         service_qos: qos(true, false, 10),
         // Action status: reliable, transient local, depth 1, as rclpy's action servers publish it.
         status_qos: qos(true, true, 1),
         to_pose: action_tx,
         through_poses: through_tx,
-        requests: request_tx.clone(),
+        requests: request_tx,
     };
     let (lifecycle_tx, mut lifecycle_rx) = mpsc::unbounded_channel();
     let t = topic(
@@ -455,6 +482,23 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         params.settings.learning.method.name(),
         state.lifecycle.current().state().label
     ));
+    if robots.iter().any(|r| r.index.is_some()) {
+        let served: Vec<String> = robots
+            .iter()
+            .map(|r| resolver.resolve(&r.relative("compute_path_to_pose")))
+            .collect::<Result<_, _>>()?;
+        state.log.info(&format!(
+            "fleet of {}: {} (starts from {}), up to {} plans at once",
+            robots.len(),
+            served.join(", "),
+            robots
+                .iter()
+                .map(|r| r.base_frame(&params))
+                .collect::<Vec<_>>()
+                .join(", "),
+            params.parallel_plans()
+        ));
+    }
     pubs.status(state.status(PlannerStatus::IDLE, "ready"))
         .await;
 
@@ -487,15 +531,14 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                 Some(Ok((msg, _))) = tfs.next() => state.on_tf(&msg.transforms, false),
                 Some(Ok((msg, _))) = tf_statics.next() => state.on_tf(&msg.transforms, true),
                 Some(Ok((msg, _))) = clocks.next() => state.sim_time = Some(msg.clock),
-                Some(request) = request_rx.recv() => {
-                    let Some(servers) = &planner_servers else { continue };
+                Some((robot, request)) = request_rx.recv() => {
+                    let Some(servers) = planner_servers.as_ref().and_then(|s| s.robots.get(robot)) else { continue };
                     match request {
                         ServiceRequest::GetPlan { id, req, waited } => {
-                            let server = Arc::clone(&servers.get_plan);
-                            state.on_get_plan(&pubs, &server, (id, req, waited), &request_tx, &mut service_cancels).await;
+                            state.on_get_plan(&pubs, servers, (id, req, waited), &mut service_cancels).await;
                         }
                         ServiceRequest::IsPathValid(id, req) => {
-                            let answer = state.is_path_valid(&req);
+                            let answer = state.is_path_valid(&req, &servers.robot);
                             if let Err(e) = servers.is_path_valid.async_send_response(id, answer).await {
                                 state.log.warn(&format!("is_path_valid response not sent: {e:?}"));
                             }
@@ -506,8 +549,8 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     }
                 }
                 Some(event) = events_rx.recv() => state.on_event(&pubs, event).await,
-                Some(event) = action_rx.recv() => {
-                    let action = planner_servers.as_mut().map(|s| &mut s.to_pose);
+                Some((robot, event)) = action_rx.recv() => {
+                    let action = planner_servers.as_mut().and_then(|s| s.robots.get_mut(robot)).map(|s| &mut s.to_pose);
                     match (event, action) {
                         (action::ActionEvent::Goal(h), Some(a)) => state.on_action_goal(a, h).await,
                         (action::ActionEvent::Cancel(h), Some(a)) => state.on_action_cancel(a, h).await,
@@ -523,8 +566,8 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                     }
                 },
                 Some(name) = param_rx.recv() => state.on_parameter(&name),
-                Some(event) = through_rx.recv() => {
-                    let action = planner_servers.as_mut().map(|s| &mut s.through_poses);
+                Some((robot, event)) = through_rx.recv() => {
+                    let action = planner_servers.as_mut().and_then(|s| s.robots.get_mut(robot)).map(|s| &mut s.through_poses);
                     match (event, action) {
                         (through_poses::ThroughEvent::Goal(h), Some(a)) => state.on_through_goal(a, h).await,
                         (through_poses::ThroughEvent::Cancel(h), Some(a)) => state.on_through_cancel(a, h).await,

@@ -10,9 +10,13 @@
 //!
 //! Service requests are forwarded to the node's loop by tasks that end with the servers, so that
 //! dropping them removes their DDS endpoints.
+//!
+//! For a fleet (`robot_namespaces`) there is one set of servers per robot, under its namespace
+//! (`fleet.rs`); their events reach the node's loop tagged with the robot's place in the list.
 
 use super::action::{ActionEvent, PathAction};
 use super::action_server::Tasks;
+use super::fleet::{tagged, Robot};
 use super::through_poses::{ThroughAction, ThroughEvent};
 use super::{setup, NodeError};
 use crate::ros::msgs::nav2_msgs::{IsPathValidRequest, IsPathValidResponse};
@@ -45,24 +49,36 @@ pub(super) enum ServiceRequest {
     Unreadable(&'static str, String),
 }
 
-/// What the servers are made of: their resolved names, QoS and where they send what they get.
+/// What the servers are made of: each robot's resolved names, the QoS and where they send what
+/// they get.
 pub(super) struct ServerFactory {
-    /// `get_plan`, `is_path_valid`, `compute_path_to_pose`, `compute_path_through_poses`.
-    pub(super) names: [Name; 4],
+    /// Per robot (one, or one per `robot_namespaces` entry): the robot, and its `get_plan`,
+    /// `is_path_valid`, `compute_path_to_pose`, `compute_path_through_poses`.
+    pub(super) robots: Vec<(Robot, [Name; 4])>,
     /// The services' and action services' QoS.
     pub(super) service_qos: QosProfile,
     /// The actions' status QoS.
     pub(super) status_qos: QosProfile,
-    /// `compute_path_to_pose` events.
-    pub(super) to_pose: mpsc::UnboundedSender<ActionEvent>,
-    /// `compute_path_through_poses` events.
-    pub(super) through_poses: mpsc::UnboundedSender<ThroughEvent>,
-    /// Service requests.
-    pub(super) requests: mpsc::UnboundedSender<ServiceRequest>,
+    /// `compute_path_to_pose` events, by robot.
+    pub(super) to_pose: mpsc::UnboundedSender<(usize, ActionEvent)>,
+    /// `compute_path_through_poses` events, by robot.
+    pub(super) through_poses: mpsc::UnboundedSender<(usize, ThroughEvent)>,
+    /// Service requests, by robot.
+    pub(super) requests: mpsc::UnboundedSender<(usize, ServiceRequest)>,
 }
 
-/// The servers, while they exist.
+/// Every robot's servers, while they exist.
 pub(super) struct PlannerServers {
+    /// By robot, in the factory's order.
+    pub(super) robots: Vec<RobotServers>,
+}
+
+/// One robot's servers.
+pub(super) struct RobotServers {
+    /// Whom they serve.
+    pub(super) robot: Robot,
+    /// Where this robot's service requests go (a `get_plan` back from waiting for a map).
+    pub(super) requests: mpsc::UnboundedSender<ServiceRequest>,
     /// `get_plan`.
     pub(super) get_plan: Arc<GetPlanServer>,
     /// `is_path_valid`.
@@ -76,9 +92,27 @@ pub(super) struct PlannerServers {
 }
 
 impl ServerFactory {
-    /// Creates the four servers on `node` and starts their forwarders.
+    /// Creates every robot's four servers on `node` and starts their forwarders.
     pub(super) fn create(&self, node: &mut Node) -> Result<PlannerServers, NodeError> {
-        let [get_plan, is_path_valid, to_pose, through_poses] = &self.names;
+        let robots = self
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, (robot, names))| self.create_robot(node, i, robot, names))
+            .collect::<Result<_, _>>()?;
+        Ok(PlannerServers { robots })
+    }
+
+    /// Robot `index`'s four servers.
+    fn create_robot(
+        &self,
+        node: &mut Node,
+        index: usize,
+        robot: &Robot,
+        names: &[Name; 4],
+    ) -> Result<RobotServers, NodeError> {
+        let [get_plan, is_path_valid, to_pose, through_poses] = names;
+        let requests = tagged(index, &self.requests);
         let q = || self.service_qos.clone();
         let get_plan = Arc::new(
             node.create_server::<GetPlanRequest, GetPlanResponse>(
@@ -103,7 +137,7 @@ impl ServerFactory {
         let mut forwarders = Tasks::default();
         forwarders.push(forward(
             &get_plan,
-            &self.requests,
+            &requests,
             |id, req| ServiceRequest::GetPlan {
                 id,
                 req,
@@ -113,25 +147,27 @@ impl ServerFactory {
         ));
         forwarders.push(forward(
             &is_path_valid,
-            &self.requests,
+            &requests,
             ServiceRequest::IsPathValid,
             |e| Some(ServiceRequest::Unreadable("is_path_valid", e)),
         ));
         let to_pose = PathAction::create(
             node,
             to_pose,
-            q(),
-            self.status_qos.clone(),
-            self.to_pose.clone(),
+            (q(), self.status_qos.clone()),
+            tagged(index, &self.to_pose),
+            robot.clone(),
         )?;
         let through_poses = ThroughAction::create(
             node,
             through_poses,
-            q(),
-            self.status_qos.clone(),
-            self.through_poses.clone(),
+            (q(), self.status_qos.clone()),
+            tagged(index, &self.through_poses),
+            robot.clone(),
         )?;
-        Ok(PlannerServers {
+        Ok(RobotServers {
+            robot: robot.clone(),
+            requests,
             get_plan,
             is_path_valid,
             to_pose,
@@ -144,8 +180,10 @@ impl ServerFactory {
 impl PlannerServers {
     /// Stops the running goals' learning: they end aborted (deactivate, cleanup, shutdown).
     pub(super) fn stop_goals(&self) {
-        self.to_pose.stop();
-        self.through_poses.stop();
+        for r in &self.robots {
+            r.to_pose.stop();
+            r.through_poses.stop();
+        }
     }
 }
 

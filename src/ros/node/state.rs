@@ -1,6 +1,8 @@
 //! The node's shared state (map, held plan, running job, poses, publishers) and the handlers that only read or set it; a job's life is in `goal_pose.rs`, map intake in `map_intake.rs`.
 
+use super::fleet::Robot;
 use super::live::NodeLive;
+pub(super) use super::publishers::{DdsPublishers, Output, Publishers, RobotPublishers};
 use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::escape;
@@ -22,7 +24,7 @@ use crate::ros::msgs::tql_planner::PlannerStatus;
 use crate::ros::msgs::visualization_msgs::MarkerArray;
 use crate::ros::params::NodeParams;
 use crate::ros::tf::TfBuffer;
-use ros2_client::{rosout, NodeLoggingHandle, Publisher};
+use ros2_client::{rosout, NodeLoggingHandle};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::mpsc;
@@ -126,6 +128,8 @@ pub(super) struct ActionOutput {
     pub(super) status: PlannerStatus,
     /// Whether the goal learned from a kept table after new obstacles (a replan).
     pub(super) replan: bool,
+    /// The fleet robot it is for (`None`: the node's own robot).
+    pub(super) robot: Option<usize>,
 }
 
 /// Why world positions do not make a query on the current map.
@@ -146,85 +150,6 @@ pub(super) enum QueryError {
     /// No free cell within the goal tolerance.
     #[error("goal ({:.3}, {:.3}) is in an obstacle", .0.0, .0.1)]
     GoalOccupied((f64, f64)),
-}
-
-/// Where the node's outputs go: its DDS publishers, or a list (offline replay).
-pub(super) enum Publishers {
-    /// The node's topics.
-    Dds(Box<DdsPublishers>),
-    /// Kept in order, for offline replay.
-    Collect(Mutex<Vec<Output>>),
-}
-
-/// The node's publishers.
-pub(super) struct DdsPublishers {
-    pub(super) plan: Publisher<Path>,
-    pub(super) markers: Publisher<MarkerArray>,
-    pub(super) status: Publisher<PlannerStatus>,
-    /// The live view, which shows every plan and status published.
-    pub(super) live: Option<Arc<NodeLive>>,
-}
-
-/// One message the node published.
-pub(super) enum Output {
-    Plan(Path),
-    Markers,
-    Status(PlannerStatus),
-}
-
-impl Publishers {
-    fn keep(&self, out: Output) {
-        if let Publishers::Collect(list) = self {
-            match list.lock() {
-                Ok(mut l) => l.push(out),
-                Err(poisoned) => poisoned.into_inner().push(out),
-            }
-        }
-    }
-
-    /// What has been kept since the last call (offline replay); nothing for DDS.
-    pub(super) fn take_collected(&self) -> Vec<Output> {
-        match self {
-            Publishers::Collect(list) => match list.lock() {
-                Ok(mut l) => std::mem::take(&mut *l),
-                Err(poisoned) => std::mem::take(&mut *poisoned.into_inner()),
-            },
-            Publishers::Dds(_) => Vec::new(),
-        }
-    }
-
-    pub(super) async fn plan(&self, msg: Path) {
-        match self {
-            Publishers::Dds(p) => {
-                if let Some(live) = &p.live {
-                    live.on_plan(&msg);
-                }
-                let _ = p.plan.async_publish(msg).await;
-            }
-            _ => self.keep(Output::Plan(msg)),
-        }
-    }
-
-    pub(super) async fn markers(&self, msg: MarkerArray) {
-        match self {
-            Publishers::Dds(p) => {
-                let _ = p.markers.async_publish(msg).await;
-            }
-            _ => self.keep(Output::Markers),
-        }
-    }
-
-    pub(super) async fn status(&self, msg: PlannerStatus) {
-        match self {
-            Publishers::Dds(p) => {
-                if let Some(live) = &p.live {
-                    live.on_status(&msg);
-                }
-                let _ = p.status.async_publish(msg).await;
-            }
-            _ => self.keep(Output::Status(msg)),
-        }
-    }
 }
 
 /// A start or goal pose in some frame.
@@ -289,6 +214,9 @@ pub(super) struct NodeState {
     pub(super) live: Option<Arc<NodeLive>>,
     /// What the actions' goals learned, by goal ([`super::cache`]).
     pub(super) value_cache: ValueCache,
+    /// One permit per plan that may learn at once (`max_parallel_plans`): the actions' and
+    /// services' jobs take one before they start.
+    pub(super) plan_slots: Arc<tokio::sync::Semaphore>,
 }
 
 pub(super) fn wall_time() -> Time {
@@ -334,6 +262,7 @@ impl NodeState {
             value_cache: ValueCache::new(
                 usize::try_from(announced.settings.value_cache_bytes).unwrap_or(usize::MAX),
             ),
+            plan_slots: Arc::new(tokio::sync::Semaphore::new(announced.parallel_plans())),
             announced,
             report_times: true,
         }
@@ -439,33 +368,43 @@ impl NodeState {
         }
     }
 
-    /// The robot's start: TF first, then the last `initialpose`.
+    /// The node's own robot's start: TF first, then the last `initialpose`.
     pub(super) fn robot_start(&self) -> Result<(f64, f64), String> {
+        self.robot_start_of(&Robot::own())
+    }
+
+    /// `robot`'s start: TF first (its base frame), then, for the node's own robot, the last
+    /// `initialpose`.
+    pub(super) fn robot_start_of(&self, robot: &Robot) -> Result<(f64, f64), String> {
         let p = self.params();
         let now = self.now().as_secs_f64();
-        let tf_err = match self.tf.lookup(
-            &p.global_frame,
-            &p.robot_base_frame,
-            now,
-            p.transform_tolerance,
-        ) {
+        let base = robot.base_frame(&p);
+        let tf_err = match self
+            .tf
+            .lookup(&p.global_frame, &base, now, p.transform_tolerance)
+        {
             Ok(t) => {
                 let o = t.apply([0.0; 3]);
                 return Ok((o[0], o[1]));
             }
             Err(e) => e,
         };
-        if self.initial_pose.is_some() {
+        let initial_pose = self.initial_pose.as_ref().filter(|_| robot.index.is_none());
+        if initial_pose.is_some() {
             self.log.info(&format!(
-                "start from the last initialpose: no transform {} -> {} ({tf_err})",
-                p.global_frame, p.robot_base_frame
+                "start from the last initialpose: no transform {} -> {base} ({tf_err})",
+                p.global_frame
             ));
         }
-        match &self.initial_pose {
+        match initial_pose {
             Some(ip) => self.to_global(ip).map(|(x, y, _)| (x, y)),
+            None if robot.index.is_some() => Err(format!(
+                "no start: no transform {} -> {base} ({tf_err})",
+                p.global_frame
+            )),
             None => Err(format!(
-                "no start: no transform {} -> {} ({tf_err}) and no initialpose received",
-                p.global_frame, p.robot_base_frame
+                "no start: no transform {} -> {base} ({tf_err}) and no initialpose received",
+                p.global_frame
             )),
         }
     }
@@ -541,7 +480,11 @@ impl NodeState {
     }
 
     /// The query of a `get_plan` request: its start if it names a frame, else the robot's.
-    pub(super) fn service_query(&self, req: &GetPlanRequest) -> Result<(JobInput, f64), String> {
+    pub(super) fn service_query(
+        &self,
+        req: &GetPlanRequest,
+        robot: &Robot,
+    ) -> Result<(JobInput, f64), String> {
         let goal = FramedPose::of(&req.goal);
         let start = FramedPose::of(&req.start);
         // The start's orientation is not used, and is often left all zero.
@@ -554,7 +497,7 @@ impl NodeState {
         }
         let (gx, gy, gyaw) = self.to_global(&goal)?;
         let s = if start.frame.is_empty() {
-            self.robot_start()?
+            self.robot_start_of(robot)?
         } else {
             let (x, y, _) = self.to_global(&start)?;
             (x, y)

@@ -11,8 +11,9 @@
 use super::action::{code_of, duration_of, Failure};
 use super::action_server::{
     action_qos, cancel, early_end, resume_goal, serve, start_running, take_goal, warn_if_slow,
-    ActionGoal, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
+    ActionGoal, Asked, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
 };
+use super::fleet::Robot;
 use super::live::NodeLive;
 use super::state::{ActionOutput, Event, NodeState};
 use super::{setup, NodeError};
@@ -57,6 +58,10 @@ pub(super) struct ThroughAction {
     results: ResultSender<Goal, Res>,
     events: mpsc::UnboundedSender<ThroughEvent>,
     running: Option<ActionGoal>,
+    /// The robot it plans for.
+    robot: Robot,
+    /// Its name in log lines and statuses (`robot1/compute_path_through_poses` for a fleet robot).
+    what: String,
     /// The goal and cancel receivers, ended with the action.
     _tasks: Tasks,
 }
@@ -84,9 +89,9 @@ impl ThroughAction {
     pub(super) fn create(
         node: &mut Node,
         name: &Name,
-        service_qos: QosProfile,
-        status_qos: QosProfile,
+        (service_qos, status_qos): (QosProfile, QosProfile),
         events: mpsc::UnboundedSender<ThroughEvent>,
+        robot: Robot,
     ) -> Result<Self, NodeError> {
         let server = Arc::new(AsyncActionServer::new(
             node.create_action_server(
@@ -103,6 +108,8 @@ impl ThroughAction {
             results,
             events,
             running: None,
+            what: robot.relative("compute_path_through_poses"),
+            robot,
             _tasks: tasks,
         })
     }
@@ -128,7 +135,7 @@ impl ThroughAction {
 
 impl NodeState {
     /// The legs of a through-poses goal, each a job, and the last goal's yaw.
-    fn legs(&self, goal: &Goal) -> Result<(Vec<JobInput>, f64), Failure> {
+    fn legs(&self, goal: &Goal, asked: (&str, &Robot)) -> Result<(Vec<JobInput>, f64), Failure> {
         if goal.goals.goals.is_empty() {
             return Err((Res::NO_VIAPOINTS_GIVEN, "no goals given".into()));
         }
@@ -137,7 +144,7 @@ impl NodeState {
             return Err((Res::UNKNOWN, "no map received yet".into()));
         };
         let mut from = self
-            .action_start("compute_path_through_poses", &goal.start, goal.use_start)
+            .action_start(asked, &goal.start, goal.use_start)
             .map_err(through_code)?;
         let mut legs = Vec::with_capacity(goal.goals.goals.len());
         let mut yaw = 0.0;
@@ -165,13 +172,17 @@ impl NodeState {
         handle: NewGoalHandle<Goal>,
     ) {
         let events = action.events.clone();
+        let asked = Asked {
+            what: &action.what,
+            robot: action.robot.index,
+        };
         let Some(taken) = take_goal(
             self,
             &action.server,
             &action.results,
             handle,
-            "compute_path_through_poses",
-            |goal| self.legs(goal),
+            asked,
+            |goal| self.legs(goal, (&action.what, &action.robot)),
             failed,
             move |w| {
                 let _ = events.send(ThroughEvent::Waited(Box::new(w)));
@@ -187,10 +198,13 @@ impl NodeState {
     /// A goal back from waiting for a map: planned, or aborted TIMEOUT.
     pub(super) fn on_through_waited(&mut self, action: &mut ThroughAction, waited: Waited<Goal>) {
         let codes = (Res::TIMEOUT, Res::UNKNOWN);
-        let what = "compute_path_through_poses";
-        let resolve = |goal: &Goal| self.legs(goal);
+        let asked = Asked {
+            what: &action.what,
+            robot: action.robot.index,
+        };
+        let resolve = |goal: &Goal| self.legs(goal, (&action.what, &action.robot));
         if let Some(taken) =
-            resume_goal(self, &action.results, waited, what, codes, resolve, failed)
+            resume_goal(self, &action.results, waited, asked, codes, resolve, failed)
         {
             self.run_through_goal(action, taken);
         }
@@ -208,10 +222,12 @@ impl NodeState {
             params,
             header,
         } = taken;
+        let what = action.what.clone();
+        let robot = action.robot.index;
         for (i, leg) in legs.iter_mut().enumerate() {
             if let Some(warm) = self.warm_from_cache(leg) {
                 self.log.info(&format!(
-                    "compute_path_through_poses: leg {} learns from its kept Q-table ({})",
+                    "{what}: leg {} learns from its kept Q-table ({})",
                     i + 1,
                     warm.why
                 ));
@@ -232,12 +248,16 @@ impl NodeState {
         let mut status = self.status(PlannerStatus::SUCCEEDED, "");
         let n_legs = legs.len();
         let live = self.live.clone();
+        let slots = Arc::clone(&self.plan_slots);
         tokio::spawn(async move {
             let grid = Arc::clone(&legs[0].grid);
             let t0 = Instant::now();
-            let out =
-                tokio::task::spawn_blocking(move || plan_legs(legs, &cancel, live.as_deref()))
-                    .await;
+            let slot = slots.acquire_owned().await;
+            let out = tokio::task::spawn_blocking(move || {
+                let _slot = slot;
+                plan_legs(legs, &cancel, live.as_deref())
+            })
+            .await;
             let elapsed = t0.elapsed().as_secs_f64();
             warn_if_slow(&log, expected_hz, elapsed);
             let mut learned = Vec::new();
@@ -265,7 +285,7 @@ impl NodeState {
                     let grid_m: f64 =
                         paths.iter().map(|p| p.length(&grid)).sum::<f64>() * frame.resolution;
                     let message = format!(
-                        "compute_path_through_poses: {n_legs} legs, {moves} moves{}, {:.1} ms",
+                        "{what}: {n_legs} legs, {moves} moves{}, {:.1} ms",
                         super::report::lengths(convert::length_m(&path), grid_m, smoother),
                         elapsed * 1e3
                     );
@@ -282,9 +302,7 @@ impl NodeState {
                     )
                 }
                 (None, Ok(Err((code, message)))) => {
-                    log.warn(&format!(
-                        "compute_path_through_poses aborted ({code}): {message}"
-                    ));
+                    log.warn(&format!("{what} aborted ({code}): {message}"));
                     (GoalEndStatus::Aborted, failed(code, message, header))
                 }
                 (None, Err(e)) => (
@@ -295,16 +313,12 @@ impl NodeState {
             if ended == RUNNING {
                 match &published {
                     Some(p) => {
-                        status.message = format!(
-                            "compute_path_through_poses: {n_legs} legs, {} poses",
-                            p.poses.len()
-                        );
+                        status.message = format!("{what}: {n_legs} legs, {} poses", p.poses.len());
                         status.path_length = moves as i32;
                     }
                     None => {
                         status.state = PlannerStatus::FAILED;
-                        status.message =
-                            format!("compute_path_through_poses: {}", result.error_msg);
+                        status.message = format!("{what}: {}", result.error_msg);
                     }
                 }
                 let out = ActionOutput {
@@ -312,6 +326,7 @@ impl NodeState {
                     markers: None,
                     status,
                     replan: false,
+                    robot,
                 };
                 let _ = events.send(Event::Publish(Box::new(out)));
             }
@@ -331,7 +346,7 @@ impl NodeState {
             &mut action.running,
             handle,
             &self.log,
-            "compute_path_through_poses",
+            &action.what,
         )
         .await;
     }

@@ -2,6 +2,7 @@
 //! path still free on the current map or costmap from the pose nearest the robot on
 //! (`core::validity`)?
 
+use super::fleet::Robot;
 use super::state::{FramedPose, NodeState};
 use crate::core::validity::{invalid_poses, ValidityQuery};
 use crate::ros::msgs::nav2_msgs::{IsPathValidRequest, IsPathValidResponse};
@@ -9,9 +10,14 @@ use crate::ros::msgs::nav2_msgs::{IsPathValidRequest, IsPathValidResponse};
 impl NodeState {
     /// The answer to `req`; no map, or an empty path, is not valid (as Nav2 answers an empty
     /// one). A pose whose frame cannot be transformed counts as off the map.
-    pub(super) fn is_path_valid(&self, req: &IsPathValidRequest) -> IsPathValidResponse {
+    pub(super) fn is_path_valid(
+        &self,
+        req: &IsPathValidRequest,
+        robot: &Robot,
+    ) -> IsPathValidResponse {
         let invalid = |why: &str| {
-            self.log.warn(&format!("is_path_valid: {why}; not valid"));
+            let what = robot.relative("is_path_valid");
+            self.log.warn(&format!("{what}: {why}; not valid"));
             IsPathValidResponse {
                 is_valid: false,
                 invalid_pose_indices: Vec::new(),
@@ -36,7 +42,7 @@ impl NodeState {
             })
             .collect();
         // Poses already passed are not checked: from the one nearest the robot, when known.
-        let from = self.robot_start().ok().map_or(0, |(rx, ry)| {
+        let from = self.robot_start_of(robot).ok().map_or(0, |(rx, ry)| {
             let d =
                 |p: &Option<(f64, f64)>| p.map_or(f64::INFINITY, |(x, y)| (x - rx).hypot(y - ry));
             (0..points.len())
