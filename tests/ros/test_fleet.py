@@ -105,6 +105,21 @@ def test_each_robot_is_planned_from_its_own_pose_under_its_namespace_and_shares_
     valid.path = r1.result.path
     tf.publish()
     assert peer.call(IsPathValid, "/robot1/is_path_valid", valid).is_valid
+    # A goal on a robot's goal_pose (RViz's "2D Goal Pose" under its namespace) is planned from
+    # that robot and published on its plan.
+    from geometry_msgs.msg import PoseStamped
+    goals = peer.publisher(PoseStamped, "/robot1/goal_pose")
+    assert peer.spin_until(lambda: goals.get_subscription_count() > 0, 10)
+    n = len(plans["robot1"])
+    tf.publish()
+    goals.publish(pose_stamped(*centre(M, 1, 5)))
+    for _ in range(100):
+        if len(plans["robot1"]) > n:
+            break
+        tf.spin(0.1)
+    cells = assert_valid_path(M, plans["robot1"][-1], ROBOTS["robot1"], (1, 5))
+    assert len(cells) - 1 == shortest(M, ROBOTS["robot1"], (1, 5))
+    assert statuses["robot1"][-1].message.startswith("robot1/goal_pose:"), statuses["robot1"][-1].message
     assert node.alive()
 
 

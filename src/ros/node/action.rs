@@ -18,12 +18,13 @@ use super::action_server::{
     ActionGoal, Asked, ResultSender, Taken, Tasks, Waited, DEACTIVATED, RUNNING,
 };
 use super::fleet::Robot;
+use super::plan_output::{published, OutputSpec};
 use super::state::{ActionOutput, Event, FramedPose, NodeState, QueryError};
 use super::{setup, NodeError};
 use crate::core::params::Method;
 use crate::core::planner::PlanError;
 use crate::core::value_cache::CachedGoal;
-use crate::ros::convert::{self, MarkerCaps};
+use crate::ros::convert::MarkerCaps;
 use crate::ros::jobs::{JobInput, JobOutput};
 use crate::ros::msgs::builtin_interfaces::Duration as RosDuration;
 use crate::ros::msgs::geometry_msgs::PoseStamped;
@@ -347,7 +348,17 @@ impl NodeState {
             cells: params.max_marker_cells as usize,
             arrows: params.max_marker_arrows as usize,
         };
-        let goal_cell = input.query.goal;
+        let spec = OutputSpec {
+            what: what.clone(),
+            frame,
+            smoother,
+            header: header.clone(),
+            yaw,
+            final_approach,
+            cached,
+            caps,
+            goal_cell: input.query.goal,
+        };
         let (end, cancel) = start_running(&mut action.running, executing.goal_id());
         let results = action.results.clone();
         let done = action.events.clone();
@@ -379,71 +390,27 @@ impl NodeState {
                     let code = if unknown { Res::UNKNOWN } else { Res::NONE };
                     (status, failed(code, message, header))
                 }
-                (None, Ok(out @ JobOutput { result: Ok(_), .. })) => match out
-                    .result
-                    .as_ref()
-                    .ok()
-                    .and_then(|plan| plan.learning.path.clone())
-                {
-                    Some(p) => {
-                        let mut markers = None;
-                        let path = convert::path_msg(
-                            &frame,
-                            &grid,
-                            &[p.cells()],
-                            smoother,
-                            header.clone(),
-                            yaw,
-                            final_approach,
-                        );
-                        let lengths = super::report::lengths(
-                            convert::length_m(&path),
-                            p.length(&grid) * frame.resolution,
-                            smoother,
-                        );
-                        if let Ok(plan) = &out.result {
-                            let reference = super::report::Reference::of(&out);
-                            let mut message = super::report::plan_line(&what, plan, &p, &reference);
-                            message.push_str(&lengths);
-                            if cached {
-                                message.push_str(&super::report::cache_line(plan, &reference));
-                            }
-                            message.push_str(&format!(", {:.3} ms", out.learn_ms));
-                            log.info(&message);
-                            status.message = message;
-                            super::report::fill(&mut status, plan, &p, &reference);
-                            status.goal_cached = cached;
-                            markers = Some(convert::q_markers(
-                                &frame,
-                                &grid,
-                                &plan.q_table,
-                                caps,
-                                header.clone(),
-                            ));
+                (None, Ok(out @ JobOutput { result: Ok(_), .. })) => {
+                    match published(out, &grid, &spec, &mut status, &log) {
+                        Some(p) => {
+                            learned = Some(p.learned);
+                            report = Some((Some(p.path.clone()), Some(p.markers)));
+                            (
+                                GoalEndStatus::Succeeded,
+                                Res {
+                                    path: p.path,
+                                    planning_time,
+                                    error_code: Res::NONE,
+                                    error_msg: String::new(),
+                                },
+                            )
                         }
-                        if let Ok(plan) = out.result {
-                            learned = Some(Box::new(CachedGoal::of_plan(
-                                Arc::clone(&grid),
-                                goal_cell,
-                                plan,
-                            )));
-                        }
-                        report = Some((Some(path.clone()), markers));
-                        (
-                            GoalEndStatus::Succeeded,
-                            Res {
-                                path,
-                                planning_time,
-                                error_code: Res::NONE,
-                                error_msg: String::new(),
-                            },
-                        )
+                        None => (
+                            GoalEndStatus::Aborted,
+                            failed(Res::NO_VALID_PATH, "no path", header),
+                        ),
                     }
-                    None => (
-                        GoalEndStatus::Aborted,
-                        failed(Res::NO_VALID_PATH, "no path", header),
-                    ),
-                },
+                }
                 (None, Ok(JobOutput { result: Err(e), .. })) => {
                     log.warn(&format!("{what} aborted: {e}"));
                     (

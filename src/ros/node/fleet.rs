@@ -13,7 +13,14 @@
 //! servers come and go with it. A robot's navigator waits for its servers
 //! (`wait_for_server`), which exist from configure, so it needs no lifecycle of its own here.
 
+use super::plan_output::{published, OutputSpec};
+use super::state::{ActionOutput, Event, FramedPose, NodeState};
+use crate::ros::convert::MarkerCaps;
+use crate::ros::msgs::geometry_msgs::PoseStamped;
+use crate::ros::msgs::tql_planner::PlannerStatus;
 use crate::ros::params::NodeParams;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use tokio::sync::mpsc;
 
 /// Which robot a request is for.
@@ -67,6 +74,123 @@ impl Robot {
         } else {
             format!("{}/{name}", self.namespace)
         }
+    }
+}
+
+impl NodeState {
+    /// A fleet robot's `goal_pose` (RViz's "2D Goal Pose" under its namespace): planned once
+    /// from the robot's pose, as its `compute_path_to_pose` would be (the goal-value cache
+    /// included), and published on the robot's `plan` and `planner_status`. A robot's newer
+    /// goal does not cancel the one before; the robot's navigator asks again as it drives, and
+    /// the node holds no goal per robot to replan on a map change (the node's own `goal_pose`
+    /// does that for the node's own robot). The plan's cancel flag goes to `cancels`, for
+    /// shutdown.
+    pub(super) fn on_robot_goal(
+        &mut self,
+        robot: &Robot,
+        msg: PoseStamped,
+        cancels: &mut Vec<Arc<AtomicBool>>,
+    ) {
+        let what = robot.relative("goal_pose");
+        let refuse = |state: &NodeState, why: String| {
+            let message = format!("{what} rejected: {why}");
+            state.log.warn(&message);
+            let out = ActionOutput {
+                path: None,
+                markers: None,
+                status: state.status(PlannerStatus::REJECTED, &message),
+                replan: false,
+                robot: robot.index,
+            };
+            let _ = state.events.send(Event::Publish(Box::new(out)));
+        };
+        if let Some(why) = self.not_serving() {
+            return refuse(self, why);
+        }
+        let goal = FramedPose::of(&msg);
+        if let Some(problem) = goal.problem() {
+            return refuse(self, format!("goal {problem}"));
+        }
+        let job = self.to_global(&goal).and_then(|(gx, gy, yaw)| {
+            let start = self.robot_start_of(robot)?;
+            let job = self.action_job(start, (gx, gy), None).map_err(|(_, m)| m)?;
+            Ok((job, yaw))
+        });
+        let (mut input, yaw) = match job {
+            Ok(j) => j,
+            Err(why) => return refuse(self, why),
+        };
+        let Some(map) = &self.map else { return };
+        let params = self.params();
+        let frame = map.frame.clone();
+        let warm = self.warm_from_cache(&input);
+        let cached = warm.is_some();
+        let replan = warm.as_ref().is_some_and(|w| w.changed);
+        input.warm = warm.map(|w| w.kept);
+        let mut status = self.status(PlannerStatus::SUCCEEDED, "");
+        let spec = OutputSpec {
+            what: what.clone(),
+            frame,
+            smoother: params.settings.smoother,
+            header: self.header(&params.global_frame),
+            yaw,
+            final_approach: params.use_final_approach_orientation,
+            cached,
+            caps: MarkerCaps {
+                cells: params.max_marker_cells as usize,
+                arrows: params.max_marker_arrows as usize,
+            },
+            goal_cell: input.query.goal,
+        };
+        let (events, log, live) = (self.events.clone(), self.log.clone(), self.live.clone());
+        let slots = Arc::clone(&self.plan_slots);
+        let index = robot.index;
+        let cancel = Arc::new(AtomicBool::new(false));
+        cancels.retain(|c| Arc::strong_count(c) > 1);
+        cancels.push(Arc::clone(&cancel));
+        tokio::spawn(async move {
+            let grid = Arc::clone(&input.grid);
+            let slot = slots.acquire_owned().await;
+            let run = what.clone();
+            let out = tokio::task::spawn_blocking(move || {
+                let _slot = slot;
+                super::live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
+            })
+            .await;
+            let outputs = match out {
+                Ok(out) => {
+                    let why = out.result.as_ref().err().map(|e| e.to_string());
+                    published(out, &grid, &spec, &mut status, &log).ok_or(why)
+                }
+                Err(e) => Err(Some(format!("planning job failed: {e}"))),
+            };
+            let out = match outputs {
+                Ok(p) => {
+                    let _ = events.send(Event::Learned(p.learned));
+                    ActionOutput {
+                        path: Some(p.path),
+                        markers: Some(p.markers),
+                        status,
+                        replan,
+                        robot: index,
+                    }
+                }
+                Err(why) => {
+                    let message = format!("{what} failed: {}", why.as_deref().unwrap_or("no path"));
+                    log.warn(&message);
+                    status.state = PlannerStatus::FAILED;
+                    status.message = message;
+                    ActionOutput {
+                        path: None,
+                        markers: None,
+                        status,
+                        replan: false,
+                        robot: index,
+                    }
+                }
+            };
+            let _ = events.send(Event::Publish(Box::new(out)));
+        });
     }
 }
 

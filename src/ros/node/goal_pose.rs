@@ -128,6 +128,7 @@ impl NodeState {
                 self.finish(pubs, active, *out).await;
             }
             Event::Completed(entry, processed, ms) => self.on_completed(*entry, processed, ms),
+            Event::Learned(entry) => self.keep_learned(vec![*entry]),
             Event::Publish(out) => {
                 let ActionOutput {
                     path,

@@ -38,6 +38,7 @@ mod goal_pose;
 mod lifecycle;
 mod live;
 mod map_intake;
+mod plan_output;
 mod publishers;
 pub mod replay;
 mod report;
@@ -333,6 +334,17 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
         &reliable,
     )?;
     let goal_sub = subscribe::<PoseStamped>(&mut node, &t)?;
+    let robots = fleet::Robot::all(&params);
+    // A fleet robot's `goal_pose` under its namespace (`fleet.rs`).
+    let mut robot_goal_subs = Vec::new();
+    for r in robots.iter().filter(|r| r.index.is_some()) {
+        let t = topic(
+            &node,
+            (&r.relative("goal_pose"), "geometry_msgs", "PoseStamped"),
+            &reliable,
+        )?;
+        robot_goal_subs.push(subscribe::<PoseStamped>(&mut node, &t)?);
+    }
     let t = topic(
         &node,
         ("initialpose", "geometry_msgs", "PoseWithCovarianceStamped"),
@@ -370,7 +382,6 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     )?;
     let live = live::NodeLive::start(&params, &node_name).await?;
     // A fleet robot's plans and statuses go under its namespace too (`robot1/plan`).
-    let robots = fleet::Robot::all(&params);
     let mut robot_pubs = Vec::new();
     for r in robots.iter().filter(|r| r.index.is_some()) {
         let plan = topic(&node, (&r.relative("plan"), "nav_msgs", "Path"), &latched)?;
@@ -506,6 +517,12 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     {
         let (mut maps, mut map_updates) = map_inputs.streams();
         let mut goals = std::pin::pin!(goal_sub.async_stream());
+        let mut robot_goals = futures::stream::select_all(
+            robot_goal_subs
+                .iter()
+                .enumerate()
+                .map(|(i, s)| Box::pin(s.async_stream().map(move |g| (i, g)))),
+        );
         let mut inits = std::pin::pin!(init_sub.async_stream());
         let mut tfs = std::pin::pin!(tf_sub.async_stream());
         let mut tf_statics = std::pin::pin!(tf_static_sub.async_stream());
@@ -526,6 +543,11 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
                 Some(g) = goals.next() => match g {
                     Ok((msg, _)) => state.on_goal(&pubs, msg).await,
                     Err(e) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
+                },
+                Some((i, g)) = robot_goals.next() => match (g, robots.get(i)) {
+                    (Ok((msg, _)), Some(robot)) => state.on_robot_goal(robot, msg, &mut service_cancels),
+                    (Err(e), _) => state.reject(&pubs, &format!("goal message could not be read: {e:?}")).await,
+                    (Ok(_), None) => {}
                 },
                 Some(Ok((msg, _))) = inits.next() => state.on_initial_pose(&pubs, msg).await,
                 Some(Ok((msg, _))) = tfs.next() => state.on_tf(&msg.transforms, false),
@@ -614,6 +636,7 @@ pub async fn run(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
     drop((
         map_inputs,
         goal_sub,
+        robot_goal_subs,
         init_sub,
         tf_sub,
         tf_static_sub,

@@ -115,6 +115,8 @@ pub(super) enum Event {
     /// A cached goal's layer, completed off the executor (cells processed, milliseconds), to
     /// put into its entry.
     Completed(Box<Completion>, u64, f64),
+    /// What a fleet robot's `goal_pose` plan learned, for the goal-value cache.
+    Learned(Box<crate::core::value_cache::CachedGoal>),
 }
 
 /// An action goal's plan: the path for `plan` (as planner_server does), its Q-value markers and
