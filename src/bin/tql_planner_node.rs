@@ -22,18 +22,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("tql_planner_node: cannot start the runtime: {e}");
-            std::process::exit(1);
-        }
-    };
-    if let Err(e) = runtime.block_on(node::run(parsed, domain)) {
+    if let Err(e) = node::run_blocking(parsed, domain) {
         eprintln!("tql_planner_node: {e}");
         std::process::exit(1);
     }

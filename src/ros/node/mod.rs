@@ -16,10 +16,8 @@ use crate::ros::msgs::rosgraph_msgs::Clock;
 use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::tql_planner::PlannerStatus;
 use crate::ros::names::Resolver;
-use crate::ros::params::{declared, NodeParams};
-use crate::settings::ParamValue;
+use crate::ros::params::declared;
 use futures::StreamExt;
-use ros2_client::qos::{Durability, History};
 use ros2_client::{
     Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
     Publisher, QosProfile,
@@ -35,9 +33,11 @@ mod cache;
 mod fleet;
 mod get_plan;
 mod goal_pose;
+mod inputs;
 mod lifecycle;
 mod live;
 mod map_intake;
+mod node_params;
 mod plan_output;
 mod publishers;
 pub mod replay;
@@ -47,6 +47,9 @@ mod state;
 mod through_poses;
 mod validity;
 
+use inputs::{qos, subscribe, MapInputs};
+use node_params::{from_ros, to_ros};
+pub use node_params::{load_params, LoadedParams};
 use servers::ServiceRequest;
 use state::{DdsPublishers, Logger, NodeState, Publishers, RobotPublishers};
 /// Why the node could not start.
@@ -73,124 +76,19 @@ fn setup<E: std::fmt::Debug>(e: E) -> NodeError {
     NodeError::Setup(format!("{e:?}"))
 }
 
-/// The node's parameters, the files' names it ignored, and notes on Nav2's plugin parameters.
-pub type LoadedParams = (NodeParams, Vec<String>, Vec<String>);
-
-/// Builds the node's parameters: defaults, then `--params-file`s in order, then `-p`s.
-pub fn load_params(args: &RosArgs, node_name: &str) -> Result<LoadedParams, NodeError> {
-    let mut p = NodeParams::default();
-    let mut ignored = Vec::new();
-    let mut notes = Vec::new();
-    let mut threshold_given = false;
-    for file in &args.params_files {
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
-        let applied = p
-            .apply_params_file(&text, node_name)
-            .map_err(|e| NodeError::Parameters(format!("{}: {e}", file.display())))?;
-        threshold_given |= applied.given.iter().any(|n| n == "occupied_threshold");
-        ignored.extend(applied.ignored);
-        notes.extend(applied.notes);
-    }
-    for (name, value) in &args.params {
-        p.set(name, value)
-            .map_err(|e| NodeError::Parameters(e.to_string()))?;
-        threshold_given |= name == "occupied_threshold";
-    }
-    if p.input_is_costmap() && !threshold_given {
-        // nav2_costmap_2d's cost translation: 99 inscribed, 100 lethal; both are obstacles.
-        p.set("occupied_threshold", &ParamValue::Integer(99))
-            .map_err(|e| NodeError::Parameters(e.to_string()))?;
-    }
-    Ok((p, ignored, notes))
-}
-
-fn to_ros(v: &ParamValue) -> ParameterValue {
-    match v {
-        ParamValue::Bool(b) => ParameterValue::Boolean(*b),
-        ParamValue::Integer(i) => ParameterValue::Integer(*i),
-        ParamValue::Double(d) => ParameterValue::Double(*d),
-        ParamValue::String(s) => ParameterValue::String(s.clone()),
-    }
-}
-
-fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
-    Some(match v {
-        ParameterValue::Boolean(b) => ParamValue::Bool(*b),
-        ParameterValue::Integer(i) => ParamValue::Integer(*i),
-        ParameterValue::Double(d) => ParamValue::Double(*d),
-        ParameterValue::String(s) => ParamValue::String(s.clone()),
-        _ => return None,
-    })
-}
-
-fn subscribe<T: 'static>(
-    node: &mut Node,
-    topic: &ros2_client::dds::rustdds::Topic,
-) -> Result<ros2_client::Subscription<T>, NodeError> {
-    node.create_subscription::<T>(topic, None).map_err(setup)
-}
-
-/// The map subscriptions: an OccupancyGrid and its patches, or Nav2's raw costmap and its.
-enum MapInputs {
-    Grid(
-        ros2_client::Subscription<OccupancyGrid>,
-        ros2_client::Subscription<OccupancyGridUpdate>,
-    ),
-    Raw(
-        ros2_client::Subscription<Costmap>,
-        ros2_client::Subscription<CostmapUpdate>,
-    ),
-}
-
-/// A stream of maps or patches, each read or why not.
-type Inputs<'a, T> = std::pin::Pin<Box<dyn futures::Stream<Item = Result<T, String>> + Send + 'a>>;
-
-impl MapInputs {
-    /// The maps and the patches, as OccupancyGrid messages.
-    fn streams(&self) -> (Inputs<'_, OccupancyGrid>, Inputs<'_, OccupancyGridUpdate>) {
-        fn why<E: std::fmt::Debug>(e: E) -> String {
-            format!("{e:?}")
-        }
-        match self {
-            MapInputs::Grid(maps, updates) => (
-                Box::pin(
-                    maps.async_stream()
-                        .map(move |r| r.map(|(m, _)| m).map_err(why)),
-                ),
-                Box::pin(
-                    updates
-                        .async_stream()
-                        .map(move |r| r.map(|(m, _)| m).map_err(why)),
-                ),
-            ),
-            MapInputs::Raw(maps, updates) => (
-                Box::pin(
-                    maps.async_stream()
-                        .map(move |r| r.map(|(m, _)| costmap_raw::grid_of_costmap(m)).map_err(why)),
-                ),
-                Box::pin(updates.async_stream().map(move |r| {
-                    r.map_err(why)
-                        .and_then(|(u, _)| costmap_raw::update_of_costmap_update(u))
-                })),
-            ),
-        }
-    }
-}
-
-fn qos(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
-    let base = QosProfile::subscription_default();
-    let base = if reliable {
-        base.reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
-    } else {
-        base.reliability_best_effort()
-    };
-    base.durability(if transient_local {
-        Durability::TransientLocal
-    } else {
-        Durability::Volatile
-    })
-    .history(History::KeepLast { depth })
+/// Runs the node until SIGINT or SIGTERM on a runtime of its own (two worker threads; learning
+/// runs on the blocking pool).
+///
+/// The node's futures are polled here, in this crate, so that their code is generated with the
+/// rest of it: polled from the binary, every async handler was compiled in the binary's crate,
+/// alone at the end of a build.
+pub fn run_blocking(args: RosArgs, domain_id: u16) -> Result<(), NodeError> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| NodeError::Setup(format!("cannot start the runtime: {e}")))?;
+    runtime.block_on(run(args, domain_id))
 }
 
 /// Runs the node until SIGINT or SIGTERM.
