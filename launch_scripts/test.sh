@@ -32,9 +32,6 @@ phase_done "fmt"
 # as a separate `cargo build --bins` would not, which made it compile them twice.
 cargo test --release --no-run
 phase_done "the release build of the binaries and tests"
-python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map
-cargo test --release
-phase_done "the map-count check and cargo test"
 
 # .venv (setup_python.sh) and Debian's Chromium (setup_browser.sh, for the live view's browser
 # test), started above; then the typed interfaces the rclpy peers use (our PlannerStatus,
@@ -54,22 +51,27 @@ export TQL_PLANNER_PREBUILT=1
 # One test at a time: two at a time (`-n 2`, pytest-xdist, each test in its own domain) took
 # 104-165 s instead of 281 s, but failed now and then (a Cyclone DDS participant that would not
 # start, a goal unanswered, the flood test's memory), so it waits until those are understood.
-# The lints and the core's build without ROS (check builds, CPU-bound) run beside the DDS tests
-# (mostly waiting on discovery, sockets and the node), at the lowest CPU priority so the tests
-# keep the cores they ask for; their output is in target/test-lints.log. Run first, they held
-# the cores alone for 190-290 s of a fresh clone's run. The DDS tests pass under a full rebuild
-# beside them (launch_scripts/stress_suite.sh --load cargo).
-( nice -n 19 cargo clippy --release --all-targets -- -D warnings &&
-  nice -n 19 cargo check --release --no-default-features --all-targets ) > target/test-lints.log 2>&1 &
+# The map-count check, the Rust tests (built above), the lints and the core's build without ROS
+# (check builds, CPU-bound) run beside the DDS tests (mostly waiting on discovery, sockets and
+# the node), at the lowest CPU priority so the tests keep the cores they ask for; their output
+# is in target/test-rust.log. Run first, they held the cores alone for 200-300 s of a fresh
+# clone's run. The DDS tests pass under a full rebuild beside them
+# (launch_scripts/stress_suite.sh --load cargo).
+( nice -n 19 python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map &&
+  nice -n 19 cargo test --release &&
+  nice -n 19 cargo clippy --release --all-targets -- -D warnings &&
+  nice -n 19 cargo check --release --no-default-features --all-targets ) > target/test-rust.log 2>&1 &
 LINTS_PID=$!
 DDS_RC=0
 .venv/bin/python -m pytest -p no:cacheprovider -q tests/ros || DDS_RC=$?
 phase_done "the rclpy and Cyclone DDS tests"
 LINTS_RC=0
 wait "$LINTS_PID" || LINTS_RC=$?
-phase_done "the lints and the core without ROS (beside the DDS tests)"
+phase_done "the map counts, cargo test, the lints and the core without ROS (beside the DDS tests)"
 if [ "$LINTS_RC" != 0 ]; then
-  cat target/test-lints.log >&2
-  echo "test.sh: cargo clippy or the build without ROS failed (above)" >&2
+  cat target/test-rust.log >&2
+  echo "test.sh: the map-count check, cargo test, cargo clippy or the build without ROS failed (above)" >&2
+else
+  grep "^test result:" target/test-rust.log | awk '{p += $4; f += $6} END {print "test.sh: cargo test: " p " passed, " f " failed"}' >&2
 fi
 [ "$DDS_RC" = 0 ] && [ "$LINTS_RC" = 0 ]
