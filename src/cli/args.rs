@@ -241,8 +241,9 @@ pub struct BenchArgs {
     pub people: usize,
     /// Also write the grid the queries are planned on, in the text-header format of a grid
     /// planner run beside the bench (`W H costs`, then a byte per cell: 255 blocked, else the
-    /// cost as nav2_costmap_2d holds it, 0..252); `tests/tools/navfn_side.py` uses it.
-    #[arg(long, value_name = "FILE", conflicts_with = "day")]
+    /// cost as nav2_costmap_2d holds it, 0..252); `tests/tools/navfn_side.py` uses it (with
+    /// --day, on a static map only).
+    #[arg(long, value_name = "FILE")]
     pub export_grid: Option<PathBuf>,
     /// Print JSON on stdout.
     #[arg(long)]

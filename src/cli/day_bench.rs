@@ -59,6 +59,8 @@ const STATION_TRIES: usize = 100_000;
 struct Request {
     robot: usize,
     to_station: usize,
+    /// The request's cells (the robot's station, the goal station).
+    query: Query,
     /// The goal was cached when the request came.
     cached: bool,
     /// The first request to this station of the day.
@@ -133,6 +135,16 @@ pub fn run(
         return Err(CliError::usage(
             "--robots and --requests must be at least 1",
         ));
+    }
+    // A static day's grid, for a grid planner run beside it (`tests/tools/navfn_side.py --day`);
+    // with people the grid changes every second.
+    if let Some(path) = &args.export_grid {
+        if args.people > 0 {
+            return Err(CliError::usage(
+                "--export-grid with --day needs a static map (--people 0)",
+            ));
+        }
+        super::grid_export::write(base, path)?;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0xda7);
     let spacing = STATION_SPACING_M / resolution;
@@ -225,6 +237,7 @@ pub fn run(
         requests.push(Request {
             robot,
             to_station: to,
+            query,
             cached,
             cold: !asked[to],
             ms,
@@ -328,6 +341,7 @@ fn report(
         .map(|q| {
             json!({
                 "robot": q.robot, "to_station": q.to_station, "cached": q.cached, "cold": q.cold,
+                "start": [q.query.start.x, q.query.start.y], "goal": [q.query.goal.x, q.query.goal.y],
                 "ms": q.ms, "astar_ms": q.astar_ms, "astar_cold_ms": q.astar_cold_ms, "astar_expanded": q.astar_expanded,
                 "processed": q.processed, "idle_ms": q.idle_ms, "completed": q.completed,
                 "optimal": q.optimal, "fell_back": q.fell_back,

@@ -12,8 +12,13 @@ NavFn's costs are not the crate's (it adds a neutral cost of 50 per cell and sca
 value by 0.8), so its paths are not the same optimum; only its time is compared. NavFn makes the
 map's outermost rows and columns obstacles: a query it cannot plan there is counted, not timed.
 
+With --day, each map's warehouse day instead (`bench --day --json --export-grid G`, a static
+map): every request of the day as the cached learner planned it (`ms`, caches flushed before
+it) beside NavFn planning the same request from scratch, over the day and after the first
+request to each station.
+
 Usage: navfn_side.py --navfn-ref DIR [--bin target/release/tql_planner] [--queries 20]
-                     [--reps 5] MAP[::EXTRA ARGS] ...
+                     [--reps 5] [--day [--stations 20] [--requests 200]] MAP[::EXTRA ARGS] ...
 e.g.   navfn_side.py --navfn-ref NAVFN_REF_DIR config/maps/nav2_depot.yaml \\
            "costmap.yaml::--set occupied_threshold=99"
 Prints JSON: per map the median and p95 (nearest rank) of each planner's ms, and of the
@@ -89,19 +94,58 @@ def side_by_side(args, navfn, spec, tmp):
     return row
 
 
+def day_side_by_side(args, navfn, spec, tmp):
+    map_path, _, extra = spec.partition("::")
+    grid = os.path.join(tmp, "grid")
+    cmd = [args.bin, "bench", "--map", map_path, "--day", "--stations", str(args.stations),
+           "--requests", str(args.requests), "--seed", "1", "--json", "--export-grid", grid]
+    cmd += shlex.split(extra)
+    day = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    reqs = day["per_request"]
+    queries = os.path.join(tmp, "queries")
+    with open(queries, "w") as f:
+        for q in reqs:
+            f.write("%d %d %d %d\n" % (*q["start"], *q["goal"]))
+    row = {"map": spec, "requests": len(reqs),
+           "optimal_share": sum(q["optimal"] for q in reqs) / max(1, len(reqs)),
+           "learner_ms": {"median": pct([q["ms"] for q in reqs], 0.5),
+                          "p95": pct([q["ms"] for q in reqs], 0.95),
+                          "total": sum(q["ms"] for q in reqs)}}
+    for name, astar in (("navfn", False), ("navfn_astar", True)):
+        runs = run_navfn(navfn, grid, queries, args.reps, astar=astar)
+        found = [(q, r) for q, r in zip(reqs, runs) if r["found"]]
+        ms = [r["ms"] for _, r in found]
+        row[name + "_found"] = len(found)
+        row[name + "_ms"] = {"median": pct(ms, 0.5), "p95": pct(ms, 0.95), "total": sum(ms)}
+        for part, keep in (("", lambda q: True), ("_after_first", lambda q: not q["cold"])):
+            over = [q["ms"] / max(r["ms"], 1e-9) for q, r in found if keep(q)]
+            row["learner_over_" + name + part] = {"median": pct(over, 0.5), "p95": pct(over, 0.95)}
+        total = max(sum(r["ms"] for _, r in found), 1e-9)
+        whole = len(found) == len(reqs)
+        row["learner_total_over_" + name] = row["learner_ms"]["total"] / total if whole else None
+        # With the goals' completions between requests (`idle_ms`): the planner's CPU.
+        busy = sum(q["ms"] + q["idle_ms"] for q in reqs)
+        row["planner_time_over_" + name] = busy / total if whole else None
+    return row
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--navfn-ref", required=True, help="navfn_ref's source directory")
     ap.add_argument("--bin", default="target/release/tql_planner")
     ap.add_argument("--queries", type=int, default=20)
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--day", action="store_true", help="each map's warehouse day (bench --day)")
+    ap.add_argument("--stations", type=int, default=20)
+    ap.add_argument("--requests", type=int, default=200)
     ap.add_argument("maps", nargs="+")
     args = ap.parse_args()
     if not os.path.isfile(os.path.join(args.navfn_ref, "build.sh")):
         sys.exit("navfn_side.py: %s has no build.sh (navfn_ref's source directory)" % args.navfn_ref)
     with tempfile.TemporaryDirectory() as tmp:
         navfn = build_navfn(os.path.abspath(args.navfn_ref), tmp)
-        rows = [side_by_side(args, navfn, spec, tmp) for spec in args.maps]
+        run = day_side_by_side if args.day else side_by_side
+        rows = [run(args, navfn, spec, tmp) for spec in args.maps]
     print(json.dumps(rows, indent=1))
 
 
