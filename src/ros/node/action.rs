@@ -372,13 +372,8 @@ impl NodeState {
             let t0 = Instant::now();
             // A slot among `max_parallel_plans` first (the wait counts in planning_time, as a
             // busy planner_server's queue does).
-            let slot = slots.acquire_owned().await;
             let run = what.clone();
-            let out = tokio::task::spawn_blocking(move || {
-                let _slot = slot;
-                super::live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
-            })
-            .await;
+            let out = super::live::run_job_in_slot(slots, live, run, input, cancel).await;
             let elapsed = t0.elapsed().as_secs_f64();
             let planning_time = duration_of(elapsed * 1e3);
             warn_if_slow(&log, expected_hz, elapsed);

@@ -150,13 +150,8 @@ impl NodeState {
         cancels.push(Arc::clone(&cancel));
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
-            let slot = slots.acquire_owned().await;
             let run = what.clone();
-            let out = tokio::task::spawn_blocking(move || {
-                let _slot = slot;
-                super::live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
-            })
-            .await;
+            let out = super::live::run_job_in_slot(slots, live, run, input, cancel).await;
             let outputs = match out {
                 Ok(out) => {
                     let why = out.result.as_ref().err().map(|e| e.to_string());

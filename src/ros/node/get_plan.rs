@@ -79,13 +79,8 @@ impl NodeState {
         let slots = Arc::clone(&self.plan_slots);
         tokio::spawn(async move {
             let grid = Arc::clone(&input.grid);
-            let slot = slots.acquire_owned().await;
             let run = what.clone();
-            let out = tokio::task::spawn_blocking(move || {
-                let _slot = slot;
-                live::run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
-            })
-            .await;
+            let out = live::run_job_in_slot(slots, live, run, input, cancel).await;
             let poses = match out {
                 Ok(JobOutput {
                     result: Ok(plan), ..

@@ -145,6 +145,23 @@ impl NodeLive {
     }
 }
 
+/// [`run_job`] on the blocking pool once one of `slots` (`max_parallel_plans`) is free: how the
+/// actions' and services' plans run, each on its own, up to that many at once.
+pub(super) async fn run_job_in_slot(
+    slots: Arc<tokio::sync::Semaphore>,
+    live: Option<Arc<NodeLive>>,
+    run: String,
+    input: JobInput,
+    cancel: Arc<AtomicBool>,
+) -> Result<JobOutput, tokio::task::JoinError> {
+    let slot = slots.acquire_owned().await;
+    tokio::task::spawn_blocking(move || {
+        let _slot = slot;
+        run_job(live.as_deref(), &run, input, &cancel, &mut |_| {})
+    })
+    .await
+}
+
 /// Runs a planning job, watched by the live view when there is one (its final values and plan
 /// are sent at the end): the one way every job of the node runs.
 pub(super) fn run_job(
