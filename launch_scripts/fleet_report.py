@@ -75,6 +75,17 @@ def read_record(path):
 
 
 LEARN_MS = re.compile(r", ([0-9.]+) ms$")
+# The node's line for a goal's layer completed off the executor after a request (value_cache_complete).
+COMPLETED_MS = re.compile(r"completed for the whole map \((\d+) cells, ([0-9.]+) ms\)")
+
+
+def completions_ms(out):
+    """The node's time completing cached goals' layers between requests, from its log."""
+    log = out / "logs" / "node.log"
+    if not log.exists():
+        return 0.0, 0
+    found = [float(m.group(2)) for m in COMPLETED_MS.finditer(log.read_text())]
+    return sum(found), len(found)
 
 
 def percentile(values, q):
@@ -153,9 +164,13 @@ def report(a):
                      f"{sum(learn):.1f}", f"{sum(fresh):.1f}", "yes" if optimal else "NO"))
     served_all = sum(r["served"] for r in summary["robots"].values())
     cached_all = sum(r["cached"] for r in summary["robots"].values())
+    completed_ms, completions = completions_ms(out)
     summary.update(cache_hit_rate=cached_all / served_all if served_all else None,
                    planner_ms=planner_total, fresh_astar_ms=astar_total,
                    planner_over_fresh_astar=planner_total / astar_total if astar_total else None,
+                   completions=completions, completions_ms=completed_ms,
+                   planner_with_completions_over_fresh_astar=(planner_total + completed_ms) / astar_total
+                   if astar_total else None,
                    note="planner_ms: the node's learning time per plan (its log line), in the node's "
                         "process with the robots' requests in parallel; fresh_astar_ms: a fresh tuned A* "
                         "on the same requests, one after another in one bench process")
@@ -174,7 +189,8 @@ def report(a):
         print("no plans")
     if astar_total:
         print(f"planner time {planner_total:.1f} ms against a fresh A*'s {astar_total:.1f} ms on the same "
-              f"requests ({planner_total / astar_total:.2f}x)")
+              f"requests ({planner_total / astar_total:.2f}x); with the {completions} goals' layers completed "
+              f"between requests ({completed_ms:.1f} ms), {(planner_total + completed_ms) / astar_total:.2f}x")
     (out / "fleet_summary.json").write_text(json.dumps(summary, indent=1))
     plot(out, grid, robots)
     return 0 if ok else 1
