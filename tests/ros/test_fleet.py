@@ -142,3 +142,33 @@ def test_bad_robot_namespaces_stop_the_node_with_a_readable_message(start_node):
     node = start_node("--ros-args", "-p", "robot_namespaces:=robot1,robot1", ready=False)
     node.wait_for(r"robot_namespaces.*'robot1' is given twice", 10)
     assert node.proc.wait(timeout=10) != 0
+
+
+def test_two_robots_planned_in_parallel_get_the_plans_they_get_one_after_the_other(peer, start_node):
+    # Different goals, so that neither request can learn from the other's cached values: each
+    # is a cold plan either way, and parallel planning must not change it.
+    goals = {"robot1": GOAL, "robot2": (10, 5)}
+
+    def plans(serial):
+        node = start_node("--ros-args", "-p", "robot_namespaces:=robot1,robot2")
+        first = ActionPeer(peer, node, name="/robot1/compute_path_to_pose")
+        clients = {"robot1": first.client,
+                   "robot2": ActionClient(peer.node, ComputePathToPose, "/robot2/compute_path_to_pose")}
+        assert peer.spin_until(clients["robot2"].server_is_ready, 20)
+        tf = TfLoop(peer)
+        tf.spin(1.0)
+        if serial:
+            out = {ns: result(peer, send(peer, clients[ns], goals[ns], tf), tf) for ns in ROBOTS}
+        else:
+            handles = {ns: send(peer, clients[ns], goals[ns], tf) for ns in ROBOTS}
+            out = {ns: result(peer, h, tf) for ns, h in handles.items()}
+        node.stop()
+        for ns, r in out.items():
+            assert r.status == 4, (ns, r.result.error_msg)
+        for client in clients.values():
+            client.destroy()
+        return {ns: [(p.pose.position.x, p.pose.position.y) for p in r.result.path.poses] for ns, r in out.items()}
+
+    parallel, serial = plans(serial=False), plans(serial=True)
+    for ns in ROBOTS:
+        assert parallel[ns] and parallel[ns] == serial[ns], ns
