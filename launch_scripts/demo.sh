@@ -95,13 +95,16 @@ fi
 step() { printf '\033[1m[%s] %s\033[0m\n' "$1" "$2"; }
 t_start=$(date +%s)
 step 1/5 "building tql_planner (cargo build --release)"
-# The venv's downloads wait on the network, not the cores: set up beside the build (its output
-# in target/demo-setup.log), waited for in step 2.
+# The venv's downloads wait on the network, not the cores, and the interface packages' build
+# fills the cores where cargo leaves them idle: both set up beside the build (their output in
+# target/demo-setup.log, in a process group of their own), waited for in step 2; this project's
+# package, which installs the binaries, follows the build in step 3.
 mkdir -p target
-bash launch_scripts/setup_python.sh > target/demo-setup.log 2>&1 &
+setsid bash -c 'bash launch_scripts/setup_python.sh && bash launch_scripts/setup_interfaces.sh --messages-only' \
+  > target/demo-setup.log 2>&1 &
 VENV_PID=$!
 # Stopped with the demo if it is stopped before step 2 (the stack's own traps come later).
-trap 'kill "$VENV_PID" 2>/dev/null || true' EXIT
+trap 'kill -- "-$VENV_PID" 2>/dev/null || kill "$VENV_PID" 2>/dev/null || true' EXIT
 # Under test.sh the binaries are built already (its `cargo test` build, TQL_PLANNER_PREBUILT=1):
 # a `cargo build --bins` would compile the dependencies again with other features.
 if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
@@ -109,10 +112,10 @@ if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node 
 else
   cargo build --release --quiet --bins
 fi
-step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib)"
+step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib) and interface packages"
 if ! wait "$VENV_PID"; then
   cat target/demo-setup.log >&2
-  echo "demo.sh: setting up .venv failed (above)" >&2
+  echo "demo.sh: setting up .venv or the interface packages failed (above)" >&2
   exit 1
 fi
 step 3/5 "typed ROS interfaces (nav2_msgs, tf2_msgs, tql_planner) in .venv/interfaces"
