@@ -310,7 +310,12 @@ where
 }
 
 /// Publishes a refused goal's `planner_status` (no path, no markers) through the node's loop.
-fn publish_refusal(state: &NodeState, status: u8, message: String, robot: Option<usize>) {
+pub(super) fn publish_refusal(
+    state: &NodeState,
+    status: u8,
+    message: String,
+    robot: Option<usize>,
+) {
     let out = ActionOutput {
         path: None,
         markers: None,

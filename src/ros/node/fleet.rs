@@ -13,6 +13,7 @@
 //! servers come and go with it. A robot's navigator waits for its servers
 //! (`wait_for_server`), which exist from configure, so it needs no lifecycle of its own here.
 
+use super::action_server::publish_refusal;
 use super::plan_output::{published, OutputSpec};
 use super::state::{ActionOutput, Event, FramedPose, NodeState};
 use crate::ros::convert::MarkerCaps;
@@ -95,14 +96,7 @@ impl NodeState {
         let refuse = |state: &NodeState, why: String| {
             let message = format!("{what} rejected: {why}");
             state.log.warn(&message);
-            let out = ActionOutput {
-                path: None,
-                markers: None,
-                status: state.status(PlannerStatus::REJECTED, &message),
-                replan: false,
-                robot: robot.index,
-            };
-            let _ = state.events.send(Event::Publish(Box::new(out)));
+            publish_refusal(state, PlannerStatus::REJECTED, message, robot.index);
         };
         if let Some(why) = self.not_serving() {
             return refuse(self, why);
