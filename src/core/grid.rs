@@ -347,6 +347,16 @@ impl Grid {
         Coord::new(i % w, i / w)
     }
 
+    /// Every cell's [`Grid::is_blocked`], by index (for scans that read neighbours in bulk).
+    pub fn blocked_cells(&self) -> &[bool] {
+        &self.blocked
+    }
+
+    /// Every cell's [`Grid::cost_value`], by index; empty when every free cell costs 1.
+    pub fn cost_values(&self) -> &[u8] {
+        &self.cost_value
+    }
+
     /// Whether `cell` is an obstacle.
     #[inline]
     pub fn is_blocked(&self, cell: CellId) -> bool {

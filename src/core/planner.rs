@@ -397,10 +397,11 @@ fn prefer_kept(
 ) -> (Path, bool) {
     match suffix {
         Some(kept) if params.replan_keep_path => {
+            if kept.cells() == found.cells() {
+                return (kept, true);
+            }
             let (k, f) = (kept.cost(grid), found.cost(grid));
-            if kept.cells() == found.cells()
-                || k.is_finite() && k <= f + KEEP_TOLERANCE * f.max(1.0)
-            {
+            if k.is_finite() && k <= f + KEEP_TOLERANCE * f.max(1.0) {
                 (kept, true)
             } else {
                 (found, false)

@@ -3,9 +3,11 @@
 //! a cell.
 
 use super::{add, FixedCosts, GoalValues, Work, NONE, NO_MOVE};
+use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 impl GoalValues {
@@ -16,7 +18,7 @@ impl GoalValues {
     /// processes the changes queued since until none is left. Returns the cells processed.
     pub fn complete(&mut self, grid: &Grid) -> u64 {
         if !self.costs.fits(grid) {
-            self.costs = FixedCosts::of(grid);
+            self.costs = std::sync::Arc::new(FixedCosts::of(grid));
             self.complete = false;
         }
         if self.complete {
@@ -35,35 +37,100 @@ impl GoalValues {
         let goal = self.goal.index();
         self.g[goal] = 0;
         self.rhs[goal] = 0;
-        let mut open: BinaryHeap<std::cmp::Reverse<(u64, u32)>> = BinaryHeap::new();
-        open.push(std::cmp::Reverse((0, self.goal.0)));
-        let mut processed = 0;
-        let mut preds: Vec<(CellId, u64)> = Vec::with_capacity(8);
-        while let Some(std::cmp::Reverse((gu, u))) = open.pop() {
-            if gu > self.g[u as usize] {
-                continue;
-            }
-            processed += 1;
-            preds.clear();
-            preds.extend(self.predecessors(grid, CellId(u)));
-            for &(p, c) in &preds {
-                let via = add(c, gu);
-                if via < self.g[p.index()] {
-                    self.g[p.index()] = via;
-                    open.push(std::cmp::Reverse((via, p.0)));
-                }
-            }
-        }
+        let processed = match Buckets::for_costs(&self.costs) {
+            Some(buckets) => self.settle_from_goal(grid, buckets),
+            None => self.settle_from_goal(grid, Heap::default()),
+        };
         // Every settled cell's lookahead is its value (Bellman's equation at the fixed point).
         self.rhs.copy_from_slice(&self.g);
         self.complete = true;
-        self.record_moves(grid);
+        processed
+    }
+
+    /// Dijkstra's search from the goal over every cell that reaches it, with `g` at infinity
+    /// but the goal's: each cell's value is set once it is final. Records each cell's cheapest
+    /// move as it goes, as [`GoalValues::record_moves`] would after. Returns the cells settled.
+    pub(super) fn settle_from_goal(&mut self, grid: &Grid, mut open: impl MonotoneQueue) -> u64 {
+        let mut next = std::mem::take(&mut self.next);
+        next.clear();
+        next.resize(self.g.len(), NO_MOVE);
+        let processed = self.settle_recording(grid, &mut open, &mut next);
+        self.next = next;
+        processed
+    }
+
+    fn settle_recording(
+        &mut self,
+        grid: &Grid,
+        open: &mut impl MonotoneQueue,
+        next: &mut [u8],
+    ) -> u64 {
+        if grid.is_blocked(self.goal) {
+            // Nothing moves into a blocked cell.
+            return 1;
+        }
+        let moves = grid.moves();
+        let (blocked, values) = (grid.blocked_cells(), grid.cost_values());
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut step = [0isize; 8];
+        for (s, &(dx, dy)) in step.iter_mut().zip(grid.connectivity().offsets()) {
+            *s = dx as isize + dy as isize * w as isize;
+        }
+        let mut processed = 0;
+        open.push(0, self.goal.0);
+        while let Some((gu, u)) = open.pop() {
+            let at = u as usize;
+            if gu > self.g[at] {
+                continue;
+            }
+            processed += 1;
+            // Between free cells a move is legal both ways (the same cells beside a diagonal),
+            // so the cells that move into `u` are those `u` moves to. All of them enter `u`,
+            // so two costs serve them.
+            let value = values.get(at).copied().unwrap_or(0);
+            let cost = [self.costs.by_value(0, value), self.costs.by_value(4, value)];
+            let (x, y) = (at % w, at / w);
+            // Away from the border the legal moves come from the eight neighbours' blocked
+            // bytes (a few cache lines of a byte a cell), not from the move table's row.
+            let legal = if x > 0 && y > 0 && x + 1 < w && y + 1 < h {
+                let mut around = 0u8;
+                for (b, &s) in step.iter().enumerate().take(self.actions) {
+                    around |= u8::from(blocked[at.wrapping_add_signed(s)]) << b;
+                }
+                LEGAL[around as usize]
+            } else {
+                let mut legal = 0u8;
+                for b in 0..self.actions {
+                    legal |= u8::from(moves.get(CellId(u), b) < REFUSED) << b;
+                }
+                legal
+            };
+            let mut rest = legal & if self.actions == 8 { 0xff } else { 0x0f };
+            while rest != 0 {
+                let b = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let p = at.wrapping_add_signed(step[b]);
+                // `a` is the move from `p` into `u`.
+                let a = OPPOSITE[b];
+                let via = gu + cost[usize::from(a >= 4)];
+                if via < self.g[p] {
+                    self.g[p] = via;
+                    next[p] = a as u8;
+                    open.push(via, p as u32);
+                } else if via == self.g[p] && (a as u8) < next[p] {
+                    // Every move into `p` comes before `p` is settled (it is from a cell at
+                    // least a move cheaper, so in a lower bucket): the first of the cheapest
+                    // moves wins, as the values are read.
+                    next[p] = a as u8;
+                }
+            }
+        }
         processed
     }
 
     /// Records every cell's cheapest move from the values (first of the cheapest, as
     /// [`GoalValues::path`] reads them).
-    fn record_moves(&mut self, grid: &Grid) {
+    pub(super) fn record_moves(&mut self, grid: &Grid) {
         let moves = grid.moves();
         let mut next = vec![NO_MOVE; self.g.len()];
         for (c, slot) in next.iter_mut().enumerate() {
@@ -100,3 +167,112 @@ impl GoalValues {
                 .all(|e| self.g[e.cell as usize] == self.rhs[e.cell as usize])
     }
 }
+
+/// The open list of [`GoalValues::settle_from_goal`]: keys popped never below the last popped.
+pub(super) trait MonotoneQueue {
+    fn push(&mut self, key: u64, cell: u32);
+    /// An entry whose key is the smallest, or within the queue's slack of it (see [`Buckets`]).
+    fn pop(&mut self) -> Option<(u64, u32)>;
+}
+
+/// Dial's buckets (Dial, 1969), each as wide as the cheapest move or narrower: a cell popped
+/// from the lowest bucket cannot be lowered by another in the same bucket (that would take a
+/// move cheaper than the bucket's width), so its value is final whatever the order within the
+/// bucket. A push and a pop are O(1); the buckets form a ring as long as the dearest move.
+struct Buckets {
+    /// Keys shifted right by this give the bucket.
+    shift: u32,
+    ring: Vec<Vec<(u64, u32)>>,
+    /// The bucket being emptied (absolute, not in the ring).
+    at: u64,
+    len: usize,
+}
+
+impl Buckets {
+    /// Buckets beyond this many (moves many times dearer than the cheapest) fall back to a heap.
+    const MAX_RING: u64 = 1 << 12;
+
+    /// Buckets for moves of `costs`; `None` when the ring would be past [`Buckets::MAX_RING`].
+    fn for_costs(costs: &FixedCosts) -> Option<Buckets> {
+        let all = costs.table.iter().flatten().copied();
+        let cheapest = all.clone().min()?.max(1);
+        let dearest = all.max()?;
+        let shift = 63 - cheapest.leading_zeros();
+        let size = (dearest >> shift) + 2;
+        (size <= Self::MAX_RING).then(|| Buckets {
+            shift,
+            ring: (0..size).map(|_| Vec::new()).collect(),
+            at: 0,
+            len: 0,
+        })
+    }
+}
+
+impl MonotoneQueue for Buckets {
+    fn push(&mut self, key: u64, cell: u32) {
+        let slot = (key >> self.shift) % self.ring.len() as u64;
+        self.ring[slot as usize].push((key, cell));
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        if self.len == 0 {
+            return None;
+        }
+        loop {
+            let slot = (self.at % self.ring.len() as u64) as usize;
+            if let Some(e) = self.ring[slot].pop() {
+                self.len -= 1;
+                return Some(e);
+            }
+            self.at += 1;
+        }
+    }
+}
+
+/// A binary heap, exact: for move costs too far apart for [`Buckets`].
+#[derive(Default)]
+pub(super) struct Heap(BinaryHeap<Reverse<(u64, u32)>>);
+
+impl MonotoneQueue for Heap {
+    fn push(&mut self, key: u64, cell: u32) {
+        self.0.push(Reverse((key, cell)));
+    }
+
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        self.0.pop().map(|Reverse(e)| e)
+    }
+}
+
+/// Whether the neighbour of action `b` is free in `around` (a bit per blocked neighbour).
+const fn free(around: usize, b: usize) -> bool {
+    around & (1 << b) == 0
+}
+
+/// The legal moves (bit per action) out of a cell away from the border, by which of its eight
+/// neighbours are blocked (bit per action's target): [`Grid::can_move`]'s rule, a straight move
+/// into a free cell, a diagonal one also with both cells beside it free.
+const LEGAL: [u8; 256] = {
+    let mut table = [0u8; 256];
+    let mut around = 0;
+    while around < 256 {
+        // The straight moves beside each diagonal (the actions' order: E, S, W, N, SE, SW, NW, NE).
+        let sides = [(0, 1), (2, 1), (2, 3), (0, 3)];
+        let mut legal = 0u8;
+        let mut b = 0;
+        while b < 8 {
+            let ok = if b < 4 {
+                free(around, b)
+            } else {
+                free(around, b) && free(around, sides[b - 4].0) && free(around, sides[b - 4].1)
+            };
+            if ok {
+                legal |= 1 << b;
+            }
+            b += 1;
+        }
+        table[around] = legal;
+        around += 1;
+    }
+    table
+};

@@ -135,7 +135,7 @@ pub struct GoalValues {
     complete: bool,
     /// Move costs in fixed point by move length (straight, diagonal) and cost value, for the
     /// grid's factors: reading a cost is a lookup, not a multiply and a rounding.
-    costs: FixedCosts,
+    costs: std::sync::Arc<FixedCosts>,
     /// After a completion, each cell's cheapest move (the one [`GoalValues::path`] would read
     /// from the values, [`NO_MOVE`] for none), so that a path is read a byte a cell instead
     /// of from eight neighbours' values; empty once anything changed since.
@@ -222,7 +222,7 @@ impl GoalValues {
             diagonal: (std::f64::consts::SQRT_2 * UNIT).floor() as u64,
             last: start,
             complete: false,
-            costs: FixedCosts::of(grid),
+            costs: std::sync::Arc::new(FixedCosts::of(grid)),
             next: Vec::new(),
             // Each cell's state is taken when it gets a value, as it is then.
             assumed: vec![0; n],
@@ -325,8 +325,15 @@ impl GoalValues {
         }
         // The recorded moves are the same reading, when nothing changed since and no kept
         // path through the start asks for its ties.
-        if !self.next.is_empty() && !prefer.is_some_and(|p| p.contains(&start)) {
-            return self.recorded_path(grid, start);
+        let kept = prefer.and_then(|p| Some(&p[p.iter().position(|&c| c == start)?..]));
+        match kept {
+            // A kept path as cheap as the start's exact value is one of the cheapest: it comes
+            // back as it is, one cost a cell, instead of read again from eight neighbours.
+            Some(kept) if self.costs_the_value(grid, kept) => {
+                return Some(Path::new(kept.to_vec()));
+            }
+            None if !self.next.is_empty() => return self.recorded_path(grid, start),
+            _ => {}
         }
         let moves = grid.moves();
         let table = &self.costs;
@@ -374,18 +381,45 @@ impl GoalValues {
         Some(Path::new(cells))
     }
 
+    /// Whether `cells` (from a cell with a value) is a path to the goal of legal moves costing
+    /// exactly that cell's value: then, the values being exact there, it is a cheapest path,
+    /// and every move along it is one of the cheapest the values would read.
+    fn costs_the_value(&self, grid: &Grid, cells: &[CellId]) -> bool {
+        let (Some(&first), Some(&last)) = (cells.first(), cells.last()) else {
+            return false;
+        };
+        if last != self.goal || self.g[first.index()] == NONE {
+            return false;
+        }
+        let moves = grid.moves();
+        let mut sum = 0u64;
+        for step in cells.windows(2) {
+            let (at, next) = (step[0], step[1]);
+            let Some(a) = (0..self.actions).find(|&a| moves.get(at, a) == next.0) else {
+                return false;
+            };
+            sum += self.costs.get(grid, a, next);
+        }
+        sum == self.g[first.index()]
+    }
+
     /// The path along the recorded moves ([`GoalValues::record_moves`]).
     fn recorded_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
-        let moves = grid.moves();
+        // The recorded moves were legal on this map (they are dropped on any change), so a
+        // move's target is the cell's index plus the move's offset: one read a cell, not two.
+        let mut step = [0i64; 8];
+        for (s, &(dx, dy)) in step.iter_mut().zip(grid.connectivity().offsets()) {
+            *s = dx + dy * self.width;
+        }
         let mut cells = vec![start];
-        let mut at = start;
-        while at != self.goal {
-            let a = self.next[at.index()];
+        let mut at = start.0 as i64;
+        while at != i64::from(self.goal.0) {
+            let a = self.next[at as usize];
             if a == NO_MOVE || cells.len() > self.g.len() {
                 return None;
             }
-            at = CellId(moves.get(at, a as usize));
-            cells.push(at);
+            at += step[a as usize];
+            cells.push(CellId(at as u32));
         }
         Some(Path::new(cells))
     }

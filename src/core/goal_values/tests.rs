@@ -69,3 +69,46 @@ fn a_bounded_replan_stops_and_the_next_one_carries_on() {
         .unwrap();
     assert!((path.unwrap().cost(&g) - 29.0 * std::f64::consts::SQRT_2).abs() < 1e-9);
 }
+
+/// A seeded 40x30 grid with walls and cost values of every size (multiplier `m`).
+fn costed(seed: u64, m: f64) -> Grid {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (w, h) = (40u32, 30u32);
+    let blocked: Vec<bool> = (0..w * h).map(|_| rng.random_bool(0.15)).collect();
+    let values: Vec<u8> = (0..w * h).map(|_| rng.random_range(0..=100)).collect();
+    Grid::from_blocked(w, h, blocked, Connectivity::Eight)
+        .unwrap()
+        .with_costs(&values, m)
+        .unwrap()
+}
+
+#[test]
+fn the_bucketed_completion_gives_the_heaps_values_and_the_values_own_moves() {
+    // Multipliers whose dearest move spans a few buckets, and one past the ring (the heap).
+    for (seed, m) in [(1, 0.0), (2, 2.0), (3, 40.0), (4, 1e4)] {
+        let g = costed(seed, m);
+        let goal = (0..g.len() as u32)
+            .map(CellId)
+            .find(|&c| !g.is_blocked(c))
+            .unwrap();
+        let mut bucketed = GoalValues::new(&g, goal, goal);
+        bucketed.complete(&g);
+        let mut heaped = GoalValues::new(&g, goal, goal);
+        heaped.g.fill(NONE);
+        heaped.g[goal.index()] = 0;
+        heaped.settle_from_goal(&g, completion::Heap::default());
+        assert_eq!(bucketed.g, heaped.g, "seed {seed}");
+        let recorded = bucketed.next.clone();
+        bucketed.record_moves(&g);
+        assert_eq!(recorded, bucketed.next, "seed {seed}");
+        // Every reachable cell's value is the reference A*'s optimum.
+        for c in (0..g.len() as u32).map(CellId).filter(|&c| c != goal) {
+            let best = astar::search(&g, c, goal, &mut astar::Scratch::default());
+            match best {
+                Some(b) => assert!((bucketed.cost_to_goal(c) - b.cost).abs() < 1e-6 * b.cost),
+                None => assert_eq!(bucketed.g[c.index()], NONE),
+            }
+        }
+    }
+}
