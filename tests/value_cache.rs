@@ -54,7 +54,7 @@ proptest! {
     #[test]
     fn a_cached_goal_answers_any_start_optimally_after_any_change(
         w in 6u32..40, h in 6u32..40, seed in any::<u64>(), complete in any::<bool>(),
-        layer in any::<bool>(),
+        layer in any::<bool>(), compacting in any::<bool>(),
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = (w * h) as usize;
@@ -111,6 +111,15 @@ proptest! {
             if complete {
                 cache.complete(query.goal);
             }
+            // A goal compacted to its recorded moves, as the budget does to the least used:
+            // later requests read it on this map, or build it again once the map changed.
+            if compacting && rng.random_bool(0.5) {
+                let coord = grid.coord(goals[rng.random_range(0..goals.len())]);
+                if let Some(mut e) = cache.take(coord) {
+                    e.compact();
+                    cache.put(e);
+                }
+            }
         }
         prop_assert!(answered <= 16);
     }
@@ -154,10 +163,10 @@ fn a_completed_entry_holds_the_optimum_from_every_cell() {
     assert_eq!(entry.complete(), 0);
 }
 
-/// Real plans weigh what they hold; past the budget the least recently used goal goes, and
-/// never the one taken out to plan with.
+/// Real plans weigh what they hold; past the budget the least recently used goal is first
+/// compacted to its recorded moves, then dropped, and never the one taken out to plan with.
 #[test]
-fn the_budget_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
+fn the_budget_compacts_then_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
     let grid = Arc::new(grid_of(40, 40, &vec![false; 1600], &vec![0; 1600]));
     let settings = Settings::default();
     let entry = |goal: Coord| {
@@ -174,6 +183,7 @@ fn the_budget_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
     };
     let (a, b, c) = (Coord::new(39, 39), Coord::new(39, 0), Coord::new(0, 39));
     let (ea, eb, ec) = (entry(a), entry(b), entry(c));
+    let (eb_bytes, ec_bytes) = (eb.bytes(), ec.bytes());
     assert!(
         ea.bytes() > 40 * 40 * 16,
         "an entry holds at least its layer"
@@ -186,9 +196,134 @@ fn the_budget_drops_the_least_recently_used_goal_and_keeps_the_one_in_use() {
     let in_use = cache.take(a).unwrap();
     cache.put(ec);
     assert!(cache.contains(b) && cache.contains(c));
-    assert_eq!(cache.put(in_use), 1, "b, the least recently used, goes");
-    assert!(cache.contains(a) && cache.contains(c) && !cache.contains(b));
+    let (a_bytes, c_bytes) = (in_use.bytes(), ec_bytes);
+    assert_eq!(
+        cache.put(in_use),
+        0,
+        "b, the least recently used, is compacted"
+    );
+    assert!(cache.contains(a) && cache.contains(c) && cache.contains(b));
     assert!(cache.bytes() <= cache.budget());
+    let b_compact = cache.bytes() - a_bytes - c_bytes;
+    assert!(
+        b_compact < eb_bytes / 2,
+        "a compacted goal keeps its table and a byte a cell: {b_compact} against {eb_bytes}"
+    );
+    // A budget with room for a alone: the others go, least recently used first, and a, the
+    // most recent, stays whole.
+    cache.set_budget(a_bytes + 1);
+    assert!(cache.contains(a) && !cache.contains(c) && !cache.contains(b));
+    assert!(cache.bytes() <= cache.budget());
+    let a_entry = cache.take(a).unwrap();
+    assert!(!a_entry.goal_values.as_ref().unwrap().is_compact());
+}
+
+/// A compacted goal answers every start on its map with the optimum, read off its recorded
+/// moves (no search: no cell processed), and after the map changes it is built again and still
+/// answers with the optimum.
+#[test]
+fn a_compacted_goal_answers_on_its_map_and_is_rebuilt_after_a_change() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (w, h) = (30u32, 24u32);
+    let n = (w * h) as usize;
+    let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.2)).collect();
+    let mut costs: Vec<u8> = (0..n).map(|_| rng.random_range(0..60)).collect();
+    let goal = CellId(5 * w + 7);
+    blocked[goal.index()] = false;
+    let grid = Arc::new(grid_of(w, h, &blocked, &costs));
+    let settings = Settings::default();
+    let first = (0..n as u32)
+        .map(CellId)
+        .find(|&c| c != goal && grid.connected(c, goal))
+        .unwrap();
+    let query = |start: CellId, grid: &Grid| Query {
+        start: grid.coord(start),
+        goal: grid.coord(goal),
+    };
+    let mut plan_rng = ChaCha8Rng::seed_from_u64(1);
+    let plan = planner::plan(
+        &grid,
+        query(first, &grid),
+        &settings.learning,
+        &mut plan_rng,
+        &mut Unmonitored,
+    )
+    .unwrap();
+    let mut entry = CachedGoal::of_plan(Arc::clone(&grid), grid.coord(goal), plan);
+    entry.complete();
+    let layer_bytes = |e: &CachedGoal| e.goal_values.as_ref().unwrap().bytes();
+    assert!(layer_bytes(&entry) >= 17 * n);
+    assert!(entry.compact());
+    assert!(entry.goal_values.as_ref().unwrap().is_compact());
+    assert!(
+        layer_bytes(&entry) < n + 512,
+        "a byte a cell: {}",
+        layer_bytes(&entry)
+    );
+    let mut scratch = astar::Scratch::default();
+    let starts: Vec<CellId> = (0..n as u32)
+        .map(CellId)
+        .filter(|&c| c != goal && grid.connected(c, goal))
+        .step_by(7)
+        .collect();
+    for &start in &starts {
+        let kept = entry.clone().into_kept(&grid).unwrap();
+        let plan = planner::replan(
+            &grid,
+            query(start, &grid),
+            &settings.learning,
+            kept,
+            &mut plan_rng,
+            &mut Unmonitored,
+        )
+        .unwrap();
+        let cost = plan.learning.path.as_ref().unwrap().cost(&grid);
+        let best = astar::search(&grid, start, goal, &mut scratch)
+            .unwrap()
+            .cost;
+        assert!(
+            (cost - best).abs() <= KEEP_TOLERANCE * best.max(1.0),
+            "{start:?}"
+        );
+        let repair = plan.repair.as_ref().unwrap();
+        assert!(
+            !repair.fell_back && repair.work == 0,
+            "{start:?}: {repair:?}"
+        );
+        assert!(plan.goal_values.as_ref().unwrap().is_compact());
+    }
+    // The map changes: the compacted moves no longer answer; the layer is built again.
+    let keep = [goal];
+    let next = Arc::new(changed(w, h, &mut blocked, &mut costs, &keep, &mut rng));
+    entry.absorb(&next).unwrap();
+    assert!(
+        !entry.compact(),
+        "an entry whose map changed is not compacted"
+    );
+    for &start in starts.iter().filter(|&&s| next.connected(s, goal)) {
+        let kept = entry.clone().into_kept(&next).unwrap();
+        let plan = planner::replan(
+            &next,
+            query(start, &next),
+            &settings.learning,
+            kept,
+            &mut plan_rng,
+            &mut Unmonitored,
+        )
+        .unwrap();
+        let cost = plan.learning.path.as_ref().unwrap().cost(&next);
+        let best = astar::search(&next, start, goal, &mut scratch)
+            .unwrap()
+            .cost;
+        assert!(
+            (cost - best).abs() <= KEEP_TOLERANCE * best.max(1.0),
+            "{start:?}"
+        );
+        assert!(!plan.goal_values.as_ref().unwrap().is_compact());
+    }
+    // Completed again on the new map (a whole layer, not the compact one).
+    assert!(entry.complete() > 0);
+    assert!(entry.goal_values.as_ref().unwrap().is_complete());
 }
 
 /// A layer completed on a map that then changes back: the cell that differed at the completion

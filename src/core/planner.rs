@@ -325,17 +325,6 @@ fn replan_by_values(
     );
     let suffix = suffix_from(kept.previous.as_ref(), start, goal);
     let fresh_layer = MapChange::default();
-    // A layer built here is a backward search, about a fresh plan: unbounded, as the fresh
-    // plan a fallback would run.
-    let (mut layer, change, bound) = match kept.goal_values {
-        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change, bound),
-        _ => (GoalValues::new(grid, goal, start), &fresh_layer, u64::MAX),
-    };
-    let prefer = params
-        .replan_keep_path
-        .then(|| suffix.as_ref().map(Path::cells))
-        .flatten();
-    let answer = layer.replan(grid, start, change, bound, prefer);
     let mut repair = Repair {
         bound,
         fresh_estimate: estimate.unwrap_or(0),
@@ -346,27 +335,34 @@ fn replan_by_values(
         skips_left: 0,
         ..f
     });
+    // A compact layer (one of the cache's least used goals) on the very map it was completed
+    // on: its recorded moves are the cheapest, read a byte a cell.
+    if kept.change.is_empty() {
+        let compact = kept.goal_values.as_ref().filter(|l| l.goal() == goal);
+        if let Some(found) = compact.and_then(|l| l.compact_path(grid, start)) {
+            let plan = answered(grid, params, found, suffix, q, repair, fresh_work);
+            return plan.map(|p| Plan {
+                goal_values: kept.goal_values,
+                ..p
+            });
+        }
+    }
+    // A layer built here is a backward search, about a fresh plan: unbounded, as the fresh
+    // plan a fallback would run.
+    let (mut layer, change, bound) = match kept.goal_values {
+        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change, bound),
+        _ => (GoalValues::new(grid, goal, start), &fresh_layer, u64::MAX),
+    };
+    let prefer = params
+        .replan_keep_path
+        .then(|| suffix.as_ref().map(Path::cells))
+        .flatten();
+    repair.bound = bound;
+    let answer = layer.replan(grid, start, change, bound, prefer);
     match answer {
         Ok((Some(found), work)) => {
             repair.work = work.processed;
-            // Among equally cheap paths the robot keeps the one it drives (the values' ties
-            // prefer it already; this catches ties the values' rounding split).
-            let (path, keep) = prefer_kept(grid, params, found, suffix);
-            repair.kept_path = keep;
-            let learning = Learning {
-                episodes: 0,
-                episode_lengths: Vec::new(),
-                converged_at_episode: Some(0),
-                stop: StopReason::Converged,
-                path: Some(path.clone()),
-                best_path: Some(path),
-                windows_set: 0,
-                lookahead_windows: 0,
-                lookahead_tested: 0,
-            };
-            let mut plan = finish(learning, q)?;
-            plan.repair = Some(repair);
-            plan.fresh_work = fresh_work;
+            let mut plan = answered(grid, params, found, suffix, q, repair, fresh_work)?;
             plan.goal_values = Some(layer);
             Ok(plan)
         }
@@ -384,6 +380,37 @@ fn replan_by_values(
             Ok(plan)
         }
     }
+}
+
+/// The plan of a replan the value layer answered with `found` (no episode run): among equally
+/// cheap paths the robot keeps the one it drives (the values' ties prefer it already; this
+/// catches ties the values' rounding split).
+fn answered(
+    grid: &Grid,
+    params: &LearningParams,
+    found: Path,
+    suffix: Option<Path>,
+    q: QTable,
+    mut repair: Repair,
+    fresh_work: Option<FreshWork>,
+) -> Result<Plan, PlanError> {
+    let (path, keep) = prefer_kept(grid, params, found, suffix);
+    repair.kept_path = keep;
+    let learning = Learning {
+        episodes: 0,
+        episode_lengths: Vec::new(),
+        converged_at_episode: Some(0),
+        stop: StopReason::Converged,
+        path: Some(path.clone()),
+        best_path: Some(path),
+        windows_set: 0,
+        lookahead_windows: 0,
+        lookahead_tested: 0,
+    };
+    let mut plan = finish(learning, q)?;
+    plan.repair = Some(repair);
+    plan.fresh_work = fresh_work;
+    Ok(plan)
 }
 
 /// `found`, or with `replan_keep_path` the kept `suffix` when it costs as little on `grid` (to

@@ -14,6 +14,12 @@
 //!   planned with is out of the cache ([`ValueCache::take`]), so a goal in use is never
 //!   dropped, and the last one put back is always kept, whatever its size: with a budget of 0
 //!   the cache keeps the current goal's values alone, as the paper's replan does.
+//! - **Compacted before dropped.** Past the budget, the least recently used entries whose layer
+//!   is complete for their own map first keep only its recorded moves, a byte a cell
+//!   ([`GoalValues::compact`]; a whole layer is 18): a request from any start on that map still
+//!   reads its cheapest path from them, with no search, while nothing is left to repair, so a
+//!   changed map builds the layer again. On a 5 cm warehouse (4.5M cells) a whole layer is
+//!   84 MB, so 256 MiB held 3 of a day's 20 stations; compacted, it holds all 20.
 //! - **Changes kept, not the old maps.** The values are for the map of the entry's last plan.
 //!   Every map change since moves the entry to the new map and records, for each cell it
 //!   names, the cell's state on that old map ([`ValueCache::absorb`]); the next request takes
@@ -93,6 +99,16 @@ impl CachedGoal {
         self.layer_ahead = !self.before.is_empty();
     }
 
+    /// Compacts the entry's layer to its recorded moves ([`GoalValues::compact`]) when it is
+    /// complete and for the entry's map (nothing changed since the plan); returns whether it
+    /// was. A request from any start on this map still reads its cheapest path from it.
+    pub fn compact(&mut self) -> bool {
+        if !self.before.is_empty() || self.layer_ahead {
+            return false;
+        }
+        self.goal_values.as_mut().is_some_and(GoalValues::compact)
+    }
+
     /// Bytes held: the table, the layer and the path (the grid is shared).
     pub fn bytes(&self) -> usize {
         self.q_table.bytes()
@@ -161,6 +177,11 @@ impl CachedGoal {
     pub fn completion(&self) -> Option<Completion> {
         let goal = self.grid.cell(self.goal)?;
         let layer = match &self.goal_values {
+            // A compact layer answers on its own map; once the map changed, it starts over.
+            Some(l) if l.is_compact() && self.before.is_empty() && !self.layer_ahead => {
+                return None
+            }
+            Some(l) if l.is_compact() => GoalValues::new(&self.grid, goal, goal),
             Some(l) if l.is_complete() => return None,
             Some(l) if l.was_completed() && l.fits(&self.grid) => l.clone(),
             _ => GoalValues::new(&self.grid, goal, goal),
@@ -380,9 +401,27 @@ impl ValueCache {
         self.slots.clear();
     }
 
-    /// Drops the least recently used entries until the bytes fit the budget, the most recent
-    /// one kept.
+    /// Brings the bytes within the budget, the most recent entry kept whole: first the least
+    /// recently used entries' complete layers are compacted to their recorded moves (a byte a
+    /// cell, [`CachedGoal::compact`]), then the least recently used entries are dropped.
     fn trim(&mut self) -> usize {
+        if self.bytes() > self.budget && self.slots.len() > 1 {
+            let mut order: Vec<usize> = (0..self.slots.len()).collect();
+            order.sort_by_key(|&i| self.slots[i].used);
+            order.pop();
+            let mut total = self.bytes();
+            for i in order {
+                if total <= self.budget {
+                    break;
+                }
+                let slot = &mut self.slots[i];
+                if slot.entry.compact() {
+                    let bytes = slot.entry.bytes();
+                    total = total - slot.bytes + bytes;
+                    slot.bytes = bytes;
+                }
+            }
+        }
         let mut dropped = 0;
         while self.slots.len() > 1 && self.bytes() > self.budget {
             let Some(oldest) = (0..self.slots.len()).min_by_key(|&i| self.slots[i].used) else {

@@ -7,6 +7,7 @@ use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
+use crate::core::path::Path;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -17,6 +18,10 @@ impl GoalValues {
     /// it (exact, as D* Lite's values, at a fraction of its cost a cell); a completed one
     /// processes the changes queued since until none is left. Returns the cells processed.
     pub fn complete(&mut self, grid: &Grid) -> u64 {
+        if self.is_compact() || self.g.len() != grid.len() {
+            // Nothing but the moves is left: computed again from nothing.
+            *self = GoalValues::new(grid, self.goal, self.last);
+        }
         if !self.costs.fits(grid) {
             self.costs = std::sync::Arc::new(FixedCosts::of(grid));
             self.complete = false;
@@ -151,6 +156,41 @@ impl GoalValues {
             }
         }
         self.next = next;
+    }
+
+    /// Keeps of a complete layer only its recorded moves, a byte a cell (the goal-value cache
+    /// does this to the goals it used least before it drops any): a start on the same map still
+    /// reads its cheapest path, but nothing can be repaired, so a changed map builds the layer
+    /// again. Returns whether it was compacted (a layer not complete, or with no moves recorded,
+    /// is left as it is).
+    pub fn compact(&mut self) -> bool {
+        if self.is_compact() || !self.is_complete() || self.next.len() != self.g.len() {
+            return false;
+        }
+        self.g = Vec::new();
+        self.rhs = Vec::new();
+        self.assumed = Vec::new();
+        self.queue = BinaryHeap::new();
+        self.known = super::known::KnownRuns::new(self.width as usize, 0);
+        self.marks = super::known::CellMarks::new(0);
+        true
+    }
+
+    /// Whether only the recorded moves are kept ([`GoalValues::compact`]). A compact layer fits
+    /// no grid ([`GoalValues::fits`]): whatever would repair it builds a new one.
+    pub fn is_compact(&self) -> bool {
+        self.g.is_empty() && !self.next.is_empty()
+    }
+
+    /// The cheapest path from `start` along a compact layer's recorded moves, on the map the
+    /// layer was completed on (the caller knows it is that map); `None` when the layer is not
+    /// compact, is for another shape, or records no way from `start`.
+    pub fn compact_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
+        if !self.is_compact() || self.next.len() != grid.len() || self.width != grid.width() as i64
+        {
+            return None;
+        }
+        self.recorded_path(grid, start)
     }
 
     /// Whether every cell's value was computed once (changes since may wait in the queue).

@@ -291,9 +291,9 @@ impl GoalValues {
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
     /// replan).
     pub fn cost_to_goal(&self, cell: CellId) -> f64 {
-        match self.g[cell.index()] {
-            NONE => f64::INFINITY,
-            g => g as f64 / UNIT,
+        match self.g.get(cell.index()) {
+            None | Some(&NONE) => f64::INFINITY,
+            Some(&g) => g as f64 / UNIT,
         }
     }
 
@@ -320,7 +320,10 @@ impl GoalValues {
     /// The cheapest path from `start` read from the values: the cheapest move (`c + g`) at
     /// each cell, ties to `prefer`'s next cell (the kept path) when it is one of them.
     pub fn path(&self, grid: &Grid, start: CellId, prefer: Option<&[CellId]>) -> Option<Path> {
-        if self.g[start.index()] == NONE {
+        if self.is_compact() {
+            return self.compact_path(grid, start);
+        }
+        if self.g.get(start.index()).is_none_or(|&g| g == NONE) {
             return None;
         }
         // The recorded moves are the same reading, when nothing changed since and no kept
@@ -415,7 +418,7 @@ impl GoalValues {
         let mut at = start.0 as i64;
         while at != i64::from(self.goal.0) {
             let a = self.next[at as usize];
-            if a == NO_MOVE || cells.len() > self.g.len() {
+            if a == NO_MOVE || cells.len() > self.next.len() {
                 return None;
             }
             at += step[a as usize];
