@@ -72,6 +72,7 @@ fn compare(params: &LearningParams, work: fn(&Learning) -> u64) -> Comparison {
             previous: None,
             fresh_work: first.fresh_work,
             goal_values: None,
+            layer_change: MapChange::default(),
         };
         let warm = replan(
             &new_grid,
@@ -202,6 +203,7 @@ fn with_the_kept_table_repair_a_replan_after_a_wall_tests_a_fraction_of_what_a_f
             previous: Some(path),
             fresh_work: first.fresh_work,
             goal_values: None,
+            layer_change: MapChange::default(),
         };
         let again = replan(
             &g,

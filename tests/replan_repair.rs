@@ -114,7 +114,7 @@ proptest! {
         let q = Query { start: grid.coord(robot), goal: query.goal };
         let Ok((s, g)) = resolve(&changed, q) else { return Ok(()); };
         let change = MapChange::between(&grid, &changed).unwrap();
-        let kept = Kept { q_table: first.q_table.clone(), change, previous: Some(path), fresh_work: first.fresh_work, goal_values: None };
+        let kept = Kept { q_table: first.q_table.clone(), change, previous: Some(path), fresh_work: first.fresh_work, goal_values: None, layer_change: MapChange::default() };
         let again = replan(&changed, q, &params, kept, &mut ChaCha8Rng::seed_from_u64(seed + 1), &mut Unmonitored).unwrap();
         let best = astar::search(&changed, s, g, &mut astar::Scratch::default()).unwrap();
         let p = again.learning.path.as_ref().unwrap();
@@ -198,6 +198,7 @@ proptest! {
                 previous: current.learning.converged().then_some(path),
                 fresh_work: current.fresh_work,
                 goal_values: current.goal_values,
+                layer_change: MapChange::default(),
             };
             let again = replan(&changed, q, &params, kept, &mut ChaCha8Rng::seed_from_u64(seed + 1), &mut Unmonitored).unwrap();
             let best = astar::search(&changed, s, g, &mut astar::Scratch::default()).unwrap();

@@ -394,3 +394,57 @@ fn a_completion_on_a_passing_map_does_not_outlive_it() {
         "cost {cost} against the optimum {best}"
     );
 }
+
+/// A cached goal that heard of more changes than a fresh plan to it would cost to take in (a
+/// costmap's people, a goal not asked for a while) plans afresh instead, says so, still costs
+/// the optimum, and leaves the stale layer behind.
+#[test]
+fn a_layer_with_more_changes_to_take_in_than_a_fresh_plan_costs_is_dropped() {
+    let (w, h) = (60u32, 60u32);
+    let n = (w * h) as usize;
+    let blocked = vec![false; n];
+    // One costed cell, so that both maps have the same cost factors (a map of no costs at all
+    // has none, and a layer of it fits no costed map).
+    let mut costs = vec![0u8; n];
+    costs[n - 1] = 1;
+    let grid = Arc::new(grid_of(w, h, &blocked, &costs));
+    let settings = Settings::default();
+    let goal = Coord::new(5, 5);
+    let query = |start: Coord| Query { start, goal };
+    let mut plan_rng = ChaCha8Rng::seed_from_u64(1);
+    let plan = planner::plan(
+        &grid,
+        query(Coord::new(9, 9)),
+        &settings.learning,
+        &mut plan_rng,
+        &mut Unmonitored,
+    )
+    .unwrap();
+    let mut entry = CachedGoal::of_plan(Arc::clone(&grid), goal, plan);
+    entry.complete();
+    // Costs rise over most of the map, far from the short query below.
+    for (i, c) in costs.iter_mut().enumerate() {
+        if i as u32 % w > 20 || i as u32 / w > 20 {
+            *c = 40;
+        }
+    }
+    let next = Arc::new(grid_of(w, h, &blocked, &costs));
+    entry.absorb(&next).unwrap();
+    let start = Coord::new(8, 6);
+    let plan = planner::replan(
+        &next,
+        query(start),
+        &settings.learning,
+        entry.into_kept(&next).unwrap(),
+        &mut plan_rng,
+        &mut Unmonitored,
+    )
+    .unwrap();
+    let repair = plan.repair.as_ref().unwrap();
+    assert!(repair.fell_back, "{repair:?}");
+    assert!(plan.goal_values.is_none(), "the stale layer is not kept");
+    let (s, g) = planner::resolve(&next, query(start)).unwrap();
+    let best = astar::search(&next, s, g, &mut astar::Scratch::default()).unwrap();
+    let cost = plan.learning.path.as_ref().unwrap().cost(&next);
+    assert!((cost - best.cost).abs() <= KEEP_TOLERANCE * best.cost.max(1.0));
+}

@@ -306,6 +306,7 @@ pub fn run(
                 previous,
                 fresh_work,
                 goal_values: plan.goal_values,
+                layer_change: MapChange::default(),
             };
             let measured = measure(
                 &changed,

@@ -89,6 +89,7 @@ pub fn run(
                     previous: previous.clone(),
                     fresh_work: first.fresh_work,
                     goal_values: first.goal_values.clone(),
+                    layer_change: MapChange::default(),
                 };
                 let measured = measure(
                     &changed,

@@ -57,6 +57,10 @@ pub struct Kept {
     /// The goal-rooted value layer of the last plan to this goal ([`Plan::goal_values`](crate::core::planner::Plan::goal_values));
     /// without it a replan with `replan_goal_values` builds one.
     pub goal_values: Option<GoalValues>,
+    /// What changed since the layer's own map, when a completion left the layer on a later map
+    /// than the table's ([`crate::core::value_cache`]): taken into the layer before `change`
+    /// (taking a change in twice is idempotent), so that its intake is weighed with the rest.
+    pub layer_change: MapChange,
 }
 
 impl Kept {
@@ -66,10 +70,16 @@ impl Kept {
     /// queue. Returns the lookaheads the layer recomputed; without the layer setting nothing is
     /// done (the other replans read the change itself).
     pub fn take_in(&mut self, grid: &Grid, params: &LearningParams) -> u64 {
-        if !params.replan_goal_values || self.change.is_empty() {
+        if !params.replan_goal_values || (self.change.is_empty() && self.layer_change.is_empty()) {
             return 0;
         }
-        let touched = take_in(
+        let ahead = std::mem::take(&mut self.layer_change);
+        let mut touched = 0;
+        if let Some(layer) = self.goal_values.as_mut().filter(|l| l.fits(grid)) {
+            let robot = layer.robot();
+            touched += layer.absorb(grid, robot, &ahead);
+        }
+        touched += take_in(
             grid,
             &mut self.q_table,
             self.goal_values.as_mut(),

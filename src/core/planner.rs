@@ -4,7 +4,7 @@ use crate::core::cell::{CellId, Coord};
 use crate::core::change::MapChange;
 use crate::core::episodes::{Learner, Learning, Monitor, StopReason};
 use crate::core::escape::{self, Escapes};
-use crate::core::goal_values::GoalValues;
+use crate::core::goal_values::{GoalValues, Work};
 use crate::core::grid::Grid;
 pub use crate::core::kept::{FreshWork, Kept};
 use crate::core::params::{LearningParams, ParamError};
@@ -279,6 +279,11 @@ pub fn replan(
 /// a quarter of the cells in the fresh estimate.
 const PROCESSED_PER_TESTED: f64 = 0.25;
 
+/// What taking in one changed cell that holds a value costs the layer, in processed cells:
+/// 0.14 us (median; 0.12-0.21 us, 10th to 90th percentile, over 67 people-day requests on the
+/// Nav2 depot costmap with 11,308 such cells at the median) against a processed cell's 1.15 us.
+const INTAKE_PER_PROCESSED: f64 = 0.125;
+
 /// Builds the goal-rooted value layer of `plan` (`replan_goal_values`) on the map it was
 /// planned on, so that the first replan to its goal repairs it instead of building it: a
 /// backward search from the goal to the start, about a fresh plan's cost. Returns the cells it
@@ -349,16 +354,38 @@ fn replan_by_values(
     }
     // A layer built here is a backward search, about a fresh plan: unbounded, as the fresh
     // plan a fallback would run.
-    let (mut layer, change, bound) = match kept.goal_values {
-        Some(layer) if layer.fits(grid) && layer.goal() == goal => (layer, &kept.change, bound),
-        _ => (GoalValues::new(grid, goal, start), &fresh_layer, u64::MAX),
+    let (mut layer, ahead, change, bound) = match kept.goal_values {
+        Some(layer) if layer.fits(grid) && layer.goal() == goal => {
+            (layer, &kept.layer_change, &kept.change, bound)
+        }
+        _ => (
+            GoalValues::new(grid, goal, start),
+            &fresh_layer,
+            &fresh_layer,
+            u64::MAX,
+        ),
     };
     let prefer = params
         .replan_keep_path
         .then(|| suffix.as_ref().map(Path::cells))
         .flatten();
     repair.bound = bound;
-    let answer = layer.replan(grid, start, change, bound, prefer);
+    // Taking a change in is work too, about INTAKE_PER_PROCESSED of a processed cell for each
+    // changed cell that holds a value: a layer that learned of many changes since it last
+    // answered (people across the map, a goal not asked for a while) would cost more to
+    // bring up to date than a fresh plan. Past the bound it is dropped, unread.
+    let changed = layer.changed_with_values(ahead) + layer.changed_with_values(change);
+    let intake = changed as f64 * INTAKE_PER_PROCESSED;
+    let answer = if intake > bound as f64 {
+        Err(Work::default())
+    } else {
+        if !ahead.is_empty() {
+            let robot = layer.robot();
+            layer.absorb(grid, robot, ahead);
+        }
+        layer.replan(grid, start, change, bound, prefer)
+    };
+    let keep_layer = intake <= bound as f64;
     match answer {
         Ok((Some(found), work)) => {
             repair.work = work.processed;
@@ -376,7 +403,7 @@ fn replan_by_values(
                 plan.learning.path = Some(path);
             }
             plan.repair = Some(repair);
-            plan.goal_values = Some(layer);
+            plan.goal_values = keep_layer.then_some(layer);
             Ok(plan)
         }
     }

@@ -124,13 +124,13 @@ impl CachedGoal {
         self.absorb(grid)?;
         // The layer first takes in what changed since its own map; the change since the plan
         // then finds those cells as the layer assumes them (taking a change in is idempotent).
-        if let Some(layer) = self.goal_values.as_mut() {
-            if self.layer_ahead && !self.layer_before.is_empty() && layer.fits(grid) {
-                let robot = layer.robot();
-                layer.absorb(grid, robot, &MapChange::since(grid, &self.layer_before));
-            }
-        }
+        let layer_change = if self.layer_ahead && !self.layer_before.is_empty() {
+            MapChange::since(grid, &self.layer_before)
+        } else {
+            MapChange::default()
+        };
         Ok(Kept {
+            layer_change,
             change: MapChange::since(grid, &self.before),
             q_table: self.q_table,
             previous: self.path,
@@ -152,9 +152,9 @@ impl CachedGoal {
 
     /// [`CachedGoal::absorb`] with the change from the entry's map to `grid` already known.
     pub fn absorb_change(&mut self, grid: &Arc<Grid>, change: &MapChange) {
-        self.before = merged_before(&self.grid, &self.before, change);
+        self.before = merged_before(&self.grid, grid, &self.before, change);
         if self.layer_ahead {
-            self.layer_before = merged_before(&self.grid, &self.layer_before, change);
+            self.layer_before = merged_before(&self.grid, grid, &self.layer_before, change);
         }
         self.grid = Arc::clone(grid);
     }
@@ -194,16 +194,26 @@ impl CachedGoal {
     }
 }
 
-/// `before` with the cells of `change` (from `old`) that it does not name yet, recorded as
-/// they were on `old`: a cell recorded already keeps its earlier state.
-fn merged_before(old: &Grid, before: &[CellBefore], change: &MapChange) -> Vec<CellBefore> {
+/// `before` with the cells of `change` (from `old` to `now`) that it does not name yet,
+/// recorded as they were on `old`: a cell recorded already keeps its earlier state, and is let
+/// go once `now` has it back in that state (people walk past and leave: the record stays as
+/// small as the net change, not as large as everywhere anyone walked).
+fn merged_before(
+    old: &Grid,
+    now: &Grid,
+    before: &[CellBefore],
+    change: &MapChange,
+) -> Vec<CellBefore> {
     let mut merged = Vec::with_capacity(before.len() + change.len());
     let mut kept = before.iter().peekable();
     for c in change.cells() {
         while let Some(b) = kept.next_if(|b| b.cell < c.0) {
             merged.push(*b);
         }
-        if kept.peek().is_some_and(|b| b.cell == c.0) {
+        if let Some(b) = kept.next_if(|b| b.cell == c.0) {
+            if b.blocked != now.is_blocked(c) || b.factor != now.cost_factor(c) {
+                merged.push(*b);
+            }
             continue;
         }
         merged.push(CellBefore {

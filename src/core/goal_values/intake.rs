@@ -17,6 +17,25 @@ pub(super) fn state_of(grid: &Grid, c: CellId) -> u8 {
 }
 
 impl GoalValues {
+    /// The cells of `change` that may hold a value here (a run of theirs known): about what
+    /// taking the change in looks at. A cheap count (a bit a run of 8), to weigh an intake
+    /// before paying for it.
+    pub fn changed_with_values(&self, change: &MapChange) -> u64 {
+        if self.g.is_empty() {
+            return 0;
+        }
+        let count = |cells: &[CellId]| {
+            cells
+                .iter()
+                .filter(|c| self.known.may_hold(c.index()))
+                .count() as u64
+        };
+        count(change.raised())
+            + count(change.lowered())
+            + count(change.new_obstacles())
+            + count(change.freed())
+    }
+
     /// Takes in `change` (now `grid`, the robot at `start`) without replanning: a change the
     /// robot's plan does not need to answer (off its path) must still reach the layer, or the
     /// next replan would read values of a map that is gone. Returns the cells whose lookahead

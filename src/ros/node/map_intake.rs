@@ -206,6 +206,7 @@ impl NodeState {
             change,
             fresh_work: plan.fresh_work,
             goal_values: plan.goal_values.take(),
+            layer_change: MapChange::default(),
         };
         let plan_start = plan.query.start;
         let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
