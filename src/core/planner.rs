@@ -284,6 +284,11 @@ const PROCESSED_PER_TESTED: f64 = 0.25;
 /// Nav2 depot costmap with 11,308 such cells at the median) against a processed cell's 1.15 us.
 const INTAKE_PER_PROCESSED: f64 = 0.125;
 
+/// What a new layer's arrays cost a cell of the map, in processed cells: `GoalValues::new`
+/// took 1.9 ns a cell on a 2000x2000 grid and 15 ns on a 600x600 one (best of 5 each), against a
+/// processed cell's 1.15 us; the lower figure, so that a large map's layer is not kept for less.
+const NEW_LAYER_PER_CELL: f64 = 0.0017;
+
 /// Builds the goal-rooted value layer of `plan` (`replan_goal_values`) on the map it was
 /// planned on, so that the first replan to its goal repairs it instead of building it: a
 /// backward search from the goal to the start, about a fresh plan's cost. Returns the cells it
@@ -376,7 +381,10 @@ fn replan_by_values(
     // bring up to date than a fresh plan. Past the bound it is dropped, unread.
     let changed = layer.changed_with_values(ahead) + layer.changed_with_values(change);
     let intake = changed as f64 * INTAKE_PER_PROCESSED;
-    let answer = if intake > bound as f64 {
+    // A dropped layer is built again later (a new one's arrays are the whole map's), so the
+    // intake is weighed against the bound plus that.
+    let rebuilt = grid.len() as f64 * NEW_LAYER_PER_CELL;
+    let answer = if intake > bound as f64 + rebuilt {
         Err(Work::default())
     } else {
         if !ahead.is_empty() {
@@ -385,7 +393,7 @@ fn replan_by_values(
         }
         layer.replan(grid, start, change, bound, prefer)
     };
-    let keep_layer = intake <= bound as f64;
+    let keep_layer = intake <= bound as f64 + rebuilt;
     match answer {
         Ok((Some(found), work)) => {
             repair.work = work.processed;
