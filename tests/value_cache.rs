@@ -448,3 +448,35 @@ fn a_layer_with_more_changes_to_take_in_than_a_fresh_plan_costs_is_dropped() {
     let cost = plan.learning.path.as_ref().unwrap().cost(&next);
     assert!((cost - best.cost).abs() <= KEEP_TOLERANCE * best.cost.max(1.0));
 }
+
+/// Two requests to one goal at once: the second finds the goal taken and plans afresh. Put back
+/// after the first, its entry keeps the first's layer completed for the same map, so the goal
+/// is not completed again.
+#[test]
+fn an_entry_put_over_a_completed_one_on_the_same_map_keeps_its_layer() {
+    let grid = Arc::new(grid_of(30, 30, &vec![false; 900], &vec![0; 900]));
+    let settings = Settings::default();
+    let goal = Coord::new(25, 25);
+    let plan_from = |start: Coord| {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let q = Query { start, goal };
+        planner::plan(&grid, q, &settings.learning, &mut rng, &mut Unmonitored).unwrap()
+    };
+    let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
+    let first = CachedGoal::of_plan(Arc::clone(&grid), goal, plan_from(Coord::new(0, 0)));
+    cache.put(first);
+    assert!(cache.complete(goal).unwrap() > 0);
+    // The second request, planned afresh while the first held the entry, put back last.
+    cache.put(CachedGoal::of_plan(
+        Arc::clone(&grid),
+        goal,
+        plan_from(Coord::new(0, 29)),
+    ));
+    assert_eq!(
+        cache.complete(goal),
+        Some(0),
+        "the completed layer was kept"
+    );
+    let entry = cache.take(goal).unwrap();
+    assert!(entry.goal_values.as_ref().unwrap().is_complete());
+}

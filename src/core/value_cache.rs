@@ -321,7 +321,32 @@ impl ValueCache {
 
     /// Puts an entry in as the most recently used (replacing one for the same goal), then
     /// drops the least recently used entries past the budget. Returns how many were dropped.
-    pub fn put(&mut self, entry: CachedGoal) -> usize {
+    ///
+    /// Two requests to one goal at once (two robots of a fleet) find it taken by the first and
+    /// plan the second afresh; whichever is put back last replaces the other. A replaced entry's
+    /// layer complete for the very map of the new one is kept when the new one has none
+    /// complete, so that the goal is not completed again for nothing.
+    pub fn put(&mut self, mut entry: CachedGoal) -> usize {
+        if let Some(at) = self.slots.iter().position(|s| s.entry.goal == entry.goal) {
+            let old = self.slots.swap_remove(at).entry;
+            let new_complete = entry
+                .goal_values
+                .as_ref()
+                .is_some_and(GoalValues::is_complete);
+            let old_fits = Arc::ptr_eq(&old.grid, &entry.grid)
+                && old.before.is_empty()
+                && !old.layer_ahead
+                && entry.before.is_empty()
+                && old
+                    .goal_values
+                    .as_ref()
+                    .is_some_and(GoalValues::is_complete);
+            if !new_complete && old_fits {
+                entry.goal_values = old.goal_values;
+                entry.layer_before.clear();
+                entry.layer_ahead = false;
+            }
+        }
         self.slots.retain(|s| s.entry.goal != entry.goal);
         self.clock += 1;
         let bytes = entry.bytes();
