@@ -34,6 +34,24 @@ class TfLoop:
             self.publish()
             self.peer.spin_for(0.1)
 
+    def call(self, srv_type, name, request, timeout=20.0):
+        """`peer.call` with the transforms kept coming while it waits (a new client's discovery
+        can take over a second on a loaded machine, past the node's `transform_tolerance` of
+        0.5 s), as a fleet's localisers keep publishing."""
+        client = self.peer.node.create_client(srv_type, name)
+        for _ in range(int(timeout * 10)):
+            if client.service_is_ready():
+                break
+            self.spin(0.1)
+        assert client.service_is_ready(), f"service {name} not available"
+        future = client.call_async(request)
+        for _ in range(int(timeout * 10)):
+            if future.done():
+                break
+            self.spin(0.1)
+        assert future.done(), f"no answer from {name}"
+        return future.result()
+
 
 def send(peer, client, goal_cell, tf):
     g = ComputePathToPose.Goal()
@@ -98,13 +116,13 @@ def test_each_robot_is_planned_from_its_own_pose_under_its_namespace_and_shares_
     req = GetPlan.Request()
     req.goal = pose_stamped(*centre(M, *GOAL))
     req.start.header.frame_id = ""
-    res = peer.call(GetPlan, "/robot2/get_plan", req)
+    res = tf.call(GetPlan, "/robot2/get_plan", req)
     assert_valid_path(M, res.plan, ROBOTS["robot2"], GOAL)
     # is_path_valid checks from the pose nearest that robot.
     valid = IsPathValid.Request()
     valid.path = r1.result.path
     tf.publish()
-    assert peer.call(IsPathValid, "/robot1/is_path_valid", valid).is_valid
+    assert tf.call(IsPathValid, "/robot1/is_path_valid", valid).is_valid
     # A goal on a robot's goal_pose (RViz's "2D Goal Pose" under its namespace) is planned from
     # that robot and published on its plan.
     from geometry_msgs.msg import PoseStamped
