@@ -383,8 +383,8 @@ fn replan_by_values(
     let intake = changed as f64 * INTAKE_PER_PROCESSED;
     // A dropped layer is built again later (a new one's arrays are the whole map's), so the
     // intake is weighed against the bound plus that.
-    let rebuilt = grid.len() as f64 * NEW_LAYER_PER_CELL;
-    let answer = if intake > bound as f64 + rebuilt {
+    let keep_layer = intake <= bound as f64 + grid.len() as f64 * NEW_LAYER_PER_CELL;
+    let answer = if !keep_layer {
         Err(Work::default())
     } else {
         if !ahead.is_empty() {
@@ -393,7 +393,6 @@ fn replan_by_values(
         }
         layer.replan(grid, start, change, bound, prefer)
     };
-    let keep_layer = intake <= bound as f64 + rebuilt;
     match answer {
         Ok((Some(found), work)) => {
             repair.work = work.processed;

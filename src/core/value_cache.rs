@@ -347,7 +347,6 @@ impl ValueCache {
                 entry.layer_ahead = false;
             }
         }
-        self.slots.retain(|s| s.entry.goal != entry.goal);
         self.clock += 1;
         let bytes = entry.bytes();
         self.slots.push(Slot {
