@@ -49,6 +49,7 @@
 //!   in one cache line, and the Dijkstra backup's value, 24 bytes a cell): nothing is allocated
 //!   per step or per window once the heap has grown.
 
+use super::guide::{Guide, PriorGuide, TableGuide};
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::env::Env;
@@ -101,7 +102,7 @@ struct Entry {
     /// A test: the reward gathered from the root. A backup: the value itself.
     reward: f64,
     /// The depth in the low [`DEPTH_BITS`] bits, and above them the tie-break rank of the cell
-    /// ([`RANK_EXACT`], [`RANK_NEAR`]).
+    /// ([`super::guide::RANK_EXACT`], [`super::guide::RANK_NEAR`]).
     depth: u32,
     cell: u32,
 }
@@ -132,11 +133,7 @@ fn exact_order(value: f64) -> i64 {
 }
 
 /// Bits of [`Entry::depth`] that hold the depth.
-const DEPTH_BITS: u32 = 30;
-/// Rank of a cell on a kept path's exact tail ([`QTable::is_exact`]).
-const RANK_EXACT: u32 = 3 << DEPTH_BITS;
-/// Rank of a cell next to one ([`QTable::is_near_exact`]).
-const RANK_NEAR: u32 = 2 << DEPTH_BITS;
+pub(super) const DEPTH_BITS: u32 = 30;
 
 impl PartialEq for Entry {
     fn eq(&self, other: &Self) -> bool {
@@ -338,16 +335,6 @@ impl Lookahead {
         }
     }
 
-    /// The best-first order's estimate of `c`'s value, in one read.
-    #[inline]
-    fn estimate(env: &Env<'_>, q: &QTable, c: CellId) -> f64 {
-        if c == env.goal {
-            0.0
-        } else {
-            q.state_value(c)
-        }
-    }
-
     /// Tests cells best-first from `root`, then backs formula 2 up over them to its fixed point.
     pub fn roll_out(&mut self, env: &Env<'_>, q: &mut QTable, root: CellId) {
         self.next_window();
@@ -406,6 +393,20 @@ impl Lookahead {
     }
 
     fn expand(&mut self, env: &Env<'_>, q: &QTable, root: CellId) {
+        match q.pristine_prior() {
+            Some(prior) => self.expand_guided(
+                env,
+                &PriorGuide {
+                    prior,
+                    goal: env.goal,
+                },
+                root,
+            ),
+            None => self.expand_guided(env, &TableGuide { q, goal: env.goal }, root),
+        }
+    }
+
+    fn expand_guided(&mut self, env: &Env<'_>, guide: &impl Guide, root: CellId) {
         let undiscounted = self.gamma == 1.0;
         let w = self.window;
         self.stop_key = None;
@@ -417,7 +418,7 @@ impl Lookahead {
             reward: 0.0,
         };
         self.heap.push(Entry {
-            order: quantized(Self::estimate(env, q, root)),
+            order: quantized(guide.estimate(root)),
             reward: 0.0,
             depth: 0,
             cell: root.0,
@@ -431,14 +432,14 @@ impl Lookahead {
             }
             // A cell marked exact (a kept path's tail after a map change) ends the search as
             // the goal does: its key is the optimal return through it (path reuse).
-            let stops = c == env.goal || self.inside.len() >= self.limit || q.is_exact(c);
+            let stops = c == env.goal || self.inside.len() >= self.limit || guide.is_exact(c);
             let exhausted = !stops && self.tested + self.inside.len() as u64 >= self.budget;
             if stops || exhausted {
                 self.exhausted |= exhausted;
                 // The key this entry was pushed with, exactly: `reward + gamma^depth V`.
                 let d = (top.depth & ((1 << DEPTH_BITS) - 1)) as usize;
                 let ahead = if undiscounted { 1.0 } else { self.powers[d] };
-                self.stop_key = Some(top.reward + ahead * Self::estimate(env, q, c));
+                self.stop_key = Some(top.reward + ahead * guide.estimate(c));
                 break;
             }
             self.heap.pop();
@@ -471,15 +472,9 @@ impl Lookahead {
                 // The kept tail and the cells next to it win ties: where equally cheap ways
                 // lead on (open ground), the search steps onto the tail and stops there rather
                 // than carrying on to the goal along another of them.
-                let rank = if q.is_exact(t.next) {
-                    RANK_EXACT
-                } else if q.is_near_exact(t.next) {
-                    RANK_NEAR
-                } else {
-                    0
-                };
+                let rank = guide.rank(t.next);
                 self.heap.push(Entry {
-                    order: quantized(reward + ahead * Self::estimate(env, q, t.next)),
+                    order: quantized(reward + ahead * guide.estimate(t.next)),
                     reward,
                     depth: depth.min((1 << DEPTH_BITS) - 1) | rank,
                     cell: t.next.0,

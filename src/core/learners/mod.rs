@@ -7,6 +7,7 @@
 //!
 //! The rolling-window transfer that turns TQL into TQL-RWKT lives in [`crate::core::transfer`].
 
+mod guide;
 pub mod lookahead;
 pub mod qlearning;
 pub mod tql;

@@ -119,7 +119,11 @@ impl TqlRule {
         rng: &mut impl Rng,
         prefer: Option<usize>,
     ) -> Transition {
-        let mut row = q.row(s);
+        let (mut row, known) = if self.state_values {
+            q.row_with_successor_values(s)
+        } else {
+            (q.row(s), [None; 8])
+        };
         let mut tests = [None; 8];
         for (a, slot) in tests.iter_mut().enumerate().take(env.actions()) {
             let t = env.step(s, a);
@@ -128,7 +132,10 @@ impl TqlRule {
                 Bootstrap::Printed => old,
                 Bootstrap::Successor if t.terminal => 0.0,
                 Bootstrap::Successor if t.next == s => qtable::row_max(&row),
-                Bootstrap::Successor => self.successor_value(q, t.next),
+                Bootstrap::Successor => match known[a] {
+                    Some(v) => v,
+                    None => self.successor_value(q, t.next),
+                },
             };
             row[a] = self.blend(old, t.reward, bootstrap);
             *slot = Some(t);
@@ -150,7 +157,10 @@ impl TqlRule {
             Bootstrap::Printed => row[k],
             Bootstrap::Successor if chosen.terminal => 0.0,
             Bootstrap::Successor if chosen.next == s => qtable::row_max(&row),
-            Bootstrap::Successor => self.successor_value(q, chosen.next),
+            Bootstrap::Successor => match known[k] {
+                Some(v) => v,
+                None => self.successor_value(q, chosen.next),
+            },
         };
         let old = row[k];
         row[k] = self.blend(old, chosen.reward, v);

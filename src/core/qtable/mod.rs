@@ -80,6 +80,22 @@ fn bit(bits: &[u64], cell: CellId) -> bool {
     bits.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
 }
 
+/// Copies a row of 4 or 8 values. `copy_from_slice` of a length known only at run time calls
+/// `memcpy`, which was 6% of a short query's plan (a row is copied at every step of a walk).
+#[inline]
+fn copy_row(to: &mut [f64], from: &[f64]) {
+    if let (Ok(t), Ok(f)) = (
+        <&mut [f64; 8]>::try_from(&mut *to),
+        <&[f64; 8]>::try_from(from),
+    ) {
+        *t = *f;
+        return;
+    }
+    for (t, f) in to.iter_mut().zip(from) {
+        *t = *f;
+    }
+}
+
 /// A remembered row best and the epoch it was computed at.
 type Remembered = (f64, u32);
 
@@ -139,6 +155,16 @@ impl QTable {
     /// Whether the table reads a prior (and keeps state values).
     pub fn has_prior(&self) -> bool {
         self.prior.is_some()
+    }
+
+    /// The prior, when the table holds nothing else yet: no row written, no state value kept,
+    /// no cell marked exact (a fresh plan's first search). Every cell's
+    /// [`QTable::state_value`] is then the prior's `V0`, which a search may compute without
+    /// the table's lookups.
+    pub fn pristine_prior(&self) -> Option<&ObstacleFreePrior> {
+        let prior = self.prior.as_deref()?;
+        (self.written.never_set() && self.values.is_empty() && self.marked.is_empty())
+            .then_some(prior)
     }
 
     /// Bytes held: the allocated pages, the page indices and the written-row bits.
@@ -248,7 +274,7 @@ impl QTable {
             let i = cell.index();
             self.written.set(i);
         }
-        self.stored_mut(cell).copy_from_slice(values);
+        copy_row(self.stored_mut(cell), values);
     }
 
     /// Adds `delta` to `Q(cell, action)` (formula 5): on a row still read from the prior the
@@ -509,11 +535,46 @@ impl QTable {
             }
             None => {
                 if let Some(stored) = self.stored(cell) {
-                    row.values[..self.actions].copy_from_slice(stored);
+                    copy_row(&mut row.values[..self.actions], stored);
                 }
             }
         }
         row
+    }
+
+    /// [`QTable::row`] and, for each action, what [`QTable::unwritten_value`] gives its
+    /// successor (`None` where that is none, or where the row is written, or the move stays
+    /// or ends at the goal). An unwritten row is built from its successors' values, and a TQL
+    /// step bootstraps each test from the same values: read together, they are read once.
+    #[inline]
+    pub fn row_with_successor_values(&self, cell: CellId) -> (Row, [Option<f64>; 8]) {
+        let mut successors = [None; 8];
+        let Some(p) = self.pending(cell) else {
+            return (self.row(cell), successors);
+        };
+        let mut row = Row {
+            values: [0.0; 8],
+            len: self.actions,
+        };
+        let at = p.coord(cell);
+        let own = self.kept_value(cell);
+        for (a, known) in successors.iter_mut().enumerate().take(self.actions) {
+            let read = std::cell::Cell::new(None);
+            row.values[a] = p.value_with(cell, at, a, own, |c, to| {
+                let v = self.successor_estimate(p, c, to);
+                read.set(Some((c, v)));
+                v
+            });
+            *known = read
+                .get()
+                .filter(|&(c, _)| {
+                    c != cell && self.pending(c).is_some() && !self.penalties.any_on(c)
+                })
+                .map(|(_, v)| v);
+        }
+        self.penalties
+            .add_to_row(cell, &mut row.values[..self.actions]);
+        (row, successors)
     }
 
     /// `max_a Q(cell, a)`.

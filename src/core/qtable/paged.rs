@@ -187,6 +187,11 @@ impl SparseBits {
         (block != 0).then(|| (block as usize - 1) * BLOCK_WORDS + cell % BLOCK_CELLS / 64)
     }
 
+    /// Whether no bit was ever set (a bit set and cleared again still counts as set).
+    pub fn never_set(&self) -> bool {
+        self.words.is_empty()
+    }
+
     /// Whether `cell`'s bit is set.
     #[inline]
     pub fn get(&self, cell: usize) -> bool {
