@@ -65,6 +65,11 @@ impl MovePenalties {
         }
     }
 
+    /// Whether no addition was ever counted (one counted and cleared again still counts).
+    pub fn is_empty(&self) -> bool {
+        self.counts.is_empty()
+    }
+
     /// Whether any addition is counted on `cell`'s moves.
     #[inline]
     pub fn any_on(&self, cell: CellId) -> bool {

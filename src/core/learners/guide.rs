@@ -12,9 +12,9 @@ use crate::core::prior::ObstacleFreePrior;
 use crate::core::qtable::QTable;
 
 /// Rank of a cell on a kept path's exact tail ([`QTable::is_exact`]).
-pub(super) const RANK_EXACT: u32 = 3 << super::lookahead::DEPTH_BITS;
+pub(super) const RANK_EXACT: u32 = 3 << super::keys::DEPTH_BITS;
 /// Rank of a cell next to one ([`QTable::is_near_exact`]).
-pub(super) const RANK_NEAR: u32 = 2 << super::lookahead::DEPTH_BITS;
+pub(super) const RANK_NEAR: u32 = 2 << super::keys::DEPTH_BITS;
 
 /// The table as a search reads it.
 pub(super) trait Guide {

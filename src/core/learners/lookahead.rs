@@ -50,12 +50,12 @@
 //!   per step or per window once the heap has grown.
 
 use super::guide::{Guide, PriorGuide, TableGuide};
+use super::keys::{exact_order, quantized, Entry, DEPTH_BITS};
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
 use crate::core::env::Env;
 use crate::core::params::WindowUpdate;
 use crate::core::qtable::QTable;
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// Where a cell stands in the current window.
@@ -89,69 +89,6 @@ impl Default for CellState {
             parent: 0,
             reward: 0.0,
         }
-    }
-}
-
-/// A heap entry, largest `order` first; ties prefer a kept path's exact tail, then cells next
-/// to it, then deeper cells, then lower indices.
-#[derive(Clone, Copy, Debug)]
-struct Entry {
-    /// The key as an ordered integer: a test's key to [`KEY_QUANTUM`] ([`quantized`]), a
-    /// backup value exactly ([`exact_order`]).
-    order: i64,
-    /// A test: the reward gathered from the root. A backup: the value itself.
-    reward: f64,
-    /// The depth in the low [`DEPTH_BITS`] bits, and above them the tie-break rank of the cell
-    /// ([`super::guide::RANK_EXACT`], [`super::guide::RANK_NEAR`]).
-    depth: u32,
-    cell: u32,
-}
-
-/// Keys per unit of value the best-first order tells apart: 2^24, a step's cost to about 6e-8.
-///
-/// A key sums octile lengths (and cost factors) in an order that depends on the route, and
-/// the cells of a plateau of equally good cells on open ground differ in the last bits of
-/// theirs. Compared exactly, that rounding noise ordered them, and the search spread over the
-/// whole plateau (on the Nav2 depot it tested 179,305 cells for 20 queries where A* expanded
-/// 172,611). Compared to this quantum, they tie, ties go to the deeper cell, and the search
-/// runs along the plateau to the goal. The path found costs the optimum to one quantum: the
-/// goal is taken when no other key is more than a quantum above its own.
-const KEY_QUANTUM: f64 = (1u64 << 24) as f64;
-
-/// A test's key as an ordered integer (monotone, ties within [`KEY_QUANTUM`]).
-#[inline]
-fn quantized(key: f64) -> i64 {
-    (key * KEY_QUANTUM) as i64
-}
-
-/// `value` as an integer ordered as `f64::total_cmp` orders values: the Dijkstra backup's
-/// order is exact.
-#[inline]
-fn exact_order(value: f64) -> i64 {
-    let bits = value.to_bits() as i64;
-    bits ^ (((bits >> 63) as u64) >> 1) as i64
-}
-
-/// Bits of [`Entry::depth`] that hold the depth.
-pub(super) const DEPTH_BITS: u32 = 30;
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.order
-            .cmp(&other.order)
-            .then(self.depth.cmp(&other.depth))
-            .then(other.cell.cmp(&self.cell))
     }
 }
 
@@ -355,10 +292,8 @@ impl Lookahead {
         let Some(f) = self.stop_key else {
             return true;
         };
-        for &c in &self.inside {
-            q.set_state_value(c, f - self.cell[c.index()].reward);
-            q.forget_row(c);
-        }
+        let cell = &self.cell;
+        q.set_window_values(self.inside.iter().map(|&c| (c, f - cell[c.index()].reward)));
         true
     }
 

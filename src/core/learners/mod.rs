@@ -8,6 +8,7 @@
 //! The rolling-window transfer that turns TQL into TQL-RWKT lives in [`crate::core::transfer`].
 
 mod guide;
+mod keys;
 pub mod lookahead;
 pub mod qlearning;
 pub mod tql;
