@@ -111,6 +111,18 @@ impl Grid {
         }
     }
 
+    /// Makes this grid the successor of `old` after `change`, a map update of the same shape:
+    /// the move table and labels taken over from `old` ([`Grid::inherit_derived`]), built
+    /// where that could not be ([`Grid::prepare`]), and learning's scratch memory moved over
+    /// ([`Grid::adopt_scratch`]). A plan on a grid without scratch first allocates and fills
+    /// its map-sized arrays: on a 5 cm costmap of 4.5 million cells that took a plan from
+    /// 1.8 ms to 46 ms (median of 20 queries), on the Nav2 depot's costmap from 1.3 to 2.3 ms.
+    pub fn succeed(&self, old: &Grid, change: &MapChange) {
+        self.inherit_derived(old, change);
+        self.prepare();
+        self.adopt_scratch(old);
+    }
+
     /// Takes the scratch memory a previous learning run left, if it is a `T`.
     pub fn take_scratch<T: Any + Send>(&self) -> Option<T> {
         let mut slot = self.derived.scratch.lock();

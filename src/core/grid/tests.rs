@@ -170,3 +170,30 @@ fn diagonal_moves_do_not_cut_corners() {
     assert_eq!(g.can_move(CellId(0), diag), None);
     assert_eq!(g.can_move(CellId(0), 1), Some(CellId(2)));
 }
+
+/// Pins that a map update of the same shape hands on what learning keeps per grid: the
+/// learning scratch moves to the new grid (a plan there allocates nothing map-sized), and the
+/// move table answers as the new grid's own.
+#[test]
+fn a_map_update_hands_the_learning_scratch_and_the_move_table_on() {
+    use crate::core::change::MapChange;
+    let (w, h) = (9u32, 7u32);
+    let old = Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap();
+    old.prepare();
+    old.put_scratch(vec![7u32; 3]);
+    let mut next = old.clone();
+    next.set_blocked(CellId(20), true);
+    let change = MapChange::between(&old, &next).unwrap();
+    next.succeed(&old, &change);
+    assert_eq!(next.take_scratch::<Vec<u32>>(), Some(vec![7u32; 3]));
+    assert_eq!(old.take_scratch::<Vec<u32>>(), None);
+    let own = Grid {
+        derived: Derived::default(),
+        ..next.clone()
+    };
+    for c in (0..(w * h)).map(CellId) {
+        for a in 0..8 {
+            assert_eq!(next.moves().get(c, a), own.moves().get(c, a));
+        }
+    }
+}

@@ -97,10 +97,10 @@ impl NodeState {
             (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
             _ => None,
         };
-        if let (Some(old), Some(change)) = (&self.map, &change) {
-            grid.inherit_derived(&old.grid, change);
+        match (&self.map, &change) {
+            (Some(old), Some(change)) => grid.succeed(&old.grid, change),
+            _ => grid.prepare(),
         }
-        grid.prepare();
         let old_grid = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         let new_obstacles = change.as_ref().map_or(0, |c| c.new_obstacles().len());
         self.log.info(&format!(
