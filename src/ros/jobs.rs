@@ -2,16 +2,33 @@
 //! cancellation (preemption, shutdown), a wall-time budget and progress reports.
 
 use crate::core::astar;
-use crate::core::cell::Coord;
+use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::{EpisodeReport, EpisodeView, Monitor};
 use crate::core::grid::Grid;
 use crate::core::planner::{plan, replan, resolve_escaping, Kept, Plan, PlanError, Query};
 use crate::settings::Settings;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+thread_local! {
+    /// The reference A*'s per-cell memory, kept by each thread that runs jobs: allocated for
+    /// every job it cost more than the search on a large map (13 bytes a cell, 59 MB on a 5 cm
+    /// map of 4.5 million cells), and the job's reply waits for it.
+    static REFERENCE_SCRATCH: RefCell<astar::Scratch> = RefCell::new(astar::Scratch::default());
+}
+
+/// The tuned A* between `a` and `b`, on this thread's kept memory.
+fn reference_search(grid: &Grid, a: CellId, b: CellId) -> Option<astar::Found> {
+    REFERENCE_SCRATCH.with(|kept| match kept.try_borrow_mut() {
+        Ok(mut scratch) => astar::search(grid, a, b, &mut scratch),
+        // Not reached (nothing here calls back into a job), but a fresh one is as correct.
+        Err(_) => astar::search(grid, a, b, &mut astar::Scratch::default()),
+    })
+}
 
 /// What to learn.
 #[derive(Clone, Debug)]
@@ -125,10 +142,9 @@ pub fn run_watched<'a>(
     // The tuned reference A* between the same free ends (the escapes are the cheapest ways out
     // and in): optimal length and cost, and its expansions as the fresh estimate.
     let ends = resolve_escaping(&input.grid, input.query, &s.learning).ok();
-    let optimal = ends.as_ref().and_then(|(a, b, _)| {
-        let mut scratch = astar::Scratch::default();
-        astar::search(&input.grid, *a, *b, &mut scratch)
-    });
+    let optimal = ends
+        .as_ref()
+        .and_then(|(a, b, _)| reference_search(&input.grid, *a, *b));
     let escapes = ends.map(|(_, _, e)| e).unwrap_or_default();
     JobOutput {
         result,
