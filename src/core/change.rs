@@ -72,6 +72,20 @@ impl MapChange {
         Ok(change)
     }
 
+    /// [`MapChange::between`] over `cells` alone (in increasing order), for grids of one shape
+    /// that differ nowhere else (a patch's rectangle, [`Grid::patched`]).
+    pub fn between_over(old: &Grid, new: &Grid, cells: impl Iterator<Item = CellId>) -> MapChange {
+        let mut change = MapChange::default();
+        let costs = old.has_costs() || new.has_costs();
+        for c in cells {
+            let (was, now) = (old.is_blocked(c), new.is_blocked(c));
+            if was != now || costs {
+                change.add(c, (was, old.cost_factor(c)), (now, new.cost_factor(c)));
+            }
+        }
+        change
+    }
+
     /// The change to `now` from the states `before` recorded of some cells (each with whether it
     /// was blocked and its cost factor then, sorted by cell): [`MapChange::between`] for a map
     /// that is no longer held, over the cells that may have changed since.

@@ -17,6 +17,8 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 mod derived;
+mod update;
+pub use update::CellRect;
 
 /// How occupancy values become blocked or free cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

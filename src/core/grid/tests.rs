@@ -1,6 +1,7 @@
 //! The grid's rules: occupancy semantics, costs, moves, and what a map update takes over.
 
 use super::derived::Derived;
+use super::update::CellRect;
 use super::*;
 use crate::core::moves::NO_COMPONENT;
 
@@ -196,4 +197,100 @@ fn a_map_update_hands_the_learning_scratch_and_the_move_table_on() {
             assert_eq!(next.moves().get(c, a), own.moves().get(c, a));
         }
     }
+}
+
+/// Pins that a patched grid is the grid built whole from the patched data, and its change the
+/// whole comparison's, over random maps (costs, unknown cells, both thresholds) and patches
+/// that raise and lower cells at once; and that what a rectangle cannot tell is refused.
+#[test]
+fn a_patched_grid_and_its_change_are_the_whole_rebuilds() {
+    use crate::core::change::MapChange;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let value = |rng: &mut rand_chacha::ChaCha8Rng| -> i8 {
+        match rng.random_range(0..10) {
+            0 => -1,
+            1 => 100,
+            2..=4 => 0,
+            _ => rng.random_range(1..100),
+        }
+    };
+    let mut patched_rounds = 0;
+    for round in 0..300 {
+        let (w, h) = (rng.random_range(1..20u32), rng.random_range(1..20u32));
+        let n = (w * h) as usize;
+        let params = GridParams {
+            occupied_threshold: if round % 2 == 0 { 65 } else { 99 },
+            allow_unknown: round % 3 == 0,
+            ..GridParams::robot()
+        };
+        let data: Vec<i8> = (0..n).map(|_| value(&mut rng)).collect();
+        let old = Grid::from_occupancy(w, h, &data, &params).unwrap();
+        let (x, y) = (rng.random_range(0..w), rng.random_range(0..h));
+        let rect = CellRect {
+            x,
+            y,
+            width: rng.random_range(1..=w - x),
+            height: rng.random_range(1..=h - y),
+        };
+        let mut next_data = data.clone();
+        for yy in rect.y..rect.y + rect.height {
+            for xx in rect.x..rect.x + rect.width {
+                if rng.random_bool(0.6) {
+                    next_data[(yy * w + xx) as usize] = value(&mut rng);
+                }
+            }
+        }
+        let whole = Grid::from_occupancy(w, h, &next_data, &params).unwrap();
+        let Some((patched, change)) = old.patched(&next_data, &params, rect).unwrap() else {
+            // Refused only where costs came or went.
+            assert_ne!(old.has_costs(), whole.has_costs(), "round {round}");
+            continue;
+        };
+        patched_rounds += 1;
+        assert_eq!(patched.has_costs(), whole.has_costs());
+        for c in (0..n as u32).map(CellId) {
+            assert_eq!(patched.is_blocked(c), whole.is_blocked(c), "round {round}");
+            assert_eq!(
+                patched.is_inscribed(c),
+                whole.is_inscribed(c),
+                "round {round}"
+            );
+            assert_eq!(
+                patched.cost_factor(c),
+                whole.cost_factor(c),
+                "round {round}"
+            );
+        }
+        assert_eq!(
+            change,
+            MapChange::between(&old, &whole).unwrap(),
+            "round {round}"
+        );
+    }
+    assert!(
+        patched_rounds > 200,
+        "{patched_rounds} of 300 rounds patched"
+    );
+    // Inflation reaches past the rectangle: refused.
+    let params = GridParams {
+        robot_radius_cells: 1,
+        ..GridParams::robot()
+    };
+    let old = Grid::from_occupancy(3, 3, &[0; 9], &params).unwrap();
+    let whole_rect = CellRect {
+        x: 0,
+        y: 0,
+        width: 3,
+        height: 3,
+    };
+    assert!(old.patched(&[0; 9], &params, whole_rect).unwrap().is_none());
+    // A rectangle past the map: refused; a bad value in it: an error.
+    let params = GridParams::robot();
+    let old = Grid::from_occupancy(3, 3, &[0; 9], &params).unwrap();
+    let past = CellRect { x: 2, ..whole_rect };
+    assert!(old.patched(&[0; 9], &params, past).unwrap().is_none());
+    let mut bad = [0i8; 9];
+    bad[4] = 101;
+    assert!(old.patched(&bad, &params, whole_rect).is_err());
 }

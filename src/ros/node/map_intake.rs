@@ -4,7 +4,7 @@
 use super::state::{JobKind, MapState, NodeState, Publishers};
 use crate::core::change::MapChange;
 use crate::core::escape;
-use crate::core::grid::Grid;
+use crate::core::grid::{CellRect, Grid, GridParams};
 use crate::core::kept;
 use crate::core::maps::patch::Patch;
 use crate::core::maps::OccupancyMap;
@@ -59,13 +59,20 @@ impl NodeState {
         Ok(grid)
     }
 
-    /// The grid of `occupancy` under the node's settings, its move table and labels not built
-    /// yet (an update takes them over from the grid before, [`Grid::inherit_derived`]).
-    fn unprepared_grid(&self, occupancy: &OccupancyMap) -> Result<Grid, String> {
+    /// The grid parameters of `occupancy` under the node's settings.
+    pub(super) fn grid_params(&self, occupancy: &OccupancyMap) -> GridParams {
         let p = self.params();
         let mut gp = p.settings.grid.clone();
         gp.robot_radius_cells = p.radius_cells(occupancy.resolution);
-        occupancy.to_grid(&gp).map_err(|e| e.to_string())
+        gp
+    }
+
+    /// The grid of `occupancy` under the node's settings, its move table and labels not built
+    /// yet (an update takes them over from the grid before, [`Grid::inherit_derived`]).
+    fn unprepared_grid(&self, occupancy: &OccupancyMap) -> Result<Grid, String> {
+        occupancy
+            .to_grid(&self.grid_params(occupancy))
+            .map_err(|e| e.to_string())
     }
 
     pub(super) async fn take_map(
@@ -74,28 +81,56 @@ impl NodeState {
         frame: MapFrame,
         occupancy: OccupancyMap,
     ) {
+        self.take_map_in(pubs, frame, occupancy, None).await
+    }
+
+    /// [`NodeState::take_map`] for a map that differs from the held one only inside `patched`
+    /// when that is known (a costmap's patch): the grid and its change are then computed over
+    /// the patch alone where they can be ([`Grid::patched`]).
+    async fn take_map_in(
+        &mut self,
+        pubs: &Publishers,
+        frame: MapFrame,
+        occupancy: OccupancyMap,
+        patched: Option<CellRect>,
+    ) {
         if let Err(m) = self.within_cap(occupancy.width, occupancy.height) {
             return self.reject(pubs, &m).await;
         }
-        let grid = match self.unprepared_grid(&occupancy) {
-            Ok(g) => g,
-            Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
-        };
+        let grid_params = self.grid_params(&occupancy);
         let same_geometry = self
             .map
             .as_ref()
             .is_some_and(|m| m.frame.same_geometry(&frame));
-        if same_geometry
-            && self
-                .map
-                .as_ref()
-                .is_some_and(|m| m.occupancy.data == occupancy.data)
-        {
-            return; // an unchanged map changes nothing
-        }
-        let change = match (&self.map, same_geometry) {
-            (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
+        let from_patch = match (&self.map, patched) {
+            (Some(old), Some(rect)) if same_geometry && old.grid_params == grid_params => old
+                .grid
+                .patched(&occupancy.data, &grid_params, rect)
+                .ok()
+                .flatten(),
             _ => None,
+        };
+        let (grid, change) = match from_patch {
+            Some((grid, change)) => (grid, Some(change)),
+            None => {
+                let grid = match occupancy.to_grid(&grid_params) {
+                    Ok(g) => g,
+                    Err(e) => return self.reject(pubs, &format!("map rejected: {e}")).await,
+                };
+                if same_geometry
+                    && self
+                        .map
+                        .as_ref()
+                        .is_some_and(|m| m.occupancy.data == occupancy.data)
+                {
+                    return; // an unchanged map changes nothing
+                }
+                let change = match (&self.map, same_geometry) {
+                    (Some(old), true) => MapChange::between(&old.grid, &grid).ok(),
+                    _ => None,
+                };
+                (grid, change)
+            }
         };
         match (&self.map, &change) {
             (Some(old), Some(change)) => grid.succeed(&old.grid, change),
@@ -137,6 +172,7 @@ impl NodeState {
             frame,
             occupancy,
             grid: Arc::clone(&grid),
+            grid_params,
         });
         self.map_ready.send_replace(true);
         // The cached goals take the change in; a map of another geometry makes them meaningless.
@@ -341,7 +377,13 @@ impl NodeState {
                     msg.width, msg.height, msg.x, msg.y
                 ));
                 let frame = map.frame.clone();
-                self.take_map(pubs, frame, occupancy).await;
+                let rect = CellRect {
+                    x: msg.x.max(0) as u32,
+                    y: msg.y.max(0) as u32,
+                    width: msg.width,
+                    height: msg.height,
+                };
+                self.take_map_in(pubs, frame, occupancy, Some(rect)).await;
             }
         }
     }

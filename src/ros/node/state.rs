@@ -7,7 +7,7 @@ use crate::core::cell::{CellId, Coord};
 use crate::core::episodes::EpisodeReport;
 use crate::core::escape;
 use crate::core::goal_values::GoalValues;
-use crate::core::grid::Grid;
+use crate::core::grid::{Grid, GridParams};
 use crate::core::maps::OccupancyMap;
 use crate::core::planner::{FreshWork, Query};
 use crate::core::qtable::QTable;
@@ -68,6 +68,8 @@ pub(super) struct MapState {
     pub(super) frame: MapFrame,
     pub(super) occupancy: OccupancyMap,
     pub(super) grid: Arc<Grid>,
+    /// What the grid was built with: a patch under other parameters builds it whole.
+    pub(super) grid_params: GridParams,
 }
 
 /// The plan the node holds, for replanning when the map changes.
@@ -540,6 +542,7 @@ impl NodeState {
                     Ok(g) => {
                         let frame = map.frame.clone();
                         let occupancy = map.occupancy.clone();
+                        let grid_params = self.grid_params(&occupancy);
                         let grid = Arc::new(g);
                         if let Some(live) = &self.live {
                             live.on_map(&frame, &grid);
@@ -548,6 +551,7 @@ impl NodeState {
                             frame,
                             occupancy,
                             grid,
+                            grid_params,
                         });
                         self.plan = None;
                         self.value_cache.clear();
