@@ -30,6 +30,7 @@ pub const OPPOSITE: [usize; 8] = [2, 3, 0, 1, 6, 7, 4, 5];
 
 impl Connectivity {
     /// Number of actions per state.
+    #[inline]
     pub fn action_count(self) -> usize {
         match self {
             Connectivity::Four => 4,
@@ -38,6 +39,7 @@ impl Connectivity {
     }
 
     /// The `(dx, dy)` offsets of the actions, in action order.
+    #[inline]
     pub fn offsets(self) -> &'static [(i64, i64)] {
         &OFFSETS[..self.action_count()]
     }

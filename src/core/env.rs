@@ -73,8 +73,10 @@ impl<'g> Env<'g> {
         self.grid.connectivity().action_count()
     }
 
-    /// The outcome of `action` from `cell`. Refused moves leave the robot in place.
-    #[inline]
+    /// The outcome of `action` from `cell`. Refused moves leave the robot in place. Inlined
+    /// always: it runs for every move a search or a TQL step tries, and as a call it was 3%
+    /// of a short query's plan.
+    #[inline(always)]
     pub fn step(&self, cell: CellId, action: usize) -> Transition {
         let bump = |reward| Transition {
             next: cell,

@@ -278,6 +278,7 @@ impl Lookahead {
         self.windows += 1;
         self.expand(env, q, root);
         self.trace_route(env, root);
+        q.reserve_rows_along(self.route.iter().map(|&(c, _)| c));
         if !(self.update == WindowUpdate::Adaptive && self.gamma == 1.0 && self.adapt(q)) {
             self.back_up(env, q);
         }

@@ -277,6 +277,26 @@ impl QTable {
         copy_row(self.stored_mut(cell), values);
     }
 
+    /// Makes room for the rows of the walk along `cells` (tables with a prior), so that the
+    /// arena of rows is not moved while the walk writes them: growing it a page at a time
+    /// copied it again and again, 2% of a short query's plan. Reserves one page for each run
+    /// of `cells` in one page, an upper bound of the pages the walk adds.
+    pub fn reserve_rows_along(&mut self, cells: impl Iterator<Item = CellId>) {
+        if self.prior.is_none() {
+            return;
+        }
+        let mut runs = 0;
+        let mut last = usize::MAX;
+        for c in cells {
+            let page = c.index() / PAGE_CELLS;
+            if page != last {
+                runs += 1;
+                last = page;
+            }
+        }
+        self.pages.reserve_pages(runs);
+    }
+
     /// Adds `delta` to `Q(cell, action)` (formula 5): on a row still read from the prior the
     /// addition is counted beside it ([`MovePenalties`]) instead of writing the whole row.
     pub fn add(&mut self, cell: CellId, action: usize, delta: f64) {

@@ -98,6 +98,11 @@ impl<T: Copy> Paged<T> {
         self.get_mut(cell)
     }
 
+    /// Makes room for `pages` more pages without moving the arena while they are added.
+    pub fn reserve_pages(&mut self, pages: usize) {
+        self.arena.reserve(pages * PAGE_CELLS * self.width);
+    }
+
     /// Pages written.
     pub fn pages(&self) -> usize {
         self.arena.len() / (PAGE_CELLS * self.width).max(1)

@@ -11,12 +11,14 @@ pub struct Row {
 
 impl std::ops::Deref for Row {
     type Target = [f64];
+    #[inline]
     fn deref(&self) -> &[f64] {
         &self.values[..self.len]
     }
 }
 
 impl std::ops::DerefMut for Row {
+    #[inline]
     fn deref_mut(&mut self) -> &mut [f64] {
         &mut self.values[..self.len]
     }
