@@ -153,13 +153,8 @@ impl Grid {
         data: &[i8],
         params: &GridParams,
     ) -> Result<Grid, GridError> {
-        if !(1..=100).contains(&params.occupied_threshold) {
-            return Err(GridError::Threshold(params.occupied_threshold));
-        }
+        check_params(params)?;
         let m = params.cost_travel_multiplier;
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(GridError::CostMultiplier(m));
-        }
         let cells = check_size(width, height)?;
         if data.len() as u64 != cells {
             return Err(GridError::DataLength {
@@ -352,15 +347,8 @@ impl Grid {
     /// `multiplier`; the blocked cells stay as they are. For tests and benchmarks that lay a cost
     /// field over an existing grid.
     pub fn with_costs(&self, values: &[u8], multiplier: f64) -> Result<Grid, GridError> {
-        if !(multiplier.is_finite() && multiplier >= 0.0) {
-            return Err(GridError::CostMultiplier(multiplier));
-        }
-        if values.len() != self.len() {
-            return Err(GridError::DataLength {
-                expected: self.len() as u64,
-                actual: values.len() as u64,
-            });
-        }
+        check_multiplier(multiplier)?;
+        self.check_cells(values.len())?;
         if let Some((index, &v)) = values.iter().enumerate().find(|(_, v)| **v > 100) {
             return Err(GridError::CellValue {
                 index,
@@ -431,6 +419,36 @@ pub fn is_obstacle(value: i8, occupied_threshold: i16, allow_unknown: bool) -> b
         !allow_unknown
     } else {
         value as i16 >= occupied_threshold
+    }
+}
+
+/// The threshold and the multiplier of `params` in range.
+fn check_params(params: &GridParams) -> Result<(), GridError> {
+    if !(1..=100).contains(&params.occupied_threshold) {
+        return Err(GridError::Threshold(params.occupied_threshold));
+    }
+    check_multiplier(params.cost_travel_multiplier)
+}
+
+fn check_multiplier(m: f64) -> Result<(), GridError> {
+    if m.is_finite() && m >= 0.0 {
+        Ok(())
+    } else {
+        Err(GridError::CostMultiplier(m))
+    }
+}
+
+impl Grid {
+    /// `len` values given for this grid's cells, one each.
+    fn check_cells(&self, len: usize) -> Result<(), GridError> {
+        if len == self.len() {
+            Ok(())
+        } else {
+            Err(GridError::DataLength {
+                expected: self.len() as u64,
+                actual: len as u64,
+            })
+        }
     }
 }
 

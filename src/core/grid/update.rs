@@ -3,7 +3,7 @@
 //! and compared cell by cell, each patch of a 5 cm costmap of 4.5 million cells cost 30 ms
 //! for the grid and 18 ms for the comparison.
 
-use super::{factors, is_obstacle, Grid, GridError, GridParams, LETHAL_OCCUPANCY};
+use super::{check_params, factors, is_obstacle, Grid, GridError, GridParams, LETHAL_OCCUPANCY};
 use crate::core::cell::CellId;
 use crate::core::change::MapChange;
 use std::sync::Arc;
@@ -35,19 +35,9 @@ impl Grid {
         params: &GridParams,
         rect: CellRect,
     ) -> Result<Option<(Grid, MapChange)>, GridError> {
-        if !(1..=100).contains(&params.occupied_threshold) {
-            return Err(GridError::Threshold(params.occupied_threshold));
-        }
+        check_params(params)?;
+        self.check_cells(data.len())?;
         let m = params.cost_travel_multiplier;
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(GridError::CostMultiplier(m));
-        }
-        if data.len() != self.len() {
-            return Err(GridError::DataLength {
-                expected: self.len() as u64,
-                actual: data.len() as u64,
-            });
-        }
         let (w, h) = (self.width, self.height);
         let fits = u64::from(rect.x) + u64::from(rect.width) <= u64::from(w)
             && u64::from(rect.y) + u64::from(rect.height) <= u64::from(h);
