@@ -1,5 +1,5 @@
 """Parameters through rclpy's parameter services, parameter files, -p, namespaces and remaps."""
-from conftest import LATCHED, ROOT, assert_valid_path, grid_msg, initial_pose, pose_stamped
+from conftest import LATCHED, ROOT, assert_valid_path, cell_of, grid_msg, initial_pose, path_cells, pose_stamped
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -66,3 +66,37 @@ def test_namespace_node_name_and_remaps_are_honoured(peer, start_node):
     assert peer.spin_until(lambda: plans, 20)
     assert_valid_path(m, plans[-1], (1, 1), (10, 10))
     assert peer.node.count_subscribers("/map") == 0
+
+
+def test_a_new_cost_travel_multiplier_rebuilds_the_held_grid(peer, start_node):
+    """Setting `cost_travel_multiplier` at run time applies to the map the node holds: the next
+    plan goes through a costed strip it went around before (the grid is built again, as for
+    the other grid parameters), not only from the next map."""
+    m = grid_msg(12, 12)
+    strip = {(x, y) for x in range(3, 9) for y in range(0, 5)}
+    data = list(m.data)
+    for x, y in strip:
+        data[y * 12 + x] = 50  # a cost, below the obstacle threshold
+    m.data = data
+    node = start_node()
+    map_pub = peer.publisher(OccupancyGrid, "/map", LATCHED)
+    assert peer.spin_until(lambda: map_pub.get_subscription_count() > 0, 10), "nobody subscribed"
+    map_pub.publish(m)
+    node.wait_for(r"map 12x12", 10)
+    start, goal = (0.15, 0.15), (1.05, 0.15)
+    plans = peer.collect(Path, "/plan", LATCHED)
+    peer.send(node, PoseWithCovarianceStamped, "/initialpose", initial_pose(*start), r"initial pose")
+    goals = peer.publisher(PoseStamped, "/goal_pose")
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*goal), r"new goal", pub=goals)
+    assert peer.spin_until(lambda: plans, 20), "no plan received"
+    around = assert_valid_path(m, plans[-1], cell_of(m, *start), cell_of(m, *goal))
+    assert not strip & set(around), "the costed strip is crossed under the default multiplier"
+    mark = node.mark()
+    assert set_double(peer, "/tql_planner", "cost_travel_multiplier", 0.0).successful
+    node.wait_for(r"parameter 'cost_travel_multiplier' set", 10, since=mark)
+    plans.clear()
+    peer.send(node, PoseStamped, "/goal_pose", pose_stamped(*goal), r"new goal", pub=goals)
+    assert peer.spin_until(lambda: plans, 20), "no plan after the parameter changed"
+    through = assert_valid_path(m, plans[-1], cell_of(m, *start), cell_of(m, *goal))
+    # Every free cell costs the same now: the straight row, 9 moves, through the strip.
+    assert len(through) - 1 == 9 and strip & set(through)

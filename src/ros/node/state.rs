@@ -534,6 +534,7 @@ impl NodeState {
             "allow_unknown",
             "connectivity",
             "robot_radius",
+            "cost_travel_multiplier",
         ]
         .contains(&name)
         {
