@@ -27,6 +27,9 @@ from rosbags.highlevel import AnyReader
 from ros_common import cell_of, compose, grid_of, yaw_of
 
 
+# A recorder takes each topic over its own connection, so a message can be logged up to this
+# long after another that followed it: a plan before the goal it answers, or the TF the planner
+# read for its start after the plan.
 GOAL_SLACK_NS = 200_000_000
 # The robot's cells between a goal (or map) and its plan are read at this step.
 WINDOW_STEP_NS = 10_000_000
@@ -171,7 +174,8 @@ def judge(path, a, maps, goals, inits, plans, tf):
                 r["problems"].append(f"ends at {cells[-1]}, the goal is {want}")
             # A map after the goal means a replan, from where the robot was when the map came.
             # The planner reads the robot's pose once it takes the goal (or map) up, some moment
-            # before it answers: any cell the robot was on from then until the plan will do.
+            # before it answers: any cell the robot was on from then until the plan (as logged,
+            # give or take the recorder's slack) will do.
             at = max(gt, map_time) if map_time is not None else gt
             frame = g.header.frame_id or "map"
             robot = tf.lookup(frame, "base_link", at)
@@ -183,7 +187,7 @@ def judge(path, a, maps, goals, inits, plans, tf):
                 seen = {cell_of(grid, robot[0], robot[1])} if robot else set()
             else:
                 seen = {cell_of(grid, robot[0], robot[1])}
-                for when in range(at, max(at, t) + 1, WINDOW_STEP_NS):
+                for when in range(at, max(at, t + GOAL_SLACK_NS) + 1, WINDOW_STEP_NS):
                     p = tf.lookup(frame, "base_link", when)
                     if p is not None:
                         seen.add(cell_of(grid, p[0], p[1]))
