@@ -77,10 +77,9 @@ pub fn run(
                 let t0 = Instant::now();
                 let change = MapChange::between(grid, &changed)
                     .map_err(|e| CliError::new("internal", e.to_string(), 1))?;
-                changed.inherit_derived(grid, &change);
-                changed.prepare();
+                // The map intake as the node runs it (the scratch's move is a pointer's).
+                changed.succeed(grid, &change);
                 let intake_ms = t0.elapsed().as_secs_f64() * 1e3;
-                changed.adopt_scratch(grid);
                 let robot = grid.coord(path.cells()[at]);
                 let q = Query {
                     start: robot,
