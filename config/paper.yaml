@@ -44,6 +44,7 @@ tql_planner:
     replan_backoff: false
     replan_goal_values: false
     replan_deepest_ties: false
+    replan_floor_values: false
     # The current task's table only: no cache of other goals.
     value_cache_bytes: 0
     value_cache_complete: false

@@ -62,6 +62,10 @@ tql_planner:
     # Its queue breaks ties toward the cell nearest the robot, as the tuned A* does, once the
     # values that must rise are out (README "Replanning"); off, D* Lite's order.
     replan_deepest_ties: true
+    # A completed layer keeps floor values (each cell's lowest state since it was built): a
+    # lower bound that rising costs leave as it is, guiding an A* from the robot that stops
+    # where the floor is the truth (README "Replanning"); off, D* Lite's exact values.
+    replan_floor_values: true
     time_budget_s: 10.0
     seed: 1
     # What each plan learned is kept by goal, up to this many bytes (least recently used goals

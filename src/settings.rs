@@ -153,6 +153,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("replan_backoff", ParamType::Bool),
     ("replan_goal_values", ParamType::Bool),
     ("replan_deepest_ties", ParamType::Bool),
+    ("replan_floor_values", ParamType::Bool),
     ("occupied_threshold", ParamType::Integer),
     ("allow_unknown", ParamType::Bool),
     ("robot_radius_cells", ParamType::Integer),
@@ -209,6 +210,7 @@ impl Settings {
             "replan_backoff" => Bool(l.replan_backoff),
             "replan_goal_values" => Bool(l.replan_goal_values),
             "replan_deepest_ties" => Bool(l.replan_deepest_ties),
+            "replan_floor_values" => Bool(l.replan_floor_values),
             "occupied_threshold" => Integer(g.occupied_threshold.into()),
             "allow_unknown" => Bool(g.allow_unknown),
             "robot_radius_cells" => Integer(g.robot_radius_cells.into()),
@@ -341,6 +343,7 @@ impl Settings {
             "replan_backoff" => l.replan_backoff = boolean()?,
             "replan_goal_values" => l.replan_goal_values = boolean()?,
             "replan_deepest_ties" => l.replan_deepest_ties = boolean()?,
+            "replan_floor_values" => l.replan_floor_values = boolean()?,
             "convergence" => {
                 l.convergence =
                     Convergence::from_name(string()?).map_err(|e| invalid(e.to_string()))?

@@ -83,3 +83,84 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// A floor layer (`replan_floor_values`) over chains of mixed updates: every replan, the
+    /// forward search its floor values guide, costs the optimum on the changed map, finds no
+    /// path exactly when A* finds none, and returns the kept path unchanged when it still costs
+    /// the optimum; a change taken in ahead of the replan (as the node does when it arrives)
+    /// and again in the replan is taken once.
+    #[test]
+    fn a_floor_layer_answers_every_replan_at_the_optimum(
+        w in 5u32..60, h in 5u32..60, seed in any::<u64>(),
+        ties in prop_oneof![Just(ValueTies::Deepest), Just(ValueTies::Smallest)],
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = (w * h) as usize;
+        let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.25)).collect();
+        let start_uniform = rng.random_bool(0.3);
+        let mut costs: Vec<u8> = (0..n).map(|_| if start_uniform || rng.random_bool(0.6) { 0 } else { rng.random_range(1..99) }).collect();
+        let goal = CellId(rng.random_range(0..n as u32));
+        let mut start = CellId(rng.random_range(0..n as u32));
+        blocked[goal.index()] = false;
+        blocked[start.index()] = false;
+        let mut grid = grid_of(w, h, &blocked, &costs);
+        let mut layer = GoalValues::with_ties(&grid, goal, start, ties).with_floor(true);
+        layer.complete(&grid);
+        prop_assert!(layer.is_floor());
+        let mut scratch = astar::Scratch::default();
+        let mut change = MapChange::default();
+        let mut kept: Option<Vec<CellId>> = None;
+        for _ in 0..12 {
+            if rng.random_bool(0.3) {
+                layer.absorb(&grid, start, &change);
+            }
+            let best = astar::search(&grid, start, goal, &mut scratch);
+            let prefer = kept.as_deref().and_then(|k| Some(&k[k.iter().position(|&c| c == start)?..]));
+            let Ok((path, _)) = layer.replan(&grid, start, &change, u64::MAX, prefer) else {
+                prop_assert!(false, "a floor layer's replan is not bounded");
+                unreachable!()
+            };
+            match (&path, &best) {
+                (Some(p), Some(b)) => {
+                    p.validate(&grid, start, goal).unwrap();
+                    let c = p.cost(&grid);
+                    prop_assert!((c - b.cost).abs() <= 1e-6 * b.cost.max(1.0), "cost {} against {}", c, b.cost);
+                    if let Some(k) = prefer {
+                        let kc = tql_planner::core::path::Path::new(k.to_vec()).cost(&grid);
+                        if k.last() == Some(&goal) && (kc - b.cost).abs() <= 1e-9 * b.cost.max(1.0) {
+                            prop_assert_eq!(p.cells(), k, "an optimal kept path comes back unchanged");
+                        }
+                    }
+                }
+                (None, None) => {}
+                _ => prop_assert!(false, "path {:?} against A* {:?}", path.is_some(), best.is_some()),
+            }
+            if let Some(p) = path {
+                kept = Some(p.cells().to_vec());
+                start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
+            }
+            let mut next_blocked = blocked.clone();
+            for _ in 0..rng.random_range(0..120) {
+                let c = rng.random_range(0..n);
+                if c != start.index() && c != goal.index() {
+                    next_blocked[c] = !next_blocked[c];
+                }
+            }
+            if rng.random_bool(0.25) {
+                costs.fill(0);
+            } else {
+                for _ in 0..rng.random_range(0..120) {
+                    let c = rng.random_range(0..n);
+                    costs[c] = if rng.random_bool(0.5) { 0 } else { rng.random_range(1..99) };
+                }
+            }
+            let next = grid_of(w, h, &next_blocked, &costs);
+            change = MapChange::between(&grid, &next).unwrap();
+            blocked = next_blocked;
+            grid = next;
+        }
+    }
+}

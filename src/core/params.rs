@@ -286,6 +286,12 @@ pub struct LearningParams {
     /// value must rise are out, as the reference A* breaks its ties; off, D* Lite's
     /// smallest-value-first ([`crate::core::goal_values::ValueTies`]).
     pub replan_deepest_ties: bool,
+    /// Extension (with `replan_goal_values`): a completed layer keeps floor values, each
+    /// cell's lowest state since the layer was built and the exact cost to the goal over those
+    /// states, a lower bound that costs rising leave as it is; a replan is then an A* from the
+    /// robot guided by it, stopping where the floor is the truth
+    /// (`crate::core::goal_values`'s `floor` module). Off: D* Lite's exact values.
+    pub replan_floor_values: bool,
 }
 
 impl Default for LearningParams {
@@ -341,6 +347,7 @@ impl Default for LearningParams {
             replan_backoff: false,
             replan_goal_values: false,
             replan_deepest_ties: false,
+            replan_floor_values: false,
         }
     }
 }
@@ -377,6 +384,7 @@ impl LearningParams {
             replan_backoff: true,
             replan_goal_values: true,
             replan_deepest_ties: true,
+            replan_floor_values: true,
             escape_inscribed: true,
             bootstrap_state_values: true,
             ..LearningParams::default()

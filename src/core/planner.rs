@@ -304,7 +304,7 @@ pub fn prepare_replans(
     }
     let (start, goal, _) = resolve_escaping(grid, query, params).ok()?;
     let (layer, work) = GoalValues::build_with_ties(grid, goal, start, ties_of(params))?;
-    plan.goal_values = Some(layer);
+    plan.goal_values = Some(layer.with_floor(params.replan_floor_values));
     Some(work.processed)
 }
 
@@ -373,7 +373,8 @@ fn replan_by_values(
             (layer, &kept.layer_change, &kept.change, bound)
         }
         _ => (
-            GoalValues::with_ties(grid, goal, start, ties_of(params)),
+            GoalValues::with_ties(grid, goal, start, ties_of(params))
+                .with_floor(params.replan_floor_values),
             &fresh_layer,
             &fresh_layer,
             u64::MAX,
@@ -392,7 +393,10 @@ fn replan_by_values(
     let intake = changed as f64 * INTAKE_PER_PROCESSED;
     // A dropped layer is built again later (a new one's arrays are the whole map's), so the
     // intake is weighed against the bound plus that.
-    let keep_layer = intake <= bound as f64 + grid.len() as f64 * NEW_LAYER_PER_CELL;
+    // A floor layer's intake is a comparison a changed cell (rises) or a decrease-only pass
+    // over the values a lowered floor reaches (bounded by the map): always kept.
+    let keep_layer =
+        layer.is_floor() || intake <= bound as f64 + grid.len() as f64 * NEW_LAYER_PER_CELL;
     let answer = if !keep_layer {
         Err(Work::default())
     } else {

@@ -181,10 +181,12 @@ impl CachedGoal {
             Some(l) if l.is_compact() && self.before.is_empty() && !self.layer_ahead => {
                 return None
             }
-            Some(l) if l.is_compact() => GoalValues::with_ties(&self.grid, goal, goal, l.ties()),
+            Some(l) if l.is_compact() => GoalValues::with_ties(&self.grid, goal, goal, l.ties())
+                .with_floor(l.floor_requested()),
             Some(l) if l.is_complete() => return None,
             Some(l) if l.was_completed() && l.fits(&self.grid) => l.clone(),
-            Some(l) => GoalValues::with_ties(&self.grid, goal, goal, l.ties()),
+            Some(l) => GoalValues::with_ties(&self.grid, goal, goal, l.ties())
+                .with_floor(l.floor_requested()),
             None => GoalValues::new(&self.grid, goal, goal),
         };
         Some(Completion {

@@ -20,19 +20,26 @@ impl GoalValues {
     pub fn complete(&mut self, grid: &Grid) -> u64 {
         if self.is_compact() || self.g.len() != grid.len() {
             // Nothing but the moves is left: computed again from nothing.
-            *self = GoalValues::with_ties(grid, self.goal, self.last, self.ties);
+            *self = GoalValues::with_ties(grid, self.goal, self.last, self.ties)
+                .with_floor(self.floor_requested);
         }
         if !self.costs.fits(grid) {
             self.costs = std::sync::Arc::new(FixedCosts::of(grid));
             self.complete = false;
+            self.floor = false;
         }
-        if self.complete {
+        if self.floor {
+            // Floor values are exact on their floor map already; nothing waits.
+            return 0;
+        }
+        if self.complete && !self.floor_requested {
             let mut work = Work::default();
             let _ = self.compute_until(grid, self.last, None, u64::MAX, &mut work);
             self.record_moves(grid);
             return work.processed;
         }
         self.g.fill(NONE);
+        self.rhs.resize(self.g.len(), NONE);
         self.rhs.fill(NONE);
         self.queue.clear();
         self.k_m = 0;
@@ -49,6 +56,9 @@ impl GoalValues {
         // Every settled cell's lookahead is its value (Bellman's equation at the fixed point).
         self.rhs.copy_from_slice(&self.g);
         self.complete = true;
+        if self.floor_requested {
+            self.become_floor();
+        }
         processed
     }
 
@@ -139,7 +149,9 @@ impl GoalValues {
     /// again. Returns whether it was compacted (a layer not complete, or with no moves recorded,
     /// is left as it is).
     pub fn compact(&mut self) -> bool {
-        if self.is_compact() || !self.is_complete() || self.next.len() != self.g.len() {
+        let floor_gone = self.floor && !self.floor_exact;
+        if self.is_compact() || !self.is_complete() || floor_gone || self.next.len() != self.g.len()
+        {
             return false;
         }
         self.g = Vec::new();
@@ -176,10 +188,11 @@ impl GoalValues {
     /// Whether every cell's value is computed and no change waits in the queue.
     pub fn is_complete(&self) -> bool {
         self.complete
-            && self
-                .queue
-                .iter()
-                .all(|e| self.g[e.cell as usize] == self.rhs[e.cell as usize])
+            && (self.floor
+                || self
+                    .queue
+                    .iter()
+                    .all(|e| self.g[e.cell as usize] == self.rhs[e.cell as usize]))
     }
 }
 

@@ -49,6 +49,9 @@ impl GoalValues {
     /// became blocked or free also changes its own moves and the diagonals past it, so it and
     /// its eight neighbours are recomputed.
     pub fn absorb(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
+        if self.floor {
+            return self.absorb_floor(grid, start, change);
+        }
         // A map that gained its first costs or lost its last ones: the grid's table from now
         // on, the old one for the costs the values were computed with (`fits` allowed it).
         let before = std::sync::Arc::clone(&self.costs);

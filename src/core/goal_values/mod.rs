@@ -39,8 +39,10 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 mod completion;
+mod floor;
 mod intake;
 mod known;
+mod read;
 
 /// A queue entry: the smallest key first (the heap pops the largest).
 #[derive(Clone, Copy, Debug)]
@@ -149,6 +151,13 @@ pub struct GoalValues {
     known: known::KnownRuns,
     /// The cells a change's intake recomputes anyway (set and cleared within it).
     marks: known::CellMarks,
+    /// Become a floor layer when completed (`replan_floor_values`, the `floor` module).
+    floor_requested: bool,
+    /// The values are floor values: `assumed` is each cell's floor, `g` the exact cost to the
+    /// goal on the floor map, `next` its cheapest moves; `rhs` and the queue are unused.
+    floor: bool,
+    /// A floor layer whose floor is still the map (no state rose above it since).
+    floor_exact: bool,
 }
 
 /// How the queue orders cells whose first key ties.
@@ -273,6 +282,9 @@ impl GoalValues {
             assumed: vec![0; n],
             known: known::KnownRuns::new(grid.width() as usize, n),
             marks: known::CellMarks::new(n),
+            floor_requested: false,
+            floor: false,
+            floor_exact: false,
         };
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
@@ -374,118 +386,35 @@ impl GoalValues {
             touched: self.absorb(grid, start, change),
             ..Work::default()
         };
+        if self.floor {
+            // Not bounded: the search expands no cell a fresh A* would not (the `floor`
+            // module), and the fresh plan a bound would fall back to is a search that knows
+            // less. `bound` is in processed cells, each about four A* expansions.
+            let _ = bound;
+            // A kept path costing the robot's floor value now costs the least any path can.
+            if let Some(kept) = prefer.filter(|k| self.costs_the_value(grid, k)) {
+                return Ok((Some(Path::new(kept.to_vec())), work));
+            }
+            return match self.forward(grid, start, u64::MAX) {
+                Ok((found, expanded)) => {
+                    work.processed = expanded.div_ceil(4);
+                    // Among the cheapest paths, the one the robot drives.
+                    let path = found.map(|(found, cost)| match prefer {
+                        Some(kept) if self.fixed_cost(grid, kept) == Some(cost) => {
+                            Path::new(kept.to_vec())
+                        }
+                        _ => found,
+                    });
+                    Ok((path, work))
+                }
+                Err(expanded) => {
+                    work.processed = expanded.div_ceil(4);
+                    Err(work)
+                }
+            };
+        }
         self.compute(grid, start, bound, &mut work)?;
         Ok((self.path(grid, start, prefer), work))
-    }
-
-    /// The cheapest path from `start` read from the values: the cheapest move (`c + g`) at
-    /// each cell, ties to `prefer`'s next cell (the kept path) when it is one of them.
-    pub fn path(&self, grid: &Grid, start: CellId, prefer: Option<&[CellId]>) -> Option<Path> {
-        if self.is_compact() {
-            return self.compact_path(grid, start);
-        }
-        if self.g.get(start.index()).is_none_or(|&g| g == NONE) {
-            return None;
-        }
-        // The recorded moves are the same reading, when nothing changed since and no kept
-        // path through the start asks for its ties.
-        let kept = prefer.and_then(|p| Some(&p[p.iter().position(|&c| c == start)?..]));
-        match kept {
-            // A kept path as cheap as the start's exact value is one of the cheapest: it comes
-            // back as it is, one cost a cell, instead of read again from eight neighbours.
-            Some(kept) if self.costs_the_value(grid, kept) => {
-                return Some(Path::new(kept.to_vec()));
-            }
-            None if !self.next.is_empty() => return self.recorded_path(grid, start),
-            _ => {}
-        }
-        let moves = grid.moves();
-        let table = &self.costs;
-        let mut cells = vec![start];
-        let mut at = start;
-        let mut along = prefer.and_then(|p| p.iter().position(|&c| c == start));
-        while at != self.goal {
-            if cells.len() > self.g.len() {
-                return None;
-            }
-            let mut best = (NONE, u32::MAX);
-            let mut costs = [NONE; 8];
-            for (a, slot) in costs.iter_mut().enumerate().take(self.actions) {
-                let n = moves.get(at, a);
-                if n >= REFUSED {
-                    continue;
-                }
-                *slot = add(table.get(grid, a, CellId(n)), self.g[n as usize]);
-                if *slot < best.0 {
-                    best = (*slot, n);
-                }
-            }
-            if best.0 == NONE {
-                return None;
-            }
-            let kept_next = along
-                .zip(prefer)
-                .and_then(|(i, p)| p.get(i + 1).copied())
-                .filter(|&next| {
-                    (0..self.actions).any(|a| moves.get(at, a) == next.0 && costs[a] == best.0)
-                });
-            let next = match kept_next {
-                Some(n) => {
-                    along = along.map(|i| i + 1);
-                    n
-                }
-                None => {
-                    along = None;
-                    CellId(best.1)
-                }
-            };
-            cells.push(next);
-            at = next;
-        }
-        Some(Path::new(cells))
-    }
-
-    /// Whether `cells` (from a cell with a value) is a path to the goal of legal moves costing
-    /// exactly that cell's value: then, the values being exact there, it is a cheapest path,
-    /// and every move along it is one of the cheapest the values would read.
-    fn costs_the_value(&self, grid: &Grid, cells: &[CellId]) -> bool {
-        let (Some(&first), Some(&last)) = (cells.first(), cells.last()) else {
-            return false;
-        };
-        if last != self.goal || self.g[first.index()] == NONE {
-            return false;
-        }
-        let moves = grid.moves();
-        let mut sum = 0u64;
-        for step in cells.windows(2) {
-            let (at, next) = (step[0], step[1]);
-            let Some(a) = (0..self.actions).find(|&a| moves.get(at, a) == next.0) else {
-                return false;
-            };
-            sum += self.costs.get(grid, a, next);
-        }
-        sum == self.g[first.index()]
-    }
-
-    /// The path along the recorded moves ([`GoalValues::record_moves`]).
-    fn recorded_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
-        // The recorded moves were legal on this map (they are dropped on any change), so a
-        // move's target is the cell's index plus the move's offset: one read a cell, not two.
-        let mut step = [0i64; 8];
-        for (s, &(dx, dy)) in step.iter_mut().zip(grid.connectivity().offsets()) {
-            *s = dx + dy * self.width;
-        }
-        let mut cells = vec![start];
-        let mut at = start.0 as i64;
-        while at != i64::from(self.goal.0) {
-            let a = self.next[at as usize];
-            if a == NO_MOVE || cells.len() > self.next.len() {
-                return None;
-            }
-            at += step[a as usize];
-            cells.push(CellId(at as u32));
-        }
-        Some(Path::new(cells))
     }
 
     fn xy(&self, c: u32) -> (i64, i64) {

@@ -1,0 +1,348 @@
+//! Floor values: the layer as a lower bound that people walking past cost nothing to keep
+//! (`replan_floor_values`), and the replan as a forward search it guides.
+//!
+//! D* Lite keeps every value exact. On a live costmap that is the expensive part: a person
+//! stepping onto the way raises every value behind them (each raised cell processed twice,
+//! with its predecessors), and stepping off lowers them all again, a second pass over the
+//! same shadow, while a fresh A* on the short queries of a moving robot expands a few hundred
+//! cells. A floor layer keeps instead, per cell, the lowest state (cost value, or blocked)
+//! the cell has had since the layer was built, and the exact cost to the goal on that floor
+//! map. Why that is enough:
+//!
+//! - **It stays a consistent heuristic for free.** A current move costs at least its floor
+//!   cost and every move legal now is legal on the floor map (a cell blocked on the floor has
+//!   been blocked all along), so `g(p) <= c_now(p, s) + g(s)` holds for every move the robot
+//!   can take, and `g(goal) = 0`. A cost that rises (a person stepping in, a wall appearing)
+//!   changes nothing: one comparison a changed cell. Only a state below the floor (a person
+//!   leaving a cell they stood on when the layer was built, an obstacle removed) lowers the
+//!   floor, and then the values it reaches are lowered, a decrease-only Dijkstra pass.
+//! - **The replan is an A\* that the values guide** from the robot's cell, on the map as it is
+//!   now. With a consistent heuristic at least the octile distance (the floor's costs are
+//!   costs of real moves), it expands no cell a fresh A* with the octile heuristic would not
+//!   (ties aside): never worse than fresh, by construction.
+//! - **It stops where the floor is the truth.** Each cell's floor-cheapest move is kept
+//!   (`next`). When the search takes a cell whose floor-cheapest way on to the goal has every
+//!   cell at its floor state and every move still legal, that way costs exactly the cell's value
+//!   now; the cell being the open list's cheapest `G + g`, no path can beat `G + g`, so the
+//!   plan is the search's way to the cell and that chain (path reuse, as in Multipath Adaptive
+//!   A*). With no one on the way, the search takes the robot's cell and stops.
+//!
+//! # Interpretations
+//!
+//! - The floor is per cell and never rises while the layer lives: a wall that stays is
+//!   searched around by every replan (within the A* bound above), not learned. Building the
+//!   layer again (a new goal, a change of cost factors) takes the map as it is then.
+//! - The layer is built whole (a Dijkstra search from the goal over every cell that reaches
+//!   it) when it is first completed; until then the layer's replans are D* Lite's.
+
+use super::intake::state_of;
+use super::{add, GoalValues, BLOCKED, NONE, NO_MOVE};
+use crate::core::actions::{Connectivity, OPPOSITE};
+use crate::core::cell::CellId;
+use crate::core::change::MapChange;
+use crate::core::grid::Grid;
+use crate::core::moves::REFUSED;
+use crate::core::path::Path;
+use std::cell::RefCell;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// The forward search's per-cell memory, one per thread (a layer is held per goal; its search
+/// memory need not be).
+#[derive(Default)]
+struct Forward {
+    /// Cost from the robot, valid where `seen` is this search's stamp.
+    cost: Vec<u64>,
+    parent: Vec<u32>,
+    seen: Vec<u32>,
+    /// Whether a cell's floor chain is clean: `stamp << 1 | clean`, this search's stamp only.
+    chain: Vec<u32>,
+    stamp: u32,
+    open: BinaryHeap<(Reverse<u64>, u64, u32)>,
+    walked: Vec<u32>,
+}
+
+impl Forward {
+    fn begin(&mut self, cells: usize) {
+        if self.cost.len() != cells || self.stamp >= (u32::MAX >> 1) - 1 {
+            self.cost = vec![0; cells];
+            self.parent = vec![0; cells];
+            self.seen = vec![0; cells];
+            self.chain = vec![0; cells];
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+        self.open.clear();
+    }
+}
+
+thread_local! {
+    static FORWARD: RefCell<Forward> = RefCell::new(Forward::default());
+}
+
+impl GoalValues {
+    /// Whether the layer holds floor values ([`crate::core::goal_values`]'s `floor` module):
+    /// a lower bound kept for free under rises, answering by a guided forward search.
+    pub fn is_floor(&self) -> bool {
+        self.floor
+    }
+
+    /// Whether the layer becomes a floor layer when it is completed.
+    pub fn floor_requested(&self) -> bool {
+        self.floor_requested
+    }
+
+    /// The layer, made a floor layer when it is completed (`on`), or kept D* Lite's.
+    pub fn with_floor(mut self, on: bool) -> Self {
+        self.floor_requested = on;
+        self
+    }
+
+    /// The cell `action` leads to from `p` on the floor map: in the map, floor-free, and for a
+    /// diagonal with both cells beside it floor-free (moves never cut a corner).
+    #[inline]
+    fn floor_target(&self, p: usize, action: usize) -> Option<usize> {
+        let (dx, dy) = Connectivity::Eight.offsets()[action];
+        let w = self.width;
+        let h = self.g.len() as i64 / w;
+        let (x, y) = (p as i64 % w, p as i64 / w);
+        let (nx, ny) = (x + dx, y + dy);
+        if nx < 0 || ny < 0 || nx >= w || ny >= h {
+            return None;
+        }
+        let n = (ny * w + nx) as usize;
+        if self.assumed[n] == BLOCKED {
+            return None;
+        }
+        if dx != 0 && dy != 0 {
+            let side_a = (y * w + nx) as usize;
+            let side_b = (ny * w + x) as usize;
+            if self.assumed[side_a] == BLOCKED || self.assumed[side_b] == BLOCKED {
+                return None;
+            }
+        }
+        Some(n)
+    }
+
+    /// Makes a layer just built whole a floor layer: the states it was built on (every cell's,
+    /// taken then) are the floor, its values exact on them.
+    pub(super) fn become_floor(&mut self) {
+        self.queue.clear();
+        self.rhs = Vec::new();
+        self.floor = true;
+        self.floor_exact = true;
+    }
+
+    /// Takes `change` (now `grid`) into a floor layer: a state below a cell's floor lowers it
+    /// and the values it reaches; anything else only says the floor is no longer the map.
+    /// Returns the cells whose value was lowered.
+    pub(super) fn absorb_floor(&mut self, grid: &Grid, start: CellId, change: &MapChange) -> u64 {
+        if !self.costs.fits(grid) {
+            // `fits` allowed it: a map gaining its first costs or losing its last, whose cells
+            // that changed value are in the change.
+            self.costs = std::sync::Arc::new(super::FixedCosts::of(grid));
+        }
+        self.last = start;
+        let mut lowered: Vec<(u32, u8)> = Vec::new();
+        for &c in change
+            .raised()
+            .iter()
+            .chain(change.lowered())
+            .chain(change.new_obstacles())
+            .chain(change.freed())
+        {
+            let (now, floor) = (state_of(grid, c), self.assumed[c.index()]);
+            if now < floor {
+                self.assumed[c.index()] = now;
+                lowered.push((c.0, floor));
+            } else if now > floor {
+                self.floor_exact = false;
+            }
+        }
+        self.lower(&lowered)
+    }
+
+    /// Lowers the values the lowered floor cells reach (`(cell, floor before)`): a freed cell
+    /// computes its own lookahead and its neighbours' (the diagonals past it), a cheaper one
+    /// offers itself to its predecessors; then a decrease-only Dijkstra pass. `next` follows.
+    fn lower(&mut self, lowered: &[(u32, u8)]) -> u64 {
+        let mut open: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+        let goal = self.goal.index();
+        for &(c, before) in lowered {
+            let c = c as usize;
+            if before == BLOCKED {
+                let mut around = [usize::MAX; 9];
+                around[0] = c;
+                for a in 0..self.actions {
+                    if let Some(n) = self.floor_target(c, a) {
+                        around[a + 1] = n;
+                    }
+                }
+                for &x in around.iter().filter(|&&x| x != usize::MAX) {
+                    if x == goal || self.assumed[x] == BLOCKED {
+                        continue;
+                    }
+                    for a in 0..self.actions {
+                        if let Some(n) = self.floor_target(x, a) {
+                            let via = add(self.costs.by_value(a, self.assumed[n]), self.g[n]);
+                            if via < self.g[x] {
+                                self.g[x] = via;
+                                self.next[x] = a as u8;
+                                open.push(Reverse((via, x as u32)));
+                            }
+                        }
+                    }
+                }
+            } else if self.g[c] != NONE {
+                open.push(Reverse((self.g[c], c as u32)));
+            }
+        }
+        let mut processed = 0;
+        while let Some(Reverse((gu, u))) = open.pop() {
+            let u = u as usize;
+            if gu > self.g[u] {
+                continue;
+            }
+            processed += 1;
+            for a in 0..self.actions {
+                let Some(p) = self.floor_target(u, a) else {
+                    continue;
+                };
+                // The move from `p` into `u`.
+                let b = OPPOSITE[a];
+                let via = gu + self.costs.by_value(b, self.assumed[u]);
+                if p != goal && via < self.g[p] {
+                    self.g[p] = via;
+                    self.next[p] = b as u8;
+                    open.push(Reverse((via, p as u32)));
+                }
+            }
+        }
+        processed
+    }
+
+    /// The replan of a floor layer: A* from `start` on `grid` guided by the values, stopping
+    /// at the goal or at a cell whose floor chain is the truth now. Past `bound` cells expanded
+    /// it stops with `Err` (the expansions). `Ok(None)`: no path.
+    pub(super) fn forward(
+        &self,
+        grid: &Grid,
+        start: CellId,
+        bound: u64,
+    ) -> Result<(Option<(Path, u64)>, u64), u64> {
+        if self.g[start.index()] == NONE || grid.is_blocked(self.goal) {
+            // No way on the floor map, whose moves include every move legal now.
+            return Ok((None, 0));
+        }
+        FORWARD.with(|scratch| {
+            let mut s = scratch.borrow_mut();
+            self.search(grid, start, bound, &mut s)
+        })
+    }
+
+    fn search(
+        &self,
+        grid: &Grid,
+        start: CellId,
+        bound: u64,
+        s: &mut Forward,
+    ) -> Result<(Option<(Path, u64)>, u64), u64> {
+        s.begin(self.g.len());
+        let moves = grid.moves();
+        let stamp = s.stamp;
+        let si = start.index();
+        s.cost[si] = 0;
+        s.parent[si] = start.0;
+        s.seen[si] = stamp;
+        s.open.push((Reverse(self.g[si]), 0, start.0));
+        let mut expanded = 0u64;
+        while let Some((_, cost, u)) = s.open.pop() {
+            let ui = u as usize;
+            if cost > s.cost[ui] {
+                continue;
+            }
+            expanded += 1;
+            if expanded > bound {
+                return Err(expanded);
+            }
+            if ui == self.goal.index() || self.chain_clean(grid, ui, s) {
+                let found = self.splice(grid, start, ui, s);
+                return Ok((Some((found, cost + self.g[ui])), expanded));
+            }
+            for a in 0..self.actions {
+                let n = moves.get(CellId(u), a);
+                if n >= REFUSED {
+                    continue;
+                }
+                let ni = n as usize;
+                let h = self.g[ni];
+                if h == NONE {
+                    continue;
+                }
+                let via = cost + self.costs.get(grid, a, CellId(n));
+                if s.seen[ni] != stamp || via < s.cost[ni] {
+                    s.seen[ni] = stamp;
+                    s.cost[ni] = via;
+                    s.parent[ni] = u;
+                    s.open.push((Reverse(via + h), via, n));
+                }
+            }
+        }
+        Ok((None, expanded))
+    }
+
+    /// Whether the floor chain from `cell` (its floor-cheapest moves to the goal) is the
+    /// truth now: every move on it legal and every cell at its floor state, so that it costs
+    /// exactly the cell's value. Each cell's answer is kept for the search.
+    fn chain_clean(&self, grid: &Grid, cell: usize, s: &mut Forward) -> bool {
+        let mark = s.stamp << 1;
+        let moves = grid.moves();
+        let goal = self.goal.index();
+        s.walked.clear();
+        let mut at = cell;
+        let clean = loop {
+            if at == goal {
+                break true;
+            }
+            let memo = s.chain[at];
+            if memo >> 1 == s.stamp {
+                break memo & 1 == 1;
+            }
+            s.walked.push(at as u32);
+            let a = self.next[at];
+            if a == NO_MOVE {
+                break false;
+            }
+            let n = moves.get(CellId(at as u32), usize::from(a));
+            if n >= REFUSED || state_of(grid, CellId(n)) != self.assumed[n as usize] {
+                break false;
+            }
+            at = n as usize;
+        };
+        // A clean chain ends the search: only a dirty one is asked about again.
+        if !clean {
+            for &w in &s.walked {
+                s.chain[w as usize] = mark;
+            }
+        }
+        clean
+    }
+
+    /// The search's way from `start` to `cell`, then `cell`'s floor chain to the goal.
+    fn splice(&self, grid: &Grid, start: CellId, cell: usize, s: &Forward) -> Path {
+        let mut cells = vec![CellId(cell as u32)];
+        let mut at = cell;
+        while at != start.index() {
+            at = s.parent[at] as usize;
+            cells.push(CellId(at as u32));
+        }
+        cells.reverse();
+        let moves = grid.moves();
+        let mut at = cell;
+        while at != self.goal.index() {
+            at = moves.get(CellId(at as u32), usize::from(self.next[at])) as usize;
+            cells.push(CellId(at as u32));
+        }
+        Path::new(cells)
+    }
+}

@@ -1,0 +1,123 @@
+//! Reading a path out of the values: the cheapest move from each cell, ties to the kept path.
+
+use super::{add, GoalValues, NONE, NO_MOVE};
+use crate::core::cell::CellId;
+use crate::core::grid::Grid;
+use crate::core::moves::REFUSED;
+use crate::core::path::Path;
+
+impl GoalValues {
+    /// The cheapest path from `start` read from the values: the cheapest move (`c + g`) at
+    /// each cell, ties to `prefer`'s next cell (the kept path) when it is one of them.
+    pub fn path(&self, grid: &Grid, start: CellId, prefer: Option<&[CellId]>) -> Option<Path> {
+        if self.is_compact() {
+            return self.compact_path(grid, start);
+        }
+        if self.g.get(start.index()).is_none_or(|&g| g == NONE) {
+            return None;
+        }
+        // The recorded moves are the same reading, when nothing changed since and no kept
+        // path through the start asks for its ties.
+        let kept = prefer.and_then(|p| Some(&p[p.iter().position(|&c| c == start)?..]));
+        match kept {
+            // A kept path as cheap as the start's exact value is one of the cheapest: it comes
+            // back as it is, one cost a cell, instead of read again from eight neighbours.
+            Some(kept) if self.costs_the_value(grid, kept) => {
+                return Some(Path::new(kept.to_vec()));
+            }
+            None if !self.next.is_empty() => return self.recorded_path(grid, start),
+            _ => {}
+        }
+        let moves = grid.moves();
+        let table = &self.costs;
+        let mut cells = vec![start];
+        let mut at = start;
+        let mut along = prefer.and_then(|p| p.iter().position(|&c| c == start));
+        while at != self.goal {
+            if cells.len() > self.g.len() {
+                return None;
+            }
+            let mut best = (NONE, u32::MAX);
+            let mut costs = [NONE; 8];
+            for (a, slot) in costs.iter_mut().enumerate().take(self.actions) {
+                let n = moves.get(at, a);
+                if n >= REFUSED {
+                    continue;
+                }
+                *slot = add(table.get(grid, a, CellId(n)), self.g[n as usize]);
+                if *slot < best.0 {
+                    best = (*slot, n);
+                }
+            }
+            if best.0 == NONE {
+                return None;
+            }
+            let kept_next = along
+                .zip(prefer)
+                .and_then(|(i, p)| p.get(i + 1).copied())
+                .filter(|&next| {
+                    (0..self.actions).any(|a| moves.get(at, a) == next.0 && costs[a] == best.0)
+                });
+            let next = match kept_next {
+                Some(n) => {
+                    along = along.map(|i| i + 1);
+                    n
+                }
+                None => {
+                    along = None;
+                    CellId(best.1)
+                }
+            };
+            cells.push(next);
+            at = next;
+        }
+        Some(Path::new(cells))
+    }
+
+    /// Whether `cells` (from a cell with a value) is a path to the goal of legal moves costing
+    /// exactly that cell's value: then, the values being exact there, it is a cheapest path,
+    /// and every move along it is one of the cheapest the values would read.
+    pub(super) fn costs_the_value(&self, grid: &Grid, cells: &[CellId]) -> bool {
+        let Some(&first) = cells.first() else {
+            return false;
+        };
+        self.g[first.index()] != NONE && self.fixed_cost(grid, cells) == Some(self.g[first.index()])
+    }
+
+    /// What `cells` cost on `grid` in fixed point, when they are a path to the goal of legal
+    /// moves.
+    pub(super) fn fixed_cost(&self, grid: &Grid, cells: &[CellId]) -> Option<u64> {
+        if cells.last() != Some(&self.goal) {
+            return None;
+        }
+        let moves = grid.moves();
+        let mut sum = 0u64;
+        for step in cells.windows(2) {
+            let (at, next) = (step[0], step[1]);
+            let a = (0..self.actions).find(|&a| moves.get(at, a) == next.0)?;
+            sum += self.costs.get(grid, a, next);
+        }
+        Some(sum)
+    }
+
+    /// The path along the recorded moves ([`GoalValues::record_moves`]).
+    pub(super) fn recorded_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
+        // The recorded moves were legal on this map (they are dropped on any change), so a
+        // move's target is the cell's index plus the move's offset: one read a cell, not two.
+        let mut step = [0i64; 8];
+        for (s, &(dx, dy)) in step.iter_mut().zip(grid.connectivity().offsets()) {
+            *s = dx + dy * self.width;
+        }
+        let mut cells = vec![start];
+        let mut at = start.0 as i64;
+        while at != i64::from(self.goal.0) {
+            let a = self.next[at as usize];
+            if a == NO_MOVE || cells.len() > self.next.len() {
+                return None;
+            }
+            at += step[a as usize];
+            cells.push(CellId(at as u32));
+        }
+        Some(Path::new(cells))
+    }
+}
