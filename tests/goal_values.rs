@@ -2,7 +2,8 @@
 //! costed grids: over chains of updates that raise and lower costs and flip cells both ways in
 //! one update (maps that gain their first costs or lose their last ones among them), with the robot moving along its path and replans cut short by small work
 //! bounds, every answered replan costs the optimum on the changed map, under either order of
-//! the queue's ties.
+//! the queue's ties; and the same of a floor layer (`replan_floor_values`), whose replans are
+//! forward searches its floor values guide.
 
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};

@@ -409,6 +409,7 @@ fn replan_by_values(
     match answer {
         Ok((Some(found), work)) => {
             repair.work = work.processed;
+            repair.floor_values = layer.is_floor();
             let mut plan = answered(grid, params, found, suffix, q, repair, fresh_work)?;
             plan.goal_values = Some(layer);
             Ok(plan)

@@ -86,6 +86,9 @@ pub struct Repair {
     pub rows_forgotten: usize,
     /// The kept path's exact tail the replan may end on (its first cell on), empty when none.
     pub tail: Vec<CellId>,
+    /// The goal's floor values answered (`replan_floor_values`): a search they guided, its
+    /// work in processed cells of four expansions each.
+    pub floor_values: bool,
 }
 
 /// Whether a replan after `change` plans afresh under `params` (with `replan_repair` on; without

@@ -113,8 +113,11 @@ def test_a_person_walking_across_the_path_replans_each_patch_from_the_kept_table
     # Each patch moves a 2x2 "person" of cost 60 (dearer, not blocked) a cell on: the cells it
     # leaves get cheaper and the ones it enters dearer in one update. Under the held goal each
     # update replans from the kept Q-table (the values the move makes too low raised by
-    # propagation), not afresh, and every plan costs the optimum of the patched costmap.
+    # propagation), not afresh, and every plan costs the optimum of the patched costmap. Once
+    # the goal's layer is completed (off the executor, after the first plan) the replans are
+    # the searches its floor values guide.
     s = CostmapSession(peer, start_node, domain)
+    guided = []
     try:
         s.peer.send(s.node, PoseStamped, "/goal_pose", pose_stamped(*centre(s.m, *GOAL)), r"new goal")
         s.next_status(SUCCEEDED)
@@ -135,9 +138,11 @@ def test_a_person_walking_across_the_path_replans_each_patch_from_the_kept_table
             assert st.is_replan and not st.fell_back, st.message
             assert "against a fresh plan's estimate" in st.message, st.message
             assert abs(st.path_cost - st.optimal_cost) <= 1e-6 * st.optimal_cost, st.message
+            guided.append("guided by the goal's floor values" in st.message)
             assert s.peer.spin_until(lambda: len(s.plans) > n_plans, 10)
             assert_valid_path(current, s.plans[-1], START, GOAL)
             old = new
+        assert guided[-1], guided
     finally:
         s.close()
 

@@ -47,32 +47,52 @@ use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+/// No cell: a move [`GoalValues::floor_targets`] does not have.
+const NO_CELL: usize = usize::MAX;
+
 /// The forward search's per-cell memory, one per thread (a layer is held per goal; its search
-/// memory need not be).
+/// memory need not be), laid out as the tuned A*'s: a generation stamp, the cost from the robot
+/// and a byte for the move that reached the cell and two marks.
 #[derive(Default)]
 struct Forward {
-    /// Cost from the robot, valid where `seen` is this search's stamp.
+    stamp: Vec<u32>,
     cost: Vec<u64>,
-    parent: Vec<u32>,
-    seen: Vec<u32>,
-    /// Whether a cell's floor chain is clean: `stamp << 1 | clean`, this search's stamp only.
-    chain: Vec<u32>,
-    stamp: u32,
+    /// The move that reached the cell, [`CLOSED`] once expanded, [`DIRTY`] once its floor
+    /// chain was found not to be the truth.
+    reached: Vec<u8>,
+    generation: u32,
     open: BinaryHeap<(Reverse<u64>, u64, u32)>,
     walked: Vec<u32>,
 }
 
+const CLOSED: u8 = 0x80;
+const DIRTY: u8 = 0x40;
+const MOVE: u8 = 0x0f;
+
 impl Forward {
     fn begin(&mut self, cells: usize) {
-        if self.cost.len() != cells || self.stamp >= (u32::MAX >> 1) - 1 {
+        if self.stamp.len() != cells {
+            self.stamp = vec![0; cells];
             self.cost = vec![0; cells];
-            self.parent = vec![0; cells];
-            self.seen = vec![0; cells];
-            self.chain = vec![0; cells];
-            self.stamp = 0;
+            self.reached = vec![0; cells];
+            self.generation = 0;
         }
-        self.stamp += 1;
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
         self.open.clear();
+    }
+
+    /// Marks `cell` seen by this search (unreached: no cost yet) if it was not.
+    #[inline]
+    fn see(&mut self, cell: usize) {
+        if self.stamp[cell] != self.generation {
+            self.stamp[cell] = self.generation;
+            self.cost[cell] = u64::MAX;
+            self.reached[cell] = 0;
+        }
     }
 }
 
@@ -98,30 +118,30 @@ impl GoalValues {
         self
     }
 
-    /// The cell `action` leads to from `p` on the floor map: in the map, floor-free, and for a
-    /// diagonal with both cells beside it floor-free (moves never cut a corner).
+    /// The cells the moves from `p` lead to on the floor map, by action ([`NO_CELL`] for none):
+    /// in the map, floor-free, and for a diagonal with both cells beside it floor-free (moves
+    /// never cut a corner). The cell's column and row are taken once for all eight.
     #[inline]
-    fn floor_target(&self, p: usize, action: usize) -> Option<usize> {
-        let (dx, dy) = Connectivity::Eight.offsets()[action];
+    fn floor_targets(&self, p: usize) -> [usize; 8] {
+        let mut out = [NO_CELL; 8];
         let w = self.width;
         let h = self.g.len() as i64 / w;
         let (x, y) = (p as i64 % w, p as i64 / w);
-        let (nx, ny) = (x + dx, y + dy);
-        if nx < 0 || ny < 0 || nx >= w || ny >= h {
-            return None;
-        }
-        let n = (ny * w + nx) as usize;
-        if self.assumed[n] == BLOCKED {
-            return None;
-        }
-        if dx != 0 && dy != 0 {
-            let side_a = (y * w + nx) as usize;
-            let side_b = (ny * w + x) as usize;
-            if self.assumed[side_a] == BLOCKED || self.assumed[side_b] == BLOCKED {
-                return None;
+        let free = |i: i64| self.assumed[i as usize] != BLOCKED;
+        for (a, &(dx, dy)) in Connectivity::Eight.offsets()[..self.actions]
+            .iter()
+            .enumerate()
+        {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                continue;
+            }
+            let n = ny * w + nx;
+            if free(n) && (dx == 0 || dy == 0 || (free(y * w + nx) && free(ny * w + x))) {
+                out[a] = n as usize;
             }
         }
-        Some(n)
+        out
     }
 
     /// Makes a layer just built whole a floor layer: the states it was built on (every cell's,
@@ -171,25 +191,20 @@ impl GoalValues {
         for &(c, before) in lowered {
             let c = c as usize;
             if before == BLOCKED {
-                let mut around = [usize::MAX; 9];
-                around[0] = c;
-                for a in 0..self.actions {
-                    if let Some(n) = self.floor_target(c, a) {
-                        around[a + 1] = n;
-                    }
-                }
-                for &x in around.iter().filter(|&&x| x != usize::MAX) {
+                let targets = self.floor_targets(c);
+                for x in std::iter::once(c).chain(targets.into_iter().filter(|&n| n != NO_CELL)) {
                     if x == goal || self.assumed[x] == BLOCKED {
                         continue;
                     }
-                    for a in 0..self.actions {
-                        if let Some(n) = self.floor_target(x, a) {
-                            let via = add(self.costs.by_value(a, self.assumed[n]), self.g[n]);
-                            if via < self.g[x] {
-                                self.g[x] = via;
-                                self.next[x] = a as u8;
-                                open.push(Reverse((via, x as u32)));
-                            }
+                    for (a, n) in self.floor_targets(x).into_iter().enumerate() {
+                        if n == NO_CELL {
+                            continue;
+                        }
+                        let via = add(self.costs.by_value(a, self.assumed[n]), self.g[n]);
+                        if via < self.g[x] {
+                            self.g[x] = via;
+                            self.next[x] = a as u8;
+                            open.push(Reverse((via, x as u32)));
                         }
                     }
                 }
@@ -204,14 +219,17 @@ impl GoalValues {
                 continue;
             }
             processed += 1;
-            for a in 0..self.actions {
-                let Some(p) = self.floor_target(u, a) else {
+            // Every move into `u` enters at `u`'s floor: two costs serve them.
+            let value = self.assumed[u];
+            let cost = [self.costs.by_value(0, value), self.costs.by_value(4, value)];
+            for (a, p) in self.floor_targets(u).into_iter().enumerate() {
+                if p == NO_CELL || p == goal {
                     continue;
-                };
+                }
                 // The move from `p` into `u`.
                 let b = OPPOSITE[a];
-                let via = gu + self.costs.by_value(b, self.assumed[u]);
-                if p != goal && via < self.g[p] {
+                let via = gu + cost[usize::from(b >= 4)];
+                if via < self.g[p] {
                     self.g[p] = via;
                     self.next[p] = b as u8;
                     open.push(Reverse((via, p as u32)));
@@ -249,18 +267,17 @@ impl GoalValues {
     ) -> Result<(Option<(Path, u64)>, u64), u64> {
         s.begin(self.g.len());
         let moves = grid.moves();
-        let stamp = s.stamp;
         let si = start.index();
+        s.see(si);
         s.cost[si] = 0;
-        s.parent[si] = start.0;
-        s.seen[si] = stamp;
         s.open.push((Reverse(self.g[si]), 0, start.0));
         let mut expanded = 0u64;
         while let Some((_, cost, u)) = s.open.pop() {
             let ui = u as usize;
-            if cost > s.cost[ui] {
+            if s.reached[ui] & CLOSED != 0 || cost > s.cost[ui] {
                 continue;
             }
+            s.reached[ui] |= CLOSED;
             expanded += 1;
             if expanded > bound {
                 return Err(expanded);
@@ -280,12 +297,13 @@ impl GoalValues {
                     continue;
                 }
                 let via = cost + self.costs.get(grid, a, CellId(n));
-                if s.seen[ni] != stamp || via < s.cost[ni] {
-                    s.seen[ni] = stamp;
-                    s.cost[ni] = via;
-                    s.parent[ni] = u;
-                    s.open.push((Reverse(via + h), via, n));
+                s.see(ni);
+                if s.reached[ni] & CLOSED != 0 || via >= s.cost[ni] {
+                    continue;
                 }
+                s.cost[ni] = via;
+                s.reached[ni] = (s.reached[ni] & DIRTY) | a as u8;
+                s.open.push((Reverse(via + h), via, n));
             }
         }
         Ok((None, expanded))
@@ -293,9 +311,8 @@ impl GoalValues {
 
     /// Whether the floor chain from `cell` (its floor-cheapest moves to the goal) is the
     /// truth now: every move on it legal and every cell at its floor state, so that it costs
-    /// exactly the cell's value. Each cell's answer is kept for the search.
+    /// exactly the cell's value. A chain found dirty is marked along its cells for the search.
     fn chain_clean(&self, grid: &Grid, cell: usize, s: &mut Forward) -> bool {
-        let mark = s.stamp << 1;
         let moves = grid.moves();
         let goal = self.goal.index();
         s.walked.clear();
@@ -304,9 +321,8 @@ impl GoalValues {
             if at == goal {
                 break true;
             }
-            let memo = s.chain[at];
-            if memo >> 1 == s.stamp {
-                break memo & 1 == 1;
+            if s.stamp[at] == s.generation && s.reached[at] & DIRTY != 0 {
+                break false;
             }
             s.walked.push(at as u32);
             let a = self.next[at];
@@ -321,8 +337,10 @@ impl GoalValues {
         };
         // A clean chain ends the search: only a dirty one is asked about again.
         if !clean {
-            for &w in &s.walked {
-                s.chain[w as usize] = mark;
+            for i in 0..s.walked.len() {
+                let w = s.walked[i] as usize;
+                s.see(w);
+                s.reached[w] |= DIRTY;
             }
         }
         clean
@@ -330,14 +348,15 @@ impl GoalValues {
 
     /// The search's way from `start` to `cell`, then `cell`'s floor chain to the goal.
     fn splice(&self, grid: &Grid, start: CellId, cell: usize, s: &Forward) -> Path {
+        let moves = grid.moves();
         let mut cells = vec![CellId(cell as u32)];
-        let mut at = cell;
-        while at != start.index() {
-            at = s.parent[at] as usize;
-            cells.push(CellId(at as u32));
+        let mut at = CellId(cell as u32);
+        while at != start {
+            let a = usize::from(s.reached[at.index()] & MOVE);
+            at = CellId(moves.get(at, OPPOSITE[a]));
+            cells.push(at);
         }
         cells.reverse();
-        let moves = grid.moves();
         let mut at = cell;
         while at != self.goal.index() {
             at = moves.get(CellId(at as u32), usize::from(self.next[at])) as usize;

@@ -28,6 +28,9 @@
 //!   entered cell's factor ([`crate::core::grid`]), as the learners and the reference A*.
 //! - **Memory.** Two `u64` per cell (16 bytes), a byte for the state the values assume, and
 //!   the queue's entries (24 bytes each).
+//! - **Floor values** (`replan_floor_values`): once completed, a layer may instead keep a lower
+//!   bound that rising costs leave as it is, and answer by a forward search it guides (the
+//!   `floor` module); `rhs` and the queue are then dropped.
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;

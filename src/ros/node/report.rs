@@ -83,6 +83,9 @@ pub(super) fn plan_line(what: &str, plan: &Plan, path: &Path, out: &Reference) -
                 bound_text(r.bound),
                 if r.kept_path { ", the kept path kept" } else { "" }
             ));
+            if r.floor_values {
+                line.push_str(", guided by the goal's floor values");
+            }
         }
     }
     line
