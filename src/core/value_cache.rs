@@ -175,6 +175,12 @@ impl CachedGoal {
     /// the whole map yet: its values then come from a search over every cell anyway). `None`
     /// when the layer is complete already or the goal is not on the map.
     pub fn completion(&self) -> Option<Completion> {
+        self.completion_as(None)
+    }
+
+    /// [`CachedGoal::completion`], the layer made a floor layer when completed or not by
+    /// `floor` (`replan_floor_values`; `None`: as the layer asks, no floor for a new one).
+    fn completion_as(&self, floor: Option<bool>) -> Option<Completion> {
         let goal = self.grid.cell(self.goal)?;
         let layer = match &self.goal_values {
             // A compact layer answers on its own map; once the map changed, it starts over.
@@ -188,6 +194,10 @@ impl CachedGoal {
             Some(l) => GoalValues::with_ties(&self.grid, goal, goal, l.ties())
                 .with_floor(l.floor_requested()),
             None => GoalValues::new(&self.grid, goal, goal),
+        };
+        let layer = match floor {
+            Some(on) if !layer.is_floor() => layer.with_floor(on),
+            _ => layer,
         };
         Some(Completion {
             grid: Arc::clone(&self.grid),
@@ -262,6 +272,8 @@ struct Slot {
 #[derive(Clone, Debug)]
 pub struct ValueCache {
     budget: usize,
+    /// Completions make floor layers (`replan_floor_values`).
+    floor_values: bool,
     slots: Vec<Slot>,
     clock: u64,
     dropped: u64,
@@ -273,6 +285,7 @@ impl ValueCache {
     pub fn new(budget: usize) -> ValueCache {
         ValueCache {
             budget,
+            floor_values: false,
             slots: Vec::new(),
             clock: 0,
             dropped: 0,
@@ -288,6 +301,11 @@ impl ValueCache {
     pub fn set_budget(&mut self, budget: usize) {
         self.budget = budget;
         self.trim();
+    }
+
+    /// Whether its completions make floor layers (`replan_floor_values`; off when new).
+    pub fn set_floor_values(&mut self, on: bool) {
+        self.floor_values = on;
     }
 
     /// Bytes held by the entries.
@@ -313,6 +331,17 @@ impl ValueCache {
     /// Whether `goal` is cached.
     pub fn contains(&self, goal: Coord) -> bool {
         self.slots.iter().any(|s| s.entry.goal == goal)
+    }
+
+    /// Whether `goal`'s entry holds a floor layer (`replan_floor_values`, completed).
+    pub fn holds_floor_layer(&self, goal: Coord) -> bool {
+        self.slots.iter().any(|s| {
+            s.entry.goal == goal
+                && s.entry
+                    .goal_values
+                    .as_ref()
+                    .is_some_and(GoalValues::is_floor)
+        })
     }
 
     /// Takes `goal`'s entry out to plan with (it is put back with [`ValueCache::put`]); while
@@ -368,7 +397,7 @@ impl ValueCache {
             .iter()
             .find(|s| s.entry.goal == goal)?
             .entry
-            .completion();
+            .completion_as(Some(self.floor_values));
         let Some(mut job) = job else {
             return Some(0);
         };
@@ -384,7 +413,7 @@ impl ValueCache {
             .iter()
             .find(|s| s.entry.goal == goal)?
             .entry
-            .completion()
+            .completion_as(Some(self.floor_values))
     }
 
     /// Puts a completed layer into its goal's entry, when still cached: the maps that came

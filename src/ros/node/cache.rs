@@ -49,6 +49,21 @@ impl NodeState {
         Some(Warm { kept, why, changed })
     }
 
+    /// The goal's kept values from the cache when its entry holds a floor layer (completed
+    /// there off the executor, after the plan): a held goal's replan on a changed map then
+    /// answers from it, as a request to a cached goal does. `None` otherwise: the held plan's
+    /// own table and layer serve.
+    pub(super) fn floor_kept(
+        &mut self,
+        goal: crate::core::cell::Coord,
+        grid: &Arc<Grid>,
+    ) -> Option<Kept> {
+        if !self.value_cache.holds_floor_layer(goal) {
+            return None;
+        }
+        self.value_cache.take(goal)?.into_kept(grid).ok()
+    }
+
     /// Puts what a job learned back in the cache, taken to the map held now; with
     /// `value_cache_complete` each entry's layer is then completed off the executor, the entry
     /// answering requests from the cache meanwhile.
@@ -57,6 +72,8 @@ impl NodeState {
         let settings = &params.settings;
         self.value_cache
             .set_budget(usize::try_from(settings.value_cache_bytes).unwrap_or(usize::MAX));
+        self.value_cache
+            .set_floor_values(settings.learning.replan_floor_values);
         let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         for mut entry in entries {
             if let Some(grid) = &current {

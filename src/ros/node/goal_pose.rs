@@ -8,6 +8,7 @@ use super::state::{
 };
 use crate::core::episodes::EpisodeReport;
 use crate::core::planner::{Kept, Query};
+use crate::core::value_cache::CachedGoal;
 use crate::ros::convert::{self, MarkerCaps};
 use crate::ros::jobs::{JobInput, JobOutput};
 use crate::ros::msgs::geometry_msgs::PoseStamped;
@@ -215,6 +216,19 @@ impl NodeState {
         self.log.info(&message);
         let mut st = self.status(PlannerStatus::SUCCEEDED, &message);
         super::report::fill(&mut st, &plan, &path, &reference);
+        // With floor values, the held goal's values go to the cache too, to be completed off
+        // the executor into a floor layer that the next replan on a changed map answers from
+        // (`floor_kept`). A layer that is one already needs nothing.
+        let learning = &params.settings.learning;
+        let floor_pending = !plan.goal_values.as_ref().is_some_and(|l| l.is_floor());
+        if learning.replan_goal_values
+            && learning.replan_floor_values
+            && params.settings.value_cache_complete
+            && floor_pending
+        {
+            let entry = CachedGoal::of_plan(Arc::clone(&job.grid), job.query.goal, plan.clone());
+            self.keep_learned(vec![entry]);
+        }
         self.plan = Some(PlanState {
             grid: Arc::clone(&job.grid),
             query: job.query,

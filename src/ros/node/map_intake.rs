@@ -246,6 +246,7 @@ impl NodeState {
         }
         // The design's key feature: keep the Q-table (formula 5 on the moves into the new
         // obstacles, the repair of core::repair) and re-learn from where the robot is.
+        let (plan_start, goal, yaw) = (plan.query.start, plan.query.goal, plan.goal_yaw);
         let kept = Kept {
             q_table: plan.q_table.clone(),
             previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
@@ -254,8 +255,7 @@ impl NodeState {
             goal_values: plan.goal_values.take(),
             layer_change: MapChange::default(),
         };
-        let plan_start = plan.query.start;
-        let (goal, yaw) = (plan.query.goal, plan.goal_yaw);
+        let kept = self.floor_kept(goal, &grid).unwrap_or(kept);
         let learning = self.params().settings.learning;
         let start = self
             .robot_start()
