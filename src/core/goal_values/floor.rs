@@ -72,9 +72,9 @@ const MOVE: u8 = 0x0f;
 impl Forward {
     fn begin(&mut self, cells: usize) {
         if self.stamp.len() != cells {
-            self.stamp = vec![0; cells];
-            self.cost = vec![0; cells];
-            self.reached = vec![0; cells];
+            self.stamp = touched(cells);
+            self.cost = touched(cells);
+            self.reached = touched(cells);
             self.generation = 0;
         }
         self.generation = self.generation.wrapping_add(1);
@@ -94,6 +94,19 @@ impl Forward {
             self.reached[cell] = 0;
         }
     }
+}
+
+/// `cells` zeros with every page written once: a zeroed allocation is mapped page by page on
+/// first touch, and a replan's search would pay those faults in whatever part of the map it
+/// reaches first (tens of microseconds on a short replan), not the allocation.
+fn touched<T: Copy + Default>(cells: usize) -> Vec<T> {
+    let mut v = vec![T::default(); cells];
+    let per_page = (4096 / std::mem::size_of::<T>().max(1)).max(1);
+    for i in (0..cells).step_by(per_page) {
+        // An opaque value, so that the store is not elided as one of a zero already there.
+        v[i] = std::hint::black_box(T::default());
+    }
+    v
 }
 
 thread_local! {

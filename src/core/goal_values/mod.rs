@@ -394,6 +394,10 @@ impl GoalValues {
             // module), and the fresh plan a bound would fall back to is a search that knows
             // less. `bound` is in processed cells, each about four A* expansions.
             let _ = bound;
+            // The floor still the map: its cheapest moves are the map's.
+            if self.floor_exact && prefer.is_none() {
+                return Ok((self.recorded_path(grid, start), work));
+            }
             // A kept path costing the robot's floor value now costs the least any path can.
             if let Some(kept) = prefer.filter(|k| self.costs_the_value(grid, k)) {
                 return Ok((Some(Path::new(kept.to_vec())), work));

@@ -96,6 +96,7 @@ impl NodeState {
                 continue;
             };
             let events = self.events.clone();
+            self.pending_completions += 1;
             tokio::task::spawn_blocking(move || {
                 let t0 = std::time::Instant::now();
                 let processed = job.run();
@@ -108,6 +109,7 @@ impl NodeState {
     /// A layer back from completion (`processed` cells in `ms`): into its goal's entry, when
     /// still cached.
     pub(super) fn on_completed(&mut self, job: Completion, processed: u64, ms: f64) {
+        self.pending_completions = self.pending_completions.saturating_sub(1);
         let goal = job.goal();
         if self.value_cache.adopt(job) && processed > 0 {
             self.log.info(&format!(

@@ -210,7 +210,10 @@ async fn run(bag: &Bag, params: NodeParams) -> Result<ReplayReport, ReplayError>
             map_time = Some(m.log_time_ns);
         }
         let query = state.active.as_ref().map(|a| a.query);
-        while state.active.is_some() {
+        // The node's inputs come a second or so apart, time for a cache completion to come
+        // back before the next: replay waits for it, so that the next input finds it as the node
+        // does (a held goal's replan answers from the completed layer).
+        while state.active.is_some() || state.pending_completions > 0 {
             match events_rx.recv().await {
                 Some(Event::Progress(..)) => {} // progress is not part of the answer
                 Some(ev) => state.on_event(&pubs, ev).await,

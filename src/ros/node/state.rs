@@ -206,6 +206,9 @@ pub(super) struct NodeState {
     pub(super) last_replan_episodes: u32,
     /// Parameters as last logged.
     pub(super) announced: NodeParams,
+    /// Cache completions running off the executor, not yet back (offline replay waits for
+    /// them before the next input, as the node's inputs a second apart give them time).
+    pub(super) pending_completions: usize,
     /// Whether status messages give learning times (not offline: replay output is the same on
     /// every run).
     pub(super) report_times: bool,
@@ -269,6 +272,7 @@ impl NodeState {
             plan_slots: Arc::new(tokio::sync::Semaphore::new(announced.parallel_plans())),
             announced,
             report_times: true,
+            pending_completions: 0,
         }
     }
 
