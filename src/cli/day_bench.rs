@@ -16,6 +16,7 @@
 
 use super::args::BenchArgs;
 use super::error::CliError;
+use super::measure::{flush, FLUSH_BYTES};
 use super::measure::{percentile, timed};
 use super::people::{World, UNSCALED_RESOLUTION};
 use super::setup::Deadline;
@@ -37,19 +38,6 @@ use std::time::Instant;
 
 /// Metres between stations at least.
 const STATION_SPACING_M: f64 = 2.0;
-
-/// Bytes written between timed runs so that each starts with cold caches (twice the L3 of
-/// common machines): a request comes after the robot drove for a while, not right after
-/// another search.
-const FLUSH_BYTES: usize = 64 << 20;
-
-/// Evicts the caches by writing `scratch` through.
-fn flush(scratch: &mut [u8]) {
-    for (i, b) in scratch.iter_mut().enumerate().step_by(64) {
-        *b = b.wrapping_add(i as u8);
-    }
-    std::hint::black_box(&scratch);
-}
 
 /// Draws of a station before giving up.
 const STATION_TRIES: usize = 100_000;

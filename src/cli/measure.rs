@@ -51,6 +51,19 @@ impl Measured {
     }
 }
 
+/// Bytes written between timed runs so that each starts with cold caches (twice the L3 of
+/// common machines): a request comes after the robot drove for a while, not right after
+/// another search.
+pub(super) const FLUSH_BYTES: usize = 64 << 20;
+
+/// Evicts the caches by writing `scratch` through.
+pub(super) fn flush(scratch: &mut [u8]) {
+    for (i, b) in scratch.iter_mut().enumerate().step_by(64) {
+        *b = b.wrapping_add(i as u8);
+    }
+    std::hint::black_box(&scratch);
+}
+
 /// Times `f` over repeats until at least a millisecond has passed; the mean and the last result.
 pub(super) fn timed<T>(mut f: impl FnMut() -> T) -> (f64, T) {
     let t = Instant::now();

@@ -192,6 +192,7 @@ pub(super) fn summarize(
     let ratio = |f: fn(&Replan) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
     let over_astar = ratio(|r| r.transfer_ms / r.astar_once_ms.max(1e-6));
     let over_warm_astar = ratio(|r| r.transfer_ms / r.astar_ms.max(1e-6));
+    let over_cold_astar = ratio(|r| r.transfer_ms / r.astar_cold_ms.max(1e-6));
     // The transfer's whole work for the change and the replan, against A*'s search.
     let with_take_in = ratio(|r| (r.take_in_ms + r.transfer_ms) / r.astar_once_ms.max(1e-6));
     let over_learner = ratio(|r| r.transfer_ms / r.fresh_learner_ms.max(1e-6));
@@ -219,6 +220,8 @@ pub(super) fn summarize(
         "fallbacks": runs.iter().filter(|r| r.fell_back).count(),
         "median_over_fresh_astar": percentile(&over_astar, 0.5),
         "p95_over_fresh_astar": percentile(&over_astar, 0.95),
+        "median_over_cold_astar": percentile(&over_cold_astar, 0.5),
+        "p95_over_cold_astar": percentile(&over_cold_astar, 0.95),
         "median_over_warm_astar": percentile(&over_warm_astar, 0.5),
         "p95_over_warm_astar": percentile(&over_warm_astar, 0.95),
         "median_over_fresh_learner": percentile(&over_learner, 0.5),

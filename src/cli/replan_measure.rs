@@ -22,6 +22,8 @@ pub(super) struct Replan {
     pub(super) astar_ms: f64,
     /// The tuned A* once, right after the map intake as the transfer runs.
     pub(super) astar_once_ms: f64,
+    /// The tuned A* once more, after the caches were flushed ([`super::measure::flush`]).
+    pub(super) astar_cold_ms: f64,
     /// Comparing the grids and preparing the new one (the map intake, the same for all three).
     pub(super) intake_ms: f64,
     /// Taking the change into what the transfer kept, when it came ([`Kept::take_in`]):
@@ -50,10 +52,16 @@ pub(super) struct Replan {
     pub(super) flip: bool,
 }
 
+thread_local! {
+    /// What is written through to flush the caches before the cold A*.
+    static COLD: std::cell::RefCell<Vec<u8>> =
+        std::cell::RefCell::new(vec![0; super::measure::FLUSH_BYTES]);
+}
+
 /// Replans `q` on `changed` three ways, one after the other on this thread: with `kept` (the
 /// transfer; the change taken into it first, timed apart as the node does it when the map
 /// comes), then the tuned A* once (under the same conditions, right after the map intake,
-/// nothing repeated), then a fresh learner, then A* repeated to a millisecond (warm caches, as
+/// nothing repeated), once more after flushing the caches, then a fresh learner, then A* repeated to a millisecond (warm caches, as
 /// the plain bench times it). The measured replan and the transfer's plan, or `None` when either
 /// the transfer or A* found no path.
 pub(super) fn measure(
@@ -78,6 +86,15 @@ pub(super) fn measure(
     let t0 = Instant::now();
     let found = astar::search(changed, s, g, scratch);
     let astar_once_ms = t0.elapsed().as_secs_f64() * 1e3;
+    // The same search from cold caches: the replan above ran with the caches as the change's
+    // intake left them, and the search right after it finds the cells along the way warm.
+    let astar_cold_ms = COLD.with(|buffer| {
+        let mut buffer = buffer.borrow_mut();
+        super::measure::flush(&mut buffer);
+        let t0 = Instant::now();
+        std::hint::black_box(astar::search(changed, s, g, scratch));
+        t0.elapsed().as_secs_f64() * 1e3
+    });
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed + 1);
     let mut deadline = Deadline::after(settings.time_budget_s);
     let t0 = Instant::now();
@@ -96,6 +113,7 @@ pub(super) fn measure(
         fresh_learner_ms,
         astar_ms,
         astar_once_ms,
+        astar_cold_ms,
         intake_ms,
         take_in_ms,
         transfer_tested: transfer.learning.lookahead_tested,
