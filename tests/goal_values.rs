@@ -20,6 +20,37 @@ fn grid_of(w: u32, h: u32, blocked: &[bool], costs: &[u8]) -> Grid {
     g.with_costs(costs, 3.0).unwrap()
 }
 
+/// A mixed update of the map: some cells flip, some re-cost (a quarter of the time every cost
+/// goes), never the robot's or the goal's cell. Returns the new grid.
+fn mixed_update(
+    rng: &mut ChaCha8Rng,
+    (w, h): (u32, u32),
+    blocked: &mut [bool],
+    costs: &mut [u8],
+    keep: [CellId; 2],
+) -> Grid {
+    let n = blocked.len();
+    for _ in 0..rng.random_range(0..120) {
+        let c = rng.random_range(0..n);
+        if keep.iter().all(|k| k.index() != c) {
+            blocked[c] = !blocked[c];
+        }
+    }
+    if rng.random_bool(0.25) {
+        costs.fill(0);
+    } else {
+        for _ in 0..rng.random_range(0..120) {
+            let c = rng.random_range(0..n);
+            costs[c] = if rng.random_bool(0.5) {
+                0
+            } else {
+                rng.random_range(1..99)
+            };
+        }
+    }
+    grid_of(w, h, blocked, costs)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
 
@@ -61,25 +92,8 @@ proptest! {
                     start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
                 }
             }
-            // Mixed update: some cells flip, some re-cost, never the robot's or the goal's.
-            let mut next_blocked = blocked.clone();
-            for _ in 0..rng.random_range(0..120) {
-                let c = rng.random_range(0..n);
-                if c != start.index() && c != goal.index() {
-                    next_blocked[c] = !next_blocked[c];
-                }
-            }
-            if rng.random_bool(0.25) {
-                costs.fill(0);
-            } else {
-                for _ in 0..rng.random_range(0..120) {
-                    let c = rng.random_range(0..n);
-                    costs[c] = if rng.random_bool(0.5) { 0 } else { rng.random_range(1..99) };
-                }
-            }
-            let next = grid_of(w, h, &next_blocked, &costs);
+            let next = mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal]);
             change = MapChange::between(&grid, &next).unwrap();
-            blocked = next_blocked;
             grid = next;
         }
     }
@@ -143,24 +157,8 @@ proptest! {
                 kept = Some(p.cells().to_vec());
                 start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
             }
-            let mut next_blocked = blocked.clone();
-            for _ in 0..rng.random_range(0..120) {
-                let c = rng.random_range(0..n);
-                if c != start.index() && c != goal.index() {
-                    next_blocked[c] = !next_blocked[c];
-                }
-            }
-            if rng.random_bool(0.25) {
-                costs.fill(0);
-            } else {
-                for _ in 0..rng.random_range(0..120) {
-                    let c = rng.random_range(0..n);
-                    costs[c] = if rng.random_bool(0.5) { 0 } else { rng.random_range(1..99) };
-                }
-            }
-            let next = grid_of(w, h, &next_blocked, &costs);
+            let next = mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal]);
             change = MapChange::between(&grid, &next).unwrap();
-            blocked = next_blocked;
             grid = next;
         }
     }
