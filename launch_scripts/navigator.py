@@ -116,17 +116,30 @@ class Navigator:
     def stop_robot(self):
         self.cmd.publish(Path())
 
+    def send_plan_request(self, request, attempts=3):
+        """send_goal_async, sent again when rclpy's action client races an answer that comes
+        back before its own bookkeeping of the request (ros2/rclpy#1123: with a multithreaded
+        executor taking the response, send_goal_async raises ValueError "list.remove(x): x not
+        in list"; a soak lost one goal of 77 to it). None when every attempt raced."""
+        for _ in range(attempts):
+            try:
+                return self.planner.send_goal_async(request)
+            except ValueError as e:
+                self.node.get_logger().warn(
+                    f"compute_path_to_pose: send_goal_async raced its answer ({e}); sending again")
+        return None
+
     def plan(self, goal, index, reason, pose):
         """One compute_path_to_pose round trip: (path or None, error code, message)."""
         if not self.planner.wait_for_server(timeout_sec=5.0):
             return None, NavigateToPose.Result.UNKNOWN, "compute_path_to_pose is not available"
         sent = time.time()
         request = ComputePathToPose.Goal(goal=goal, use_start=False)
-        future = self.planner.send_goal_async(request)
+        future = self.send_plan_request(request)
         deadline = sent + PLAN_TIMEOUT_S
-        while not future.done() and time.time() < deadline:
+        while future is not None and not future.done() and time.time() < deadline:
             time.sleep(0.002)
-        handle = future.result() if future.done() else None
+        handle = future.result() if future is not None and future.done() else None
         if handle is None or not handle.accepted:
             return None, NavigateToPose.Result.UNKNOWN, "compute_path_to_pose did not accept the goal"
         rf = handle.get_result_async()
