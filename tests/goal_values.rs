@@ -20,6 +20,29 @@ fn grid_of(w: u32, h: u32, blocked: &[bool], costs: &[u8]) -> Grid {
     g.with_costs(costs, 3.0).unwrap()
 }
 
+/// A random map (a quarter of its cells blocked, costs on some; 30% of maps start without
+/// costs, read under the uniform table, so that later updates bring the first ones), its goal
+/// and start free.
+fn random_map(rng: &mut ChaCha8Rng, (w, h): (u32, u32)) -> (Vec<bool>, Vec<u8>, CellId, CellId) {
+    let n = (w * h) as usize;
+    let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.25)).collect();
+    let start_uniform = rng.random_bool(0.3);
+    let costs: Vec<u8> = (0..n)
+        .map(|_| {
+            if start_uniform || rng.random_bool(0.6) {
+                0
+            } else {
+                rng.random_range(1..99)
+            }
+        })
+        .collect();
+    let goal = CellId(rng.random_range(0..n as u32));
+    let start = CellId(rng.random_range(0..n as u32));
+    blocked[goal.index()] = false;
+    blocked[start.index()] = false;
+    (blocked, costs, goal, start)
+}
+
 /// A mixed update of the map: some cells flip, some re-cost (a quarter of the time every cost
 /// goes), never the robot's or the goal's cell. Returns the new grid.
 fn mixed_update(
@@ -61,16 +84,7 @@ proptest! {
         ties in prop_oneof![Just(ValueTies::Deepest), Just(ValueTies::Smallest)],
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n = (w * h) as usize;
-        let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.25)).collect();
-        // Some maps start without costs (read under the uniform table) and some updates take
-        // every cost away or bring the first ones: the layer carries its values across.
-        let start_uniform = rng.random_bool(0.3);
-        let mut costs: Vec<u8> = (0..n).map(|_| if start_uniform || rng.random_bool(0.6) { 0 } else { rng.random_range(1..99) }).collect();
-        let goal = CellId(rng.random_range(0..n as u32));
-        let mut start = CellId(rng.random_range(0..n as u32));
-        blocked[goal.index()] = false;
-        blocked[start.index()] = false;
+        let (mut blocked, mut costs, goal, mut start) = random_map(&mut rng, (w, h));
         let mut grid = grid_of(w, h, &blocked, &costs);
         let mut layer = GoalValues::with_ties(&grid, goal, start, ties);
         let mut scratch = astar::Scratch::default();
@@ -113,14 +127,7 @@ proptest! {
         ties in prop_oneof![Just(ValueTies::Deepest), Just(ValueTies::Smallest)],
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n = (w * h) as usize;
-        let mut blocked: Vec<bool> = (0..n).map(|_| rng.random_bool(0.25)).collect();
-        let start_uniform = rng.random_bool(0.3);
-        let mut costs: Vec<u8> = (0..n).map(|_| if start_uniform || rng.random_bool(0.6) { 0 } else { rng.random_range(1..99) }).collect();
-        let goal = CellId(rng.random_range(0..n as u32));
-        let mut start = CellId(rng.random_range(0..n as u32));
-        blocked[goal.index()] = false;
-        blocked[start.index()] = false;
+        let (mut blocked, mut costs, goal, mut start) = random_map(&mut rng, (w, h));
         let mut grid = grid_of(w, h, &blocked, &costs);
         let mut layer = GoalValues::with_ties(&grid, goal, start, ties).with_floor(true);
         layer.complete(&grid);
