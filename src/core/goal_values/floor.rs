@@ -252,32 +252,40 @@ impl GoalValues {
         processed
     }
 
-    /// The replan of a floor layer: A* from `start` on `grid` guided by the values, stopping
-    /// at the goal or at a cell whose floor chain is the truth now. Past `bound` cells expanded
-    /// it stops with `Err` (the expansions). `Ok(None)`: no path.
-    pub(super) fn forward(
+    /// The replan of a floor layer from `start` on `grid` (the change taken in): the cheapest
+    /// path (`None`: no path) and the cells the search expanded. A floor still the map reads
+    /// its recorded moves; a kept path (`prefer`, from `start`) costing the robot's floor value
+    /// costs the least any path can and comes back as it is; otherwise an A* guided by the
+    /// values, stopping at the goal or at a cell whose floor chain is the truth now, and among
+    /// the cheapest paths the kept one. Not bounded: it expands no cell a fresh A* would not,
+    /// and the fresh plan a bound would fall back to is a search that knows less.
+    pub(super) fn answer_floor(
         &self,
         grid: &Grid,
         start: CellId,
-        bound: u64,
-    ) -> Result<(Option<(Path, u64)>, u64), u64> {
+        prefer: Option<&[CellId]>,
+    ) -> (Option<Path>, u64) {
+        if self.floor_exact && prefer.is_none() {
+            return (self.recorded_path(grid, start), 0);
+        }
+        if let Some(kept) = prefer.filter(|k| self.costs_the_value(grid, k)) {
+            return (Some(Path::new(kept.to_vec())), 0);
+        }
         if self.g[start.index()] == NONE || grid.is_blocked(self.goal) {
             // No way on the floor map, whose moves include every move legal now.
-            return Ok((None, 0));
+            return (None, 0);
         }
-        FORWARD.with(|scratch| {
-            let mut s = scratch.borrow_mut();
-            self.search(grid, start, bound, &mut s)
-        })
+        let (found, expanded) =
+            FORWARD.with(|scratch| self.search(grid, start, &mut scratch.borrow_mut()));
+        let path = found.map(|(found, cost)| match prefer {
+            Some(kept) if self.fixed_cost(grid, kept) == Some(cost) => Path::new(kept.to_vec()),
+            _ => found,
+        });
+        (path, expanded)
     }
 
-    fn search(
-        &self,
-        grid: &Grid,
-        start: CellId,
-        bound: u64,
-        s: &mut Forward,
-    ) -> Result<(Option<(Path, u64)>, u64), u64> {
+    /// The guided A*: the path found and its fixed-point cost, and the cells expanded.
+    fn search(&self, grid: &Grid, start: CellId, s: &mut Forward) -> (Option<(Path, u64)>, u64) {
         s.begin(self.g.len());
         let moves = grid.moves();
         let si = start.index();
@@ -292,12 +300,9 @@ impl GoalValues {
             }
             s.reached[ui] |= CLOSED;
             expanded += 1;
-            if expanded > bound {
-                return Err(expanded);
-            }
             if ui == self.goal.index() || self.chain_clean(grid, ui, s) {
                 let found = self.splice(grid, start, ui, s);
-                return Ok((Some((found, cost + self.g[ui])), expanded));
+                return (Some((found, cost + self.g[ui])), expanded);
             }
             for a in 0..self.actions {
                 let n = moves.get(CellId(u), a);
@@ -319,7 +324,7 @@ impl GoalValues {
                 s.open.push((Reverse(via + h), via, n));
             }
         }
-        Ok((None, expanded))
+        (None, expanded)
     }
 
     /// Whether the floor chain from `cell` (its floor-cheapest moves to the goal) is the

@@ -339,35 +339,9 @@ impl GoalValues {
             ..Work::default()
         };
         if self.floor {
-            // Not bounded: the search expands no cell a fresh A* would not (the `floor`
-            // module), and the fresh plan a bound would fall back to is a search that knows
-            // less. `bound` is in processed cells, each about four A* expansions.
-            let _ = bound;
-            // The floor still the map: its cheapest moves are the map's.
-            if self.floor_exact && prefer.is_none() {
-                return Ok((self.recorded_path(grid, start), work));
-            }
-            // A kept path costing the robot's floor value now costs the least any path can.
-            if let Some(kept) = prefer.filter(|k| self.costs_the_value(grid, k)) {
-                return Ok((Some(Path::new(kept.to_vec())), work));
-            }
-            return match self.forward(grid, start, u64::MAX) {
-                Ok((found, expanded)) => {
-                    work.processed = expanded.div_ceil(4);
-                    // Among the cheapest paths, the one the robot drives.
-                    let path = found.map(|(found, cost)| match prefer {
-                        Some(kept) if self.fixed_cost(grid, kept) == Some(cost) => {
-                            Path::new(kept.to_vec())
-                        }
-                        _ => found,
-                    });
-                    Ok((path, work))
-                }
-                Err(expanded) => {
-                    work.processed = expanded.div_ceil(4);
-                    Err(work)
-                }
-            };
+            let (path, expanded) = self.answer_floor(grid, start, prefer);
+            work.processed = expanded.div_ceil(4);
+            return Ok((path, work));
         }
         self.compute(grid, start, bound, &mut work)?;
         Ok((self.path(grid, start, prefer), work))

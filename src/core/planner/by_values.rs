@@ -3,7 +3,7 @@
 //! cell; past its bound the replan plans afresh.
 
 use super::{
-    finish, free_distance, fresh, resolve_escaping, suffix_from, work_bound, Plan, PlanError,
+    finish, fresh, fresh_estimate, resolve_escaping, suffix_from, work_bound, Plan, PlanError,
     Query, KEEP_TOLERANCE,
 };
 use crate::core::cell::CellId;
@@ -76,9 +76,7 @@ pub(super) fn replan_by_values(
     rng: &mut impl Rng,
     monitor: &mut dyn Monitor,
 ) -> Result<Plan, PlanError> {
-    let estimate = kept
-        .fresh_work
-        .map(|f| f.estimate(free_distance(grid, start, goal)));
+    let estimate = fresh_estimate(grid, &kept, start, goal);
     let bound = work_bound(params, estimate, PROCESSED_PER_TESTED);
     let mut q = kept.q_table;
     crate::core::transfer::penalize_moves_into(

@@ -203,6 +203,13 @@ fn work_bound(params: &LearningParams, estimate: Option<u64>, per_tested: f64) -
     }
 }
 
+/// What a fresh plan from `start` to `goal` is estimated to test, from the last fresh plan
+/// to the goal that `kept` carries (`None`: none known).
+fn fresh_estimate(grid: &Grid, kept: &Kept, start: CellId, goal: CellId) -> Option<u64> {
+    kept.fresh_work
+        .map(|f| f.estimate(free_distance(grid, start, goal)))
+}
+
 /// The distance in moves from `a` to `b` ignoring obstacles: octile on 8-connected grids,
 /// Manhattan on 4-connected ones.
 fn free_distance(grid: &Grid, a: CellId, b: CellId) -> f64 {
@@ -286,9 +293,7 @@ fn replan_between(
     rng: &mut impl Rng,
     monitor: &mut dyn Monitor,
 ) -> Result<Plan, PlanError> {
-    let estimate = kept
-        .fresh_work
-        .map(|f| f.estimate(free_distance(grid, start, goal)));
+    let estimate = fresh_estimate(grid, &kept, start, goal);
     let bound = work_bound(params, estimate.filter(|_| params.replan_repair), 1.0);
     let kept_suffix = params
         .replan_keep_path

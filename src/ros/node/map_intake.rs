@@ -247,15 +247,24 @@ impl NodeState {
         // The design's key feature: keep the Q-table (formula 5 on the moves into the new
         // obstacles, the repair of core::repair) and re-learn from where the robot is.
         let (plan_start, goal, yaw) = (plan.query.start, plan.query.goal, plan.goal_yaw);
-        let kept = Kept {
-            q_table: plan.q_table.clone(),
-            previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
-            change,
-            fresh_work: plan.fresh_work,
-            goal_values: plan.goal_values.take(),
-            layer_change: MapChange::default(),
+        // The cache's floor layer when it holds one (with its own table and change), else the
+        // held plan's table and layer.
+        let kept = match self.floor_kept(goal, &grid) {
+            Some(kept) => kept,
+            None => {
+                let Some(plan) = self.plan.as_mut() else {
+                    return;
+                };
+                Kept {
+                    q_table: plan.q_table.clone(),
+                    previous: plan.converged.then(|| CellPath::new(plan.path.clone())),
+                    change,
+                    fresh_work: plan.fresh_work,
+                    goal_values: plan.goal_values.take(),
+                    layer_change: MapChange::default(),
+                }
+            }
         };
-        let kept = self.floor_kept(goal, &grid).unwrap_or(kept);
         let learning = self.params().settings.learning;
         let start = self
             .robot_start()
