@@ -52,17 +52,30 @@ fn mixed_update(
     costs: &mut [u8],
     keep: [CellId; 2],
 ) -> Grid {
+    mixed_update_of(rng, (w, h), blocked, costs, keep, 120)
+}
+
+/// [`mixed_update`] of fewer than `most` flips and cost changes each (with a few, most miss
+/// the path).
+fn mixed_update_of(
+    rng: &mut ChaCha8Rng,
+    (w, h): (u32, u32),
+    blocked: &mut [bool],
+    costs: &mut [u8],
+    keep: [CellId; 2],
+    most: u32,
+) -> Grid {
     let n = blocked.len();
-    for _ in 0..rng.random_range(0..120) {
+    for _ in 0..rng.random_range(0..most) {
         let c = rng.random_range(0..n);
         if keep.iter().all(|k| k.index() != c) {
             blocked[c] = !blocked[c];
         }
     }
-    if rng.random_bool(0.25) {
+    if most > 3 && rng.random_bool(0.25) {
         costs.fill(0);
     } else {
-        for _ in 0..rng.random_range(0..120) {
+        for _ in 0..rng.random_range(0..most) {
             let c = rng.random_range(0..n);
             costs[c] = if rng.random_bool(0.5) {
                 0
@@ -164,7 +177,11 @@ proptest! {
                 kept = Some(p.cells().to_vec());
                 start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
             }
-            let next = mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal]);
+            // A third of the updates change a cell or two, mostly away from the path: the
+            // layer's record of its last answer (nothing near it changed) answers those.
+            let most = if rng.random_bool(0.33) { 3 } else { 120 };
+            let next =
+                mixed_update_of(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal], most);
             change = MapChange::between(&grid, &next).unwrap();
             grid = next;
         }

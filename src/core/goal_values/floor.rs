@@ -164,6 +164,7 @@ impl GoalValues {
         self.rhs = Vec::new();
         self.floor = true;
         self.floor_exact = true;
+        self.verified = None;
     }
 
     /// Takes `change` (now `grid`) into a floor layer: a state below a cell's floor lowers it
@@ -174,6 +175,9 @@ impl GoalValues {
             // `fits` allowed it: a map gaining its first costs or losing its last, whose cells
             // that changed value are in the change.
             self.costs = std::sync::Arc::new(super::FixedCosts::of(grid));
+            if let Some(record) = self.verified.as_mut() {
+                record.touch();
+            }
         }
         self.last = start;
         let mut lowered: Vec<(u32, u8)> = Vec::new();
@@ -185,11 +189,19 @@ impl GoalValues {
             .chain(change.freed())
         {
             let (now, floor) = (state_of(grid, c), self.assumed[c.index()]);
+            if let Some(record) = self.verified.as_mut() {
+                record.note_changed(c);
+            }
             if now < floor {
                 self.assumed[c.index()] = now;
                 lowered.push((c.0, floor));
             } else if now > floor {
                 self.floor_exact = false;
+            }
+        }
+        if !lowered.is_empty() {
+            if let Some(record) = self.verified.as_mut() {
+                record.touch();
             }
         }
         self.lower(&lowered)
@@ -253,9 +265,11 @@ impl GoalValues {
     }
 
     /// The replan of a floor layer from `start` on `grid` (the change taken in): the cheapest
-    /// path (`None`: no path) and the cells the search expanded. A floor still the map reads
-    /// its recorded moves; a kept path (`prefer`, from `start`) costing the robot's floor value
-    /// costs the least any path can and comes back as it is; otherwise an A* guided by the
+    /// path (`None`: no path), the cells the search expanded, and whether the path costs the
+    /// robot's floor value. A floor still the map reads its recorded moves; a kept path
+    /// (`prefer`, from `start`) costing the robot's floor value (a suffix of the last such
+    /// answer, nothing near it changed since, or read along) costs the least any path can and
+    /// comes back as it is; otherwise an A* guided by the
     /// values, stopping at the goal or at a cell whose floor chain is the truth now, and among
     /// the cheapest paths the kept one. Not bounded: it expands no cell a fresh A* would not,
     /// and the fresh plan a bound would fall back to is a search that knows less.
@@ -264,24 +278,30 @@ impl GoalValues {
         grid: &Grid,
         start: CellId,
         prefer: Option<&[CellId]>,
-    ) -> (Option<Path>, u64) {
+    ) -> (Option<Path>, u64, bool) {
         if self.floor_exact && prefer.is_none() {
-            return (self.recorded_path(grid, start), 0);
+            return (self.recorded_path(grid, start), 0, true);
         }
-        if let Some(kept) = prefer.filter(|k| self.costs_the_value(grid, k)) {
-            return (Some(Path::new(kept.to_vec())), 0);
+        if let Some(kept) = prefer.filter(|k| k.first() == Some(&start)) {
+            let recorded = self.verified.as_ref().is_some_and(|r| r.answers(kept));
+            if recorded || self.costs_the_value(grid, kept) {
+                return (Some(Path::new(kept.to_vec())), 0, true);
+            }
         }
         if self.g[start.index()] == NONE || grid.is_blocked(self.goal) {
             // No way on the floor map, whose moves include every move legal now.
-            return (None, 0);
+            return (None, 0, false);
         }
         let (found, expanded) =
             FORWARD.with(|scratch| self.search(grid, start, &mut scratch.borrow_mut()));
+        let tight = found
+            .as_ref()
+            .is_some_and(|(_, cost)| *cost == self.g[start.index()]);
         let path = found.map(|(found, cost)| match prefer {
             Some(kept) if self.fixed_cost(grid, kept) == Some(cost) => Path::new(kept.to_vec()),
             _ => found,
         });
-        (path, expanded)
+        (path, expanded, tight)
     }
 
     /// The guided A*: the path found and its fixed-point cost, and the cells expanded.

@@ -49,6 +49,7 @@ mod floor;
 mod intake;
 mod known;
 mod read;
+mod verified;
 
 /// A queue entry: the smallest key first (the heap pops the largest).
 #[derive(Clone, Copy, Debug)]
@@ -164,6 +165,9 @@ pub struct GoalValues {
     floor: bool,
     /// A floor layer whose floor is still the map (no state rose above it since).
     floor_exact: bool,
+    /// The last floor answer that cost the robot's value, while nothing near it changed
+    /// (the `verified` module): the next replan along it answers without reading it.
+    verified: Option<verified::Verified>,
 }
 
 /// How the queue orders cells whose first key ties.
@@ -237,6 +241,7 @@ impl GoalValues {
             floor_requested: false,
             floor: false,
             floor_exact: false,
+            verified: None,
         };
         layer.rhs[goal.index()] = 0;
         let (k1, k2) = layer.key(goal, start);
@@ -311,6 +316,7 @@ impl GoalValues {
             + self.assumed.capacity()
             + self.known.bytes()
             + self.marks.bytes()
+            + self.verified.as_ref().map_or(0, verified::Verified::bytes)
     }
 
     /// The cost to the goal from `cell` as last computed (exact for the robot's cell after a
@@ -339,7 +345,10 @@ impl GoalValues {
             ..Work::default()
         };
         if self.floor {
-            let (path, expanded) = self.answer_floor(grid, start, prefer);
+            let (path, expanded, tight) = self.answer_floor(grid, start, prefer);
+            if let Some(p) = path.as_ref().filter(|_| tight) {
+                self.remember_answer(p.cells());
+            }
             work.processed = expanded.div_ceil(4);
             return Ok((path, work));
         }

@@ -138,3 +138,71 @@ fn the_bucketed_completion_gives_the_heaps_values_and_the_values_own_moves() {
         }
     }
 }
+
+/// A floor answer that cost the robot's value is kept: a change away from it leaves the record
+/// answering the next replan along it (no read of the path), one beside it drops the record,
+/// and every replan still costs the A* optimum, the kept path coming back while it is optimal.
+#[test]
+fn a_floor_answer_is_kept_until_a_cell_beside_it_changes() {
+    let g = open(30, 20);
+    let (s, t) = (
+        g.cell(Coord::new(2, 10)).unwrap(),
+        g.cell(Coord::new(27, 10)).unwrap(),
+    );
+    let mut layer = GoalValues::new(&g, t, s).with_floor(true);
+    layer.complete(&g);
+    assert!(layer.is_floor());
+    let (first, _) = layer
+        .replan(&g, s, &MapChange::default(), u64::MAX, None)
+        .unwrap();
+    let first = first.unwrap();
+    let robot = first.cells()[3];
+    let kept = &first.cells()[3..];
+    assert!(layer.verified.as_ref().is_some_and(|r| r.answers(kept)));
+    let optimum = |grid: &Grid, from: CellId| {
+        astar::search(grid, from, t, &mut astar::Scratch::default())
+            .unwrap()
+            .cost
+    };
+    // A cell far from the path turns into an obstacle.
+    let mut far = g.clone();
+    far.set_blocked(g.cell(Coord::new(15, 1)).unwrap(), true);
+    let change = MapChange::between(&g, &far).unwrap();
+    let (again, _) = layer
+        .replan(&far, robot, &change, u64::MAX, Some(kept))
+        .unwrap();
+    assert_eq!(again.as_ref().unwrap().cells(), kept);
+    assert!(layer.verified.as_ref().is_some_and(|r| r.answers(kept)));
+    // A cell beside the path becomes an obstacle: the record no longer answers by itself, the
+    // path (straight past it, still the cheapest) is read along and comes back, and is kept.
+    let beside = far.cell(Coord::new(15, 11)).unwrap();
+    assert!(!kept.contains(&beside));
+    let mut near = far.clone();
+    near.set_blocked(beside, true);
+    let change = MapChange::between(&far, &near).unwrap();
+    let robot = kept[2];
+    let kept = &kept[2..];
+    layer.absorb(&near, robot, &change);
+    assert!(!layer.verified.as_ref().is_some_and(|r| r.answers(kept)));
+    let (after, _) = layer
+        .replan(&near, robot, &MapChange::default(), u64::MAX, Some(kept))
+        .unwrap();
+    let after = after.unwrap();
+    assert_eq!(after.cells(), kept);
+    assert!((after.cost(&near) - optimum(&near, robot)).abs() < 1e-6);
+    assert!(layer.verified.as_ref().is_some_and(|r| r.answers(kept)));
+    // A wall across the kept path: the record is dropped, the replan goes around.
+    let mut walled = near.clone();
+    for y in 0..19 {
+        walled.set_blocked(walled.cell(Coord::new(20, y)).unwrap(), true);
+    }
+    let change = MapChange::between(&near, &walled).unwrap();
+    let kept = after.cells();
+    let (around, _) = layer
+        .replan(&walled, robot, &change, u64::MAX, Some(kept))
+        .unwrap();
+    let around = around.unwrap();
+    around.validate(&walled, robot, t).unwrap();
+    assert!((around.cost(&walled) - optimum(&walled, robot)).abs() < 1e-6);
+    assert_ne!(around.cells(), kept);
+}

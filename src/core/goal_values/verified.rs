@@ -1,0 +1,112 @@
+//! The last floor answer that cost its start's floor value, kept so that the next replan from
+//! a cell along it need not read the path again (`replan_floor_values`).
+//!
+//! A replan whose kept path still costs the robot's floor value returns it with no search (a
+//! person walked past, off the way). Finding that out read every cell along the path, two
+//! cache lines a map row it crosses, and a second after the last replan those are cold: about
+//! 15 us of a 200-cell path's replan on the Nav2 depot's costmap, most of it, where the tuned
+//! A* on the same query takes 20-30 us. Why a kept record is enough:
+//!
+//! - A path that costs its first cell's floor value costs each later cell's too (the values
+//!   are consistent: a suffix costing more than its first cell's value would make the whole
+//!   cost more than the start's), so every suffix of it is a cheapest path while the floor is
+//!   a lower bound.
+//! - That stays true while no cell on it or beside it (the corners its diagonal moves pass)
+//!   changes state, and no value is lowered: its moves, their costs and its cells' values are
+//!   then what they were. The layer keeps a bit a map cell for the path and its neighbours, and
+//!   taking a change in tests each changed cell's bit (the intake reads those cells anyway);
+//!   a lowered floor or a new cost table drops the record's use.
+//!
+//! A kept path that is a suffix of an untouched record then answers at the cost of comparing
+//! the two lists.
+
+use super::GoalValues;
+use crate::core::cell::CellId;
+
+/// A floor answer whose every suffix costs its first cell's value ([`GoalValues::answer_floor`]).
+#[derive(Clone, Debug, Default)]
+pub(super) struct Verified {
+    cells: Vec<CellId>,
+    /// A bit a map cell: the path's cells and their eight neighbours.
+    near: Vec<u64>,
+    /// A cell near the path changed state, or values were lowered, since it was recorded.
+    touched: bool,
+}
+
+impl Verified {
+    /// Whether `kept` (a path from the robot's cell) is a suffix of the record, untouched
+    /// since: it costs the robot's value, the least any path can.
+    pub(super) fn answers(&self, kept: &[CellId]) -> bool {
+        !self.touched && !kept.is_empty() && self.cells.ends_with(kept)
+    }
+
+    /// Notes that `cell` changed state: the record no longer answers if it is near the path.
+    #[inline]
+    pub(super) fn note_changed(&mut self, cell: CellId) {
+        let i = cell.index();
+        if self
+            .near
+            .get(i / 64)
+            .is_some_and(|w| w & (1 << (i % 64)) != 0)
+        {
+            self.touched = true;
+        }
+    }
+
+    /// Notes that values were lowered or costs read anew: the record no longer answers.
+    pub(super) fn touch(&mut self) {
+        self.touched = true;
+    }
+
+    /// Bytes held.
+    pub(super) fn bytes(&self) -> usize {
+        self.cells.capacity() * std::mem::size_of::<CellId>()
+            + self.near.capacity() * std::mem::size_of::<u64>()
+    }
+
+    /// Sets (`on`) or clears the bits of `cells` and their neighbours on a `width` x `height`
+    /// map.
+    fn mark(&mut self, cells: &[CellId], width: i64, height: i64, on: bool) {
+        for c in cells {
+            let (x, y) = (c.index() as i64 % width, c.index() as i64 / width);
+            for ny in (y - 1).max(0)..=(y + 1).min(height - 1) {
+                for nx in (x - 1).max(0)..=(x + 1).min(width - 1) {
+                    let i = (ny * width + nx) as usize;
+                    let bit = 1u64 << (i % 64);
+                    if on {
+                        self.near[i / 64] |= bit;
+                    } else {
+                        self.near[i / 64] &= !bit;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl GoalValues {
+    /// Keeps `cells`, a floor answer that costs its first cell's value, for the next replans
+    /// (nothing to do when it is a suffix of the untouched record already, as a robot driving
+    /// its path asks).
+    pub(super) fn remember_answer(&mut self, cells: &[CellId]) {
+        let (width, height) = (self.width, self.g.len() as i64 / self.width.max(1));
+        let cells_on_map = self.g.len();
+        let record = self.verified.get_or_insert_with(Verified::default);
+        if record.answers(cells) {
+            return;
+        }
+        if record.near.len() != cells_on_map.div_ceil(64) {
+            record.near = vec![0; cells_on_map.div_ceil(64)];
+        } else {
+            let old = std::mem::take(&mut record.cells);
+            record.mark(&old, width, height, false);
+            record.cells = old;
+        }
+        record.cells.clear();
+        record.cells.extend_from_slice(cells);
+        let new = std::mem::take(&mut record.cells);
+        record.mark(&new, width, height, true);
+        record.cells = new;
+        record.touched = false;
+    }
+}
