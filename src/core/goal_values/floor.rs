@@ -180,6 +180,9 @@ impl GoalValues {
             }
         }
         self.last = start;
+        if !change.is_empty() {
+            self.mark_record();
+        }
         let mut lowered: Vec<(u32, u8)> = Vec::new();
         for &c in change
             .raised()

@@ -13,9 +13,10 @@
 //!   a lower bound.
 //! - That stays true while no cell on it or beside it (the corners its diagonal moves pass)
 //!   changes state, and no value is lowered: its moves, their costs and its cells' values are
-//!   then what they were. The layer keeps a bit a map cell for the path and its neighbours, and
-//!   taking a change in tests each changed cell's bit (the intake reads those cells anyway);
-//!   a lowered floor or a new cost table drops the record's use.
+//!   then what they were. The layer keeps a bit a map cell for the path and its neighbours, set
+//!   when the first change after the answer is taken in (not by the replan), and taking a
+//!   change in tests each changed cell's bit (the intake reads those cells anyway); a lowered
+//!   floor or a new cost table drops the record's use.
 //!
 //! A kept path that is a suffix of an untouched record then answers at the cost of comparing
 //! the two lists.
@@ -27,12 +28,16 @@ use crate::core::cell::CellId;
 #[derive(Clone, Debug, Default)]
 pub(super) struct Verified {
     cells: Vec<CellId>,
-    /// A bit a map cell: the path's cells and their eight neighbours.
+    /// A bit a map cell: the path's cells and their eight neighbours, once [`Verified::marked`].
     near: Vec<u64>,
+    /// Whether `near` marks `cells`: marking waits for the first change taken in after the
+    /// answer, so that the replan does not pay it (a replan on an unchanged map never does).
+    marked: bool,
+    /// The cells whose marks `near` still holds from an earlier record, cleared when marking.
+    stale: Vec<CellId>,
     /// A cell near the path changed state, or values were lowered, since it was recorded.
     touched: bool,
 }
-
 impl Verified {
     /// Whether `kept` (a path from the robot's cell) is a suffix of the record, untouched
     /// since: it costs the robot's value, the least any path can.
@@ -60,8 +65,28 @@ impl Verified {
 
     /// Bytes held.
     pub(super) fn bytes(&self) -> usize {
-        self.cells.capacity() * std::mem::size_of::<CellId>()
+        (self.cells.capacity() + self.stale.capacity()) * std::mem::size_of::<CellId>()
             + self.near.capacity() * std::mem::size_of::<u64>()
+    }
+
+    /// Marks the record's cells and their neighbours, the earlier record's marks cleared, for
+    /// a change about to be taken in on a `width` x `height` map of `cells_on_map` cells.
+    pub(super) fn mark_for_change(&mut self, width: i64, height: i64, cells_on_map: usize) {
+        if self.marked || self.touched {
+            return;
+        }
+        if self.near.len() != cells_on_map.div_ceil(64) {
+            self.near = vec![0; cells_on_map.div_ceil(64)];
+        } else {
+            let stale = std::mem::take(&mut self.stale);
+            self.mark(&stale, width, height, false);
+            self.stale = stale;
+        }
+        self.stale.clear();
+        let cells = std::mem::take(&mut self.cells);
+        self.mark(&cells, width, height, true);
+        self.cells = cells;
+        self.marked = true;
     }
 
     /// Sets (`on`) or clears the bits of `cells` and their neighbours on a `width` x `height`
@@ -87,26 +112,29 @@ impl Verified {
 impl GoalValues {
     /// Keeps `cells`, a floor answer that costs its first cell's value, for the next replans
     /// (nothing to do when it is a suffix of the untouched record already, as a robot driving
-    /// its path asks).
+    /// its path asks). Only the cells are copied here; their marks wait for a change.
     pub(super) fn remember_answer(&mut self, cells: &[CellId]) {
-        let (width, height) = (self.width, self.g.len() as i64 / self.width.max(1));
-        let cells_on_map = self.g.len();
         let record = self.verified.get_or_insert_with(Verified::default);
         if record.answers(cells) {
             return;
         }
-        if record.near.len() != cells_on_map.div_ceil(64) {
-            record.near = vec![0; cells_on_map.div_ceil(64)];
-        } else {
-            let old = std::mem::take(&mut record.cells);
-            record.mark(&old, width, height, false);
-            record.cells = old;
+        if record.marked {
+            // The old marks stay until the next marking clears them (an unmarked record has
+            // none of its own; the stale ones are older).
+            std::mem::swap(&mut record.cells, &mut record.stale);
+            record.marked = false;
         }
         record.cells.clear();
         record.cells.extend_from_slice(cells);
-        let new = std::mem::take(&mut record.cells);
-        record.mark(&new, width, height, true);
-        record.cells = new;
         record.touched = false;
+    }
+
+    /// Gets the record ready to see a change ([`Verified::note_changed`]).
+    pub(super) fn mark_record(&mut self) {
+        let (width, cells_on_map) = (self.width, self.g.len());
+        let height = cells_on_map as i64 / width.max(1);
+        if let Some(record) = self.verified.as_mut() {
+            record.mark_for_change(width, height, cells_on_map);
+        }
     }
 }
