@@ -43,21 +43,10 @@ fn random_map(rng: &mut ChaCha8Rng, (w, h): (u32, u32)) -> (Vec<bool>, Vec<u8>, 
     (blocked, costs, goal, start)
 }
 
-/// A mixed update of the map: some cells flip, some re-cost (a quarter of the time every cost
-/// goes), never the robot's or the goal's cell. Returns the new grid.
+/// A mixed update of the map: fewer than `most` cells flip and fewer than `most` re-cost (with
+/// more than 3, a quarter of the time every cost goes instead), never the robot's or the
+/// goal's cell. Returns the new grid. With a few cells, most updates miss the path.
 fn mixed_update(
-    rng: &mut ChaCha8Rng,
-    (w, h): (u32, u32),
-    blocked: &mut [bool],
-    costs: &mut [u8],
-    keep: [CellId; 2],
-) -> Grid {
-    mixed_update_of(rng, (w, h), blocked, costs, keep, 120)
-}
-
-/// [`mixed_update`] of fewer than `most` flips and cost changes each (with a few, most miss
-/// the path).
-fn mixed_update_of(
     rng: &mut ChaCha8Rng,
     (w, h): (u32, u32),
     blocked: &mut [bool],
@@ -119,7 +108,7 @@ proptest! {
                     start = p.cells()[(p.cells().len() - 1).min(rng.random_range(0..12))];
                 }
             }
-            let next = mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal]);
+            let next = mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal], 120);
             change = MapChange::between(&grid, &next).unwrap();
             grid = next;
         }
@@ -181,7 +170,7 @@ proptest! {
             // layer's record of its last answer (nothing near it changed) answers those.
             let most = if rng.random_bool(0.33) { 3 } else { 120 };
             let next =
-                mixed_update_of(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal], most);
+                mixed_update(&mut rng, (w, h), &mut blocked, &mut costs, [start, goal], most);
             change = MapChange::between(&grid, &next).unwrap();
             grid = next;
         }
