@@ -346,7 +346,9 @@ impl GoalValues {
         };
         if self.floor {
             let (path, expanded, tight) = self.answer_floor(grid, start, prefer);
-            if let Some(p) = path.as_ref().filter(|_| tight) {
+            // Kept for a robot driving its path, which asks with the path's rest (`prefer`); a
+            // request from elsewhere (a day's requests to a cached goal) would only pay the copy.
+            if let Some(p) = path.as_ref().filter(|_| tight && prefer.is_some()) {
                 self.remember_answer(p.cells());
             }
             work.processed = expanded.div_ceil(4);

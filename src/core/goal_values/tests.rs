@@ -156,6 +156,12 @@ fn a_floor_answer_is_kept_until_a_cell_beside_it_changes() {
         .replan(&g, s, &MapChange::default(), u64::MAX, None)
         .unwrap();
     let first = first.unwrap();
+    // A request without a kept path records nothing; the robot's next replan along it does.
+    assert!(layer.verified.is_none());
+    let (same, _) = layer
+        .replan(&g, s, &MapChange::default(), u64::MAX, Some(first.cells()))
+        .unwrap();
+    assert_eq!(same.unwrap().cells(), first.cells());
     let robot = first.cells()[3];
     let kept = &first.cells()[3..];
     assert!(layer.verified.as_ref().is_some_and(|r| r.answers(kept)));
