@@ -96,15 +96,10 @@ fn main() -> Result<(), Box<dyn Error>> {
                 std::hint::black_box(&flush);
             }
             let t = Instant::now();
-            let replanned = planner::replan(&grid, q, learning, kept, &mut rng, &mut Unbounded)?;
+            let mut replanned =
+                planner::replan(&grid, q, learning, kept, &mut rng, &mut Unbounded)?;
             replan_us.push(t.elapsed().as_secs_f64() * 1e6);
-            let replanned = planner::Plan {
-                goal_values: None,
-                ..{
-                    layer = replanned.goal_values.clone();
-                    replanned
-                }
-            };
+            layer = replanned.goal_values.take();
             if replanned.learning.path.as_ref().map(Path::cells) != Some(&path.cells()[at..]) {
                 return Err("the replan did not return the kept path".into());
             }

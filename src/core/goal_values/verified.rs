@@ -78,31 +78,27 @@ impl Verified {
         if self.near.len() != cells_on_map.div_ceil(64) {
             self.near = vec![0; cells_on_map.div_ceil(64)];
         } else {
-            let stale = std::mem::take(&mut self.stale);
-            self.mark(&stale, width, height, false);
-            self.stale = stale;
+            mark(&mut self.near, &self.stale, width, height, false);
         }
         self.stale.clear();
-        let cells = std::mem::take(&mut self.cells);
-        self.mark(&cells, width, height, true);
-        self.cells = cells;
+        mark(&mut self.near, &self.cells, width, height, true);
         self.marked = true;
     }
+}
 
-    /// Sets (`on`) or clears the bits of `cells` and their neighbours on a `width` x `height`
-    /// map.
-    fn mark(&mut self, cells: &[CellId], width: i64, height: i64, on: bool) {
-        for c in cells {
-            let (x, y) = (c.index() as i64 % width, c.index() as i64 / width);
-            for ny in (y - 1).max(0)..=(y + 1).min(height - 1) {
-                for nx in (x - 1).max(0)..=(x + 1).min(width - 1) {
-                    let i = (ny * width + nx) as usize;
-                    let bit = 1u64 << (i % 64);
-                    if on {
-                        self.near[i / 64] |= bit;
-                    } else {
-                        self.near[i / 64] &= !bit;
-                    }
+/// Sets (`on`) or clears in `near` the bits of `cells` and their neighbours on a `width` x
+/// `height` map.
+fn mark(near: &mut [u64], cells: &[CellId], width: i64, height: i64, on: bool) {
+    for c in cells {
+        let (x, y) = (c.index() as i64 % width, c.index() as i64 / width);
+        for ny in (y - 1).max(0)..=(y + 1).min(height - 1) {
+            for nx in (x - 1).max(0)..=(x + 1).min(width - 1) {
+                let i = (ny * width + nx) as usize;
+                let bit = 1u64 << (i % 64);
+                if on {
+                    near[i / 64] |= bit;
+                } else {
+                    near[i / 64] &= !bit;
                 }
             }
         }
