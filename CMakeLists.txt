@@ -41,8 +41,8 @@ if(TQL_PLANNER_BUILD_NODE)
   endif()
   install(PROGRAMS "${BIN_DIR}/tql_planner_node" "${BIN_DIR}/tql_planner"
     DESTINATION lib/${PROJECT_NAME})
-  install(DIRECTORY "${TQL_PLANNER_SOURCE_DIR}/config/" DESTINATION share/${PROJECT_NAME}/config)
 endif()
+install(DIRECTORY "${TQL_PLANNER_SOURCE_DIR}/config/" DESTINATION share/${PROJECT_NAME}/config)
 
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

@@ -98,7 +98,7 @@ step 1/5 "building tql_planner (cargo build --release)"
 # The venv's downloads wait on the network, not the cores, and the interface packages' build
 # fills the cores where cargo leaves them idle: both set up beside the build (their output in
 # target/demo-setup.log, in a process group of their own), waited for in step 2; this project's
-# package, which installs the binaries, follows the build in step 3.
+# package is built there too, without the node, whose binaries step 3 installs into it.
 mkdir -p target
 setsid bash -c 'bash launch_scripts/setup_python.sh && bash launch_scripts/setup_interfaces.sh --messages-only' \
   > target/demo-setup.log 2>&1 &
@@ -110,7 +110,9 @@ trap 'kill -- "-$VENV_PID" 2>/dev/null || kill "$VENV_PID" 2>/dev/null || true' 
 if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
   echo "using the binaries in target/release"
 else
-  cargo build --release --quiet --bins
+  # Without the `bags` feature: the demo reads no bag, and their C libraries are a seventh of a
+  # fresh build (a later default `cargo build --release` adds them).
+  cargo build --release --quiet --bins --no-default-features --features ros
 fi
 step 2/5 "Python peers in .venv (rclpy, Fast DDS, rosbags, matplotlib) and interface packages"
 if ! wait "$VENV_PID"; then

@@ -10,8 +10,9 @@
 #
 # --all (test.sh) also builds the nav2_msgs interfaces only Nav2's BasicNavigator imports
 # (tests/ros/test_basic_navigator.py): most of the build's time, which the demo does without; a
-# build with them serves both. --messages-only builds the interface packages and not this
-# project's package (which installs the node's binaries, so it waits for them).
+# build with them serves both. --messages-only builds the interface packages and this project's
+# package without the node (its message and parameters), so that it can run beside the cargo
+# build; a later call without it installs the binaries cargo built, as colcon's install would.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -27,9 +28,9 @@ done
 bash launch_scripts/setup_python.sh
 W=$ROOT/.venv/interfaces
 INSTALL=$W/install
-# Two steps, each cached by what it is built from: the interface packages of tests/ros/interfaces
-# (all that --messages-only builds: test.sh starts them beside its Rust build), then this
-# project's package (its message and the node), which needs them.
+# Two steps, each cached by what it is built from: the interface packages of tests/ros/interfaces,
+# then this project's package (its message and the node), which needs them. --messages-only
+# (test.sh and demo.sh start it beside their Rust build) builds the package without the node.
 msgs_stamp=$W/.messages.sha
 pkg_stamp=$W/.package.sha
 msgs_want=$(cat launch_scripts/setup_interfaces.sh tests/ros/interfaces/*.cmake \
@@ -46,17 +47,16 @@ pkg_ok=0
 if [ -f "$W/env.sh" ] && [ "$(cat "$pkg_stamp" 2>/dev/null || true)" = "$pkg_want" ]; then
   pkg_ok=1
 fi
-if [ "$msgs_ok" = 1 ] && [ "$MESSAGES_ONLY" = 1 ]; then
+if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ] && [ "$MESSAGES_ONLY" = 1 ]; then
   exit 0
 fi
-if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ]; then
-  # Interfaces unchanged: refresh the installed node as colcon's install step would.
+if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+  # Interfaces unchanged: install the node as colcon's install step would.
+  mkdir -p "$INSTALL/lib/tql_planner"
   for bin in tql_planner_node tql_planner; do
-    if [ -x "target/release/$bin" ]; then
-      # Into place by a rename: two demos started at once may both refresh it.
-      install -m 755 "target/release/$bin" "$INSTALL/lib/tql_planner/.$bin.$$"
-      mv -f "$INSTALL/lib/tql_planner/.$bin.$$" "$INSTALL/lib/tql_planner/$bin"
-    fi
+    # Into place by a rename: two demos started at once may both refresh it.
+    install -m 755 "target/release/$bin" "$INSTALL/lib/tql_planner/.$bin.$$"
+    mv -f "$INSTALL/lib/tql_planner/.$bin.$$" "$INSTALL/lib/tql_planner/$bin"
   done
   exit 0
 fi
@@ -98,7 +98,6 @@ if [ "$msgs_ok" = 0 ]; then
   echo "interface packages built in $(( $(date +%s) - t0 )) s" >&2
   pkg_ok=0
 fi
-[ "$MESSAGES_ONLY" = 1 ] && exit 0
 # CMake refuses include directories inside the source tree, and .venv is inside it: the package
 # is built from a staging directory that links its files, with the crate itself named.
 stage=$W/src/tql_planner
@@ -108,8 +107,11 @@ ln -sfn "$ROOT/package.xml" "$stage/package.xml"
 ln -sfn "$ROOT/msg" "$stage/msg"
 # With TQL_PLANNER_PREBUILT=1 (test.sh, after its `cargo test` build) the binaries in
 # target/release are installed as they are, not built again; otherwise cargo reuses target/.
+# With --messages-only the node is left out (-DTQL_PLANNER_BUILD_NODE=OFF), installed by a later call.
 PREBUILT=()
-if [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+if [ "$MESSAGES_ONLY" = 1 ]; then
+  PREBUILT=(-DTQL_PLANNER_BUILD_NODE=OFF)
+elif [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
   PREBUILT=(-DTQL_PLANNER_PREBUILT_BIN_DIR="$ROOT/target/release")
 fi
 rm -rf "$W/build/tql_planner"

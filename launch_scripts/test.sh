@@ -19,7 +19,8 @@ phase_done() {
 # The venv, the browser and the interface packages the rclpy peers use run beside the Rust phases
 # (their output in target/test-setup.log): the downloads wait on the network, and the interface
 # build fills the cores where cargo leaves them idle. They are waited for before the DDS tests;
-# this project's package (the node's binaries installed) is built after cargo's.
+# this project's package is built there too, without the node, whose binaries are installed
+# into it after cargo's build.
 mkdir -p target
 ( bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh &&
   bash launch_scripts/setup_interfaces.sh --all --messages-only ) > target/test-setup.log 2>&1 &
@@ -51,7 +52,7 @@ export TQL_PLANNER_PREBUILT=1
 # One test at a time: two at a time (`-n 2`, pytest-xdist, each test in its own domain) took
 # 104-165 s instead of 281 s, but failed now and then (a Cyclone DDS participant that would not
 # start, a goal unanswered, the flood test's memory), so it waits until those are understood.
-# The map-count check, the Rust tests (built above), the lints and the core's build without ROS
+# The map-count check, the Rust tests (built above), the lints, the core's build without ROS and the demo's without bags
 # (check builds, CPU-bound) run beside the DDS tests (mostly waiting on discovery, sockets and
 # the node), at the lowest CPU priority so the tests keep the cores they ask for; their output
 # is in target/test-rust.log. Run first, they held the cores alone for 200-300 s of a fresh
@@ -60,7 +61,8 @@ export TQL_PLANNER_PREBUILT=1
 ( nice -n 19 python3 tests/tools/map_counts.py --check target/release/tql_planner config/maps/*.yaml config/maps/*.map &&
   nice -n 19 cargo test --release &&
   nice -n 19 cargo clippy --release --all-targets -- -D warnings &&
-  nice -n 19 cargo check --release --no-default-features --all-targets ) > target/test-rust.log 2>&1 &
+  nice -n 19 cargo check --release --no-default-features --all-targets &&
+  nice -n 19 cargo check --release --no-default-features --features ros --lib --bins ) > target/test-rust.log 2>&1 &
 LINTS_PID=$!
 DDS_RC=0
 .venv/bin/python -m pytest -p no:cacheprovider -q tests/ros || DDS_RC=$?

@@ -139,7 +139,7 @@ proptest! {
 
     /// rosbag2 bags (MCAP and sqlite3): mutated storage files are read and, when they read,
     /// replayed through the node's handlers.
-    #[cfg(feature = "ros")]
+    #[cfg(feature = "bags")]
     #[test]
     fn bag_reader_and_replay_never_panic(which in 0..2usize, e in edits()) {
         let (dir, file) = [("bag_mcap", "bag_mcap.mcap"), ("bag_sqlite3", "bag_sqlite3.db3")][which];

@@ -2,9 +2,17 @@
 //! storage file, MCAP (`.mcap`, the `mcap` crate) or sqlite3 (`.db3`). Messages stay CDR bytes;
 //! [`decode`] reads them with the node's own serde types, [`write_mcap_bag`] writes a bag.
 
+#[cfg(feature = "bags")]
 mod mcap_storage;
 mod metadata;
+#[cfg(feature = "bags")]
 mod sqlite_storage;
+#[cfg(not(feature = "bags"))]
+mod unbuilt;
+#[cfg(not(feature = "bags"))]
+use unbuilt as mcap_storage;
+#[cfg(not(feature = "bags"))]
+use unbuilt as sqlite_storage;
 
 pub use mcap_storage::write_mcap_bag;
 
@@ -72,6 +80,9 @@ pub enum BagError {
         /// What the reader found.
         reason: String,
     },
+    /// This build reads and writes no storage: it was built without the `bags` feature.
+    #[error("{0}: this build has no bag storage (built without the `bags` feature, which is on by default: `cargo build --release`)")]
+    NotBuilt(PathBuf),
     /// Reading or writing failed.
     #[error("{path}: {reason}")]
     Io {
@@ -90,6 +101,7 @@ impl BagError {
             BagError::Metadata { .. } => "bad_metadata",
             BagError::UnknownStorage { .. } => "unknown_storage",
             BagError::Corrupt { .. } => "corrupt_bag",
+            BagError::NotBuilt(_) => "no_bag_storage",
             BagError::Io { .. } => "io_error",
         }
     }
@@ -228,7 +240,7 @@ pub fn encode<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, DecodeError> {
     Ok(out)
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "bags"))]
 mod tests {
     use super::*;
     use crate::ros::msgs::nav_msgs::Path as PathMsg;
