@@ -72,6 +72,9 @@ tql_planner:
     # dropped first; the last goal planned is always kept): a request to a cached goal from any
     # start learns from its values (README "The goal-value cache").
     value_cache_bytes: 268435456
+    # ... and at most this many goals: a robot's places are tens, and a goal asked once only costs
+    # memory.
+    value_cache_goals: 64
     # Between requests each cached goal's values are computed for the whole map (a search from
     # the goal, about one NavFn run), so that a later request from any start reads its path out.
     value_cache_complete: true

@@ -80,6 +80,9 @@ pub struct Settings {
     /// Bytes of goals' learned values kept for later requests to the same goals
     /// ([`crate::core::value_cache`]); the last goal planned is kept whatever its size.
     pub value_cache_bytes: u64,
+    /// At most this many goals kept ([`crate::core::value_cache`]), the least recently used
+    /// dropped first; 1 keeps the last goal planned alone.
+    pub value_cache_goals: u64,
     /// Between requests, each cached goal's values are computed for every cell (a search from
     /// the goal over the whole map), so that a later request from any start reads its path out.
     pub value_cache_complete: bool,
@@ -109,6 +112,7 @@ impl Default for Settings {
             time_budget_s: 0.0,
             seed: 1,
             value_cache_bytes: crate::core::value_cache::DEFAULT_BYTES as u64,
+            value_cache_goals: crate::core::value_cache::DEFAULT_GOALS as u64,
             value_cache_complete: true,
         }
     }
@@ -163,6 +167,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("time_budget_s", ParamType::Double),
     ("seed", ParamType::Integer),
     ("value_cache_bytes", ParamType::Integer),
+    ("value_cache_goals", ParamType::Integer),
     ("value_cache_complete", ParamType::Bool),
 ];
 
@@ -220,6 +225,7 @@ impl Settings {
             "time_budget_s" => Double(self.time_budget_s),
             "seed" => Integer(self.seed as i64),
             "value_cache_bytes" => Integer(self.value_cache_bytes.min(i64::MAX as u64) as i64),
+            "value_cache_goals" => Integer(self.value_cache_goals.min(i64::MAX as u64) as i64),
             "value_cache_complete" => Bool(self.value_cache_complete),
             _ => return None,
         })
@@ -363,6 +369,7 @@ impl Settings {
             "time_budget_s" => self.time_budget_s = double()?,
             "seed" => self.seed = int(0, i64::MAX)? as u64,
             "value_cache_bytes" => self.value_cache_bytes = int(0, i64::MAX)? as u64,
+            "value_cache_goals" => self.value_cache_goals = int(1, i64::MAX)? as u64,
             "value_cache_complete" => self.value_cache_complete = boolean()?,
             _ => return Err(SettingsError::UnknownName(name.to_string())),
         }

@@ -140,6 +140,7 @@ pub fn run(
     let mut robots: Vec<usize> = (0..args.robots).map(|r| r % stations.len()).collect();
     let learning = &settings.learning;
     let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
+    cache.set_max_goals(settings.value_cache_goals as usize);
     cache.set_floor_values(settings.learning.replan_floor_values);
     let mut scratch = astar::Scratch::default();
     let mut grid = Arc::new(base.clone());

@@ -14,6 +14,9 @@
 //!   planned with is out of the cache ([`ValueCache::take`]), so a goal in use is never
 //!   dropped, and the last one put back is always kept, whatever its size: with a budget of 0
 //!   the cache keeps the current goal's values alone, as the paper's replan does.
+//! - **And by count** (`value_cache_goals`, [`DEFAULT_GOALS`]): past that many goals the least
+//!   recently used goes too. Goals that come back are few; random one-off goals would otherwise
+//!   fill the whole budget, and the node's memory would grow for as long as they came.
 //! - **Compacted before dropped.** Past the budget, the least recently used entries whose layer
 //!   is complete for their own map first keep only its recorded moves, a byte a cell
 //!   ([`GoalValues::compact`]; a whole layer is 18): a request from any start on that map still
@@ -48,6 +51,11 @@ use std::sync::Arc;
 
 /// The default budget: 256 MiB.
 pub const DEFAULT_BYTES: usize = 256 << 20;
+
+/// The default number of goals kept: 64. A robot's or a fleet's places are tens (the fleet demo's
+/// 6 stations, the day bench's 20); a goal asked once and never again only costs memory, and
+/// by bytes alone a small map held hundreds of them (161 of 1.65 MB on the TurtleBot3 world).
+pub const DEFAULT_GOALS: usize = 64;
 
 /// What the last plan to one goal learned.
 #[derive(Clone, Debug)]
@@ -272,6 +280,8 @@ struct Slot {
 #[derive(Clone, Debug)]
 pub struct ValueCache {
     budget: usize,
+    /// At most this many entries (at least 1).
+    max_goals: usize,
     /// Completions make floor layers (`replan_floor_values`).
     floor_values: bool,
     slots: Vec<Slot>,
@@ -285,6 +295,7 @@ impl ValueCache {
     pub fn new(budget: usize) -> ValueCache {
         ValueCache {
             budget,
+            max_goals: DEFAULT_GOALS,
             floor_values: false,
             slots: Vec::new(),
             clock: 0,
@@ -301,6 +312,17 @@ impl ValueCache {
     pub fn set_budget(&mut self, budget: usize) {
         self.budget = budget;
         self.trim();
+    }
+
+    /// Sets the most goals kept (at least 1), dropping the least recently used past it.
+    pub fn set_max_goals(&mut self, goals: usize) {
+        self.max_goals = goals.max(1);
+        self.trim();
+    }
+
+    /// The most goals kept.
+    pub fn max_goals(&self) -> usize {
+        self.max_goals
     }
 
     /// Whether its completions make floor layers (`replan_floor_values`; off when new).
@@ -467,7 +489,8 @@ impl ValueCache {
         self.slots.clear();
     }
 
-    /// Brings the bytes within the budget, the most recent entry kept whole: first the least
+    /// Brings the bytes within the budget and the entries within the most goals, the most recent
+    /// entry kept whole: first the least
     /// recently used entries' complete layers are compacted to their recorded moves (a byte a
     /// cell, [`CachedGoal::compact`]), then the least recently used entries are dropped.
     fn trim(&mut self) -> usize {
@@ -489,7 +512,9 @@ impl ValueCache {
             }
         }
         let mut dropped = 0;
-        while self.slots.len() > 1 && self.bytes() > self.budget {
+        while self.slots.len() > 1
+            && (self.bytes() > self.budget || self.slots.len() > self.max_goals)
+        {
             let Some(oldest) = (0..self.slots.len()).min_by_key(|&i| self.slots[i].used) else {
                 break;
             };
@@ -537,9 +562,16 @@ mod tests {
         assert!(cache.contains(Coord::new(0, 0)) && cache.contains(Coord::new(3, 0)));
         assert!(cache.bytes() <= cache.budget());
         assert_eq!(cache.dropped(), 2);
+        // Past the most goals the least recently used goes too, whatever the bytes.
+        cache.set_budget(usize::MAX);
+        cache.put(entry(&grid, Coord::new(4, 0)));
+        cache.set_max_goals(2);
+        assert_eq!(cache.len(), 2);
+        assert!(cache.contains(Coord::new(0, 0)) && cache.contains(Coord::new(4, 0)));
+        assert_eq!(cache.dropped(), 3);
         // With no budget the last goal alone stays.
         cache.set_budget(0);
         assert_eq!(cache.len(), 1);
-        assert!(cache.contains(Coord::new(0, 0)));
+        assert!(cache.contains(Coord::new(4, 0)));
     }
 }

@@ -1,5 +1,5 @@
 //! The node's goal-value cache ([`crate::core::value_cache`]): what every action goal and
-//! through-poses leg learned, kept by goal cell up to `value_cache_bytes`, for the next request
+//! through-poses leg learned, kept by goal cell up to `value_cache_bytes` and `value_cache_goals`, for the next request
 //! to the same goal from any start (a navigator's 1 Hz replans, a robot coming back to a dock).
 //!
 //! - An entry is taken out while a job plans with it, and put back when the job ends, taken to
@@ -73,6 +73,8 @@ impl NodeState {
         self.value_cache
             .set_budget(usize::try_from(settings.value_cache_bytes).unwrap_or(usize::MAX));
         self.value_cache
+            .set_max_goals(usize::try_from(settings.value_cache_goals).unwrap_or(usize::MAX));
+        self.value_cache
             .set_floor_values(settings.learning.replan_floor_values);
         let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         for mut entry in entries {
@@ -124,8 +126,9 @@ impl NodeState {
     /// The cache's size for the log.
     fn held(&self) -> String {
         format!(
-            "{} goals cached ({} bytes of value_cache_bytes {})",
+            "{} goals cached of value_cache_goals {} ({} bytes of value_cache_bytes {})",
             self.value_cache.len(),
+            self.value_cache.max_goals(),
             self.value_cache.bytes(),
             self.value_cache.budget()
         )
