@@ -12,7 +12,7 @@
 
 use std::error::Error;
 use std::time::Instant;
-use tql_planner::core::change::MapChange;
+use tql_planner::core::grid::change::MapChange;
 use tql_planner::core::grid::CellRect;
 use tql_planner::settings::{ParamValue, Settings};
 

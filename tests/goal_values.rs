@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 use tql_planner::core::actions::Connectivity;
 use tql_planner::core::astar;
 use tql_planner::core::cell::CellId;
-use tql_planner::core::change::MapChange;
 use tql_planner::core::goal_values::{GoalValues, ValueTies};
+use tql_planner::core::grid::change::MapChange;
 use tql_planner::core::grid::Grid;
 
 fn grid_of(w: u32, h: u32, blocked: &[bool], costs: &[u8]) -> Grid {

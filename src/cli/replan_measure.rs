@@ -5,7 +5,7 @@
 use super::error::CliError;
 use super::setup::Deadline;
 use crate::core::astar;
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::planner::{self, Kept, Plan, Query};
 use crate::settings::Settings;

@@ -17,8 +17,8 @@
 //! converged.
 
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
 use crate::core::env::Env;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::learners::lookahead::Lookahead;
 use crate::core::learners::qlearning::{self, Selection};

@@ -9,8 +9,8 @@
 //! only processes the layer's queue from the robot's cell. The work is the same, done earlier:
 //! `bench --replan` reports it beside the replan (`median_take_in_ms`).
 
-use crate::core::change::MapChange;
 use crate::core::goal_values::GoalValues;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::params::LearningParams;
 use crate::core::path::Path;

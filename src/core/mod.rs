@@ -5,7 +5,6 @@ pub mod actions;
 pub mod astar;
 pub mod band;
 pub mod cell;
-pub mod change;
 pub mod costmap;
 pub mod deferred;
 pub mod env;

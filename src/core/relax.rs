@@ -37,9 +37,9 @@
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::{CellId, Coord};
-use crate::core::change::MapChange;
 use crate::core::deferred::{Deferred, Task};
 use crate::core::env::Env;
+use crate::core::grid::change::MapChange;
 use crate::core::qtable::QTable;
 
 /// Values within this relative margin count as equal: backups add costs in another order than

@@ -36,7 +36,7 @@
 //!   Otherwise the kept table is used as it is, with formula 5 (the paper's replan).
 
 use crate::core::cell::{CellId, Coord};
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::params::LearningParams;
 use crate::core::path::Path;

@@ -41,8 +41,8 @@
 //!   through it (`tests/value_cache.rs`, `a_completion_on_a_passing_map_does_not_outlive_it`).
 
 use crate::core::cell::Coord;
-use crate::core::change::{CellBefore, ChangeError, MapChange};
 use crate::core::goal_values::GoalValues;
+use crate::core::grid::change::{CellBefore, ChangeError, MapChange};
 use crate::core::grid::Grid;
 use crate::core::path::Path;
 use crate::core::planner::{FreshWork, Kept, Plan};

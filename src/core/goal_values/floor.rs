@@ -39,7 +39,7 @@ use super::intake::state_of;
 use super::{add, GoalValues, BLOCKED, NONE, NO_MOVE};
 use crate::core::actions::{Connectivity, OPPOSITE};
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
 use crate::core::path::Path;

@@ -3,7 +3,7 @@
 
 use super::{add, GoalValues, BLOCKED, NONE};
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 
 /// What the layer's values assume of `c`: its cost value, or [`BLOCKED`].

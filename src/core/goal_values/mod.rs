@@ -34,7 +34,7 @@
 
 use crate::core::actions::OPPOSITE;
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
 use crate::core::path::Path;

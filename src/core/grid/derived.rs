@@ -1,9 +1,9 @@
 //! What a grid computes from its cells once and keeps (the move table, component labels), what
 //! a map update takes over from the grid before, and the scratch memory learning runs hand on.
 
+use super::change::MapChange;
 use super::Grid;
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
 use crate::core::moves::{components, relabel, MoveTable, NO_COMPONENT};
 use std::any::Any;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};

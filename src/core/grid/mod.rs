@@ -16,6 +16,7 @@ use derived::Derived;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+pub mod change;
 mod derived;
 mod update;
 pub use update::CellRect;

@@ -9,7 +9,7 @@ use crate::core::moves::NO_COMPONENT;
 /// built its own, after cells flipped both ways and after costs alone changed.
 #[test]
 fn an_inherited_move_table_and_labels_are_the_grids_own() {
-    use crate::core::change::MapChange;
+    use crate::core::grid::change::MapChange;
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     // Rounds with flips whose labels followed the flips (not flooded again).
@@ -177,7 +177,7 @@ fn diagonal_moves_do_not_cut_corners() {
 /// move table answers as the new grid's own.
 #[test]
 fn a_map_update_hands_the_learning_scratch_and_the_move_table_on() {
-    use crate::core::change::MapChange;
+    use crate::core::grid::change::MapChange;
     let (w, h) = (9u32, 7u32);
     let old = Grid::from_blocked(w, h, vec![false; (w * h) as usize], Connectivity::Eight).unwrap();
     old.prepare();
@@ -204,7 +204,7 @@ fn a_map_update_hands_the_learning_scratch_and_the_move_table_on() {
 /// that raise and lower cells at once; and that what a rectangle cannot tell is refused.
 #[test]
 fn a_patched_grid_and_its_change_are_the_whole_rebuilds() {
-    use crate::core::change::MapChange;
+    use crate::core::grid::change::MapChange;
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let value = |rng: &mut rand_chacha::ChaCha8Rng| -> i8 {

@@ -3,9 +3,9 @@
 //! and compared cell by cell, each patch of a 5 cm costmap of 4.5 million cells cost 30 ms
 //! for the grid and 18 ms for the comparison.
 
+use super::change::MapChange;
 use super::{check_params, factors, is_obstacle, Grid, GridError, GridParams, LETHAL_OCCUPANCY};
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
 use std::sync::Arc;
 
 /// A rectangle of a map's cells: its corner's column and row, its width and height.

@@ -7,9 +7,9 @@ use super::{
     Query, KEEP_TOLERANCE,
 };
 use crate::core::cell::CellId;
-use crate::core::change::MapChange;
 use crate::core::episodes::{Learning, Monitor, StopReason};
 use crate::core::goal_values::{GoalValues, ValueTies, Work};
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::kept::{FreshWork, Kept};
 use crate::core::params::LearningParams;

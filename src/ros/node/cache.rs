@@ -9,7 +9,7 @@
 //!   the cache and answers requests; the completed layer replaces its layer when done.
 
 use super::state::{Event, NodeState};
-use crate::core::change::MapChange;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::planner::Kept;
 use crate::core::value_cache::{CachedGoal, Completion};

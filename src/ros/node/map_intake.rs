@@ -2,8 +2,8 @@
 //! (formula 5 and the kept table's repair, `core::planner::replan`) or a fresh plan.
 
 use super::state::{JobKind, MapState, NodeState, Publishers};
-use crate::core::change::MapChange;
 use crate::core::escape;
+use crate::core::grid::change::MapChange;
 use crate::core::grid::{CellRect, Grid, GridParams};
 use crate::core::kept;
 use crate::core::maps::patch::Patch;

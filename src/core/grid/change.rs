@@ -1,9 +1,10 @@
 //! What changed between two grids of one shape: the cells whose moves became dearer (new
 //! obstacles, higher costs) and those whose moves became cheaper (removed obstacles, lower costs).
-//! A replan repairs a kept Q-table from this ([`crate::core::repair`]).
+//! A replan repairs a kept Q-table from this ([`crate::core::repair`]). Part of the grid, which
+//! makes one when a patch comes ([`Grid::patched`]) and hands one on to its derived data.
 
+use super::Grid;
 use crate::core::cell::{CellId, Coord};
-use crate::core::grid::Grid;
 
 /// Why two grids cannot be compared.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
