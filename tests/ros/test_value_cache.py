@@ -1,8 +1,10 @@
 """The goal-value cache in the node: what a compute_path_to_pose goal learned is kept by goal
 cell, so that a later request to the same goal from another start (a robot coming back to a
 dock) learns from it, says so in planner_status.goal_cached and its log line, and still plans
-the shortest path, after the map changed too; with value_cache_bytes 0 only the last goal is
-kept."""
+the shortest path, after the map changed too; with value_cache_bytes 0, or value_cache_goals 1,
+only the last goal is kept."""
+import pytest
+
 from conftest import LATCHED, RELIABLE, assert_valid_path, grid_msg, shortest
 from nav_msgs.msg import OccupancyGrid
 from test_node_action import GOAL, POCKET, START, ActionPeer, M
@@ -51,8 +53,9 @@ def test_a_goal_asked_again_from_another_start_is_planned_from_its_cached_values
     assert st.goal_cached, st
 
 
-def test_with_no_bytes_for_the_cache_only_the_last_goal_is_kept(peer, start_node):
-    node = start_node("--ros-args", "-p", "value_cache_bytes:=0")
+@pytest.mark.parametrize("limit", ["value_cache_bytes:=0", "value_cache_goals:=1"])
+def test_with_no_bytes_or_one_goal_for_the_cache_only_the_last_goal_is_kept(peer, start_node, limit):
+    node = start_node("--ros-args", "-p", limit)
     a = ActionPeer(peer, node)
     a.map = M
     statuses = peer.collect(PlannerStatus, "/planner_status", RELIABLE)
