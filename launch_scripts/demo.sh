@@ -98,9 +98,11 @@ step 1/5 "building tql_planner (cargo build --release)"
 # The venv's downloads wait on the network, not the cores, and the interface packages' build
 # fills the cores where cargo leaves them idle: both set up beside the build (their output in
 # target/demo-setup.log, in a process group of their own), waited for in step 2; this project's
-# package is built there too, without the node, whose binaries step 3 installs into it.
+# package is built there too, without the node, whose binaries step 3 installs into it. At the
+# lowest CPU priority: cargo's build is the longer path (the setup took 67-106 s beside it, the
+# build 266-314 s), so the setup takes the cores cargo leaves idle rather than slowing it.
 mkdir -p target
-setsid bash -c 'bash launch_scripts/setup_python.sh && bash launch_scripts/setup_interfaces.sh --messages-only' \
+setsid nice -n 19 bash -c 'bash launch_scripts/setup_python.sh && bash launch_scripts/setup_interfaces.sh --messages-only' \
   > target/demo-setup.log 2>&1 &
 VENV_PID=$!
 # Stopped with the demo if it is stopped before step 2 (the stack's own traps come later).

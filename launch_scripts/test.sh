@@ -20,9 +20,11 @@ phase_done() {
 # (their output in target/test-setup.log): the downloads wait on the network, and the interface
 # build fills the cores where cargo leaves them idle. They are waited for before the DDS tests;
 # this project's package is built there too, without the node, whose binaries are installed
-# into it after cargo's build.
+# into it after cargo's build. At the lowest CPU priority: the release build is the longer path,
+# and the setup fills the cores it leaves idle.
 mkdir -p target
-( bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh &&
+( renice -n 19 -p "$BASHPID" > /dev/null || true
+  bash launch_scripts/setup_python.sh && bash launch_scripts/setup_browser.sh &&
   bash launch_scripts/setup_interfaces.sh --all --messages-only ) > target/test-setup.log 2>&1 &
 SETUP_PID=$!
 
