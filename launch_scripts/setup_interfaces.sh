@@ -50,7 +50,9 @@ fi
 if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ] && [ "$MESSAGES_ONLY" = 1 ]; then
   exit 0
 fi
-if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+# Whether cargo has built both binaries.
+binaries_built() { [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; }
+if [ "$msgs_ok" = 1 ] && [ "$pkg_ok" = 1 ] && binaries_built; then
   # Interfaces unchanged: install the node as colcon's install step would.
   mkdir -p "$INSTALL/lib/tql_planner"
   for bin in tql_planner_node tql_planner; do
@@ -107,11 +109,12 @@ ln -sfn "$ROOT/package.xml" "$stage/package.xml"
 ln -sfn "$ROOT/msg" "$stage/msg"
 # With TQL_PLANNER_PREBUILT=1 (test.sh, after its `cargo test` build) the binaries in
 # target/release are installed as they are, not built again; otherwise cargo reuses target/.
-# With --messages-only the node is left out (-DTQL_PLANNER_BUILD_NODE=OFF), installed by a later call.
+# With --messages-only the node is left out (-DTQL_PLANNER_BUILD_NODE=OFF), installed by a later
+# call.
 PREBUILT=()
 if [ "$MESSAGES_ONLY" = 1 ]; then
   PREBUILT=(-DTQL_PLANNER_BUILD_NODE=OFF)
-elif [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && [ -x target/release/tql_planner_node ] && [ -x target/release/tql_planner ]; then
+elif [ "${TQL_PLANNER_PREBUILT:-0}" = 1 ] && binaries_built; then
   PREBUILT=(-DTQL_PLANNER_PREBUILT_BIN_DIR="$ROOT/target/release")
 fi
 rm -rf "$W/build/tql_planner"

@@ -54,8 +54,8 @@ export TQL_PLANNER_PREBUILT=1
 # One test at a time: two at a time (`-n 2`, pytest-xdist, each test in its own domain) took
 # 104-165 s instead of 281 s, but failed now and then (a Cyclone DDS participant that would not
 # start, a goal unanswered, the flood test's memory), so it waits until those are understood.
-# The map-count check, the Rust tests (built above), the lints, the core's build without ROS and the demo's without bags
-# (check builds, CPU-bound) run beside the DDS tests (mostly waiting on discovery, sockets and
+# The map-count check, the Rust tests (built above), the lints, the core's build without ROS and
+# the demo's without bags (check builds, CPU-bound) run beside the DDS tests (mostly waiting on discovery, sockets and
 # the node), at the lowest CPU priority so the tests keep the cores they ask for; their output
 # is in target/test-rust.log. Run first, they held the cores alone for 200-300 s of a fresh
 # clone's run. The DDS tests pass under a full rebuild beside them

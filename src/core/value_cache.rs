@@ -490,9 +490,9 @@ impl ValueCache {
     }
 
     /// Brings the bytes within the budget and the entries within the most goals, the most recent
-    /// entry kept whole: first the least
-    /// recently used entries' complete layers are compacted to their recorded moves (a byte a
-    /// cell, [`CachedGoal::compact`]), then the least recently used entries are dropped.
+    /// entry kept whole: past the budget the least recently used entries' complete layers are
+    /// first compacted to their recorded moves (a byte a cell, [`CachedGoal::compact`]), then the
+    /// least recently used entries are dropped.
     fn trim(&mut self) -> usize {
         if self.bytes() > self.budget && self.slots.len() > 1 {
             let mut order: Vec<usize> = (0..self.slots.len()).collect();

@@ -1,6 +1,7 @@
 //! The node's goal-value cache ([`crate::core::value_cache`]): what every action goal and
-//! through-poses leg learned, kept by goal cell up to `value_cache_bytes` and `value_cache_goals`, for the next request
-//! to the same goal from any start (a navigator's 1 Hz replans, a robot coming back to a dock).
+//! through-poses leg learned, kept by goal cell up to `value_cache_bytes` and
+//! `value_cache_goals`, for the next request to the same goal from any start (a navigator's 1 Hz
+//! replans, a robot coming back to a dock).
 //!
 //! - An entry is taken out while a job plans with it, and put back when the job ends, taken to
 //!   the map held then; every map change is taken into every entry as it arrives.
