@@ -6,6 +6,7 @@
 //! - [`core`]: the planner itself: grids, learners, transfer, episodes, A* reference, map parsers.
 //! - [`settings`]: every tunable by name, shared by the CLI's config files and the node's parameters.
 //! - [`io`]: reading maps and scenario files from disk.
+//! - [`process`]: process-wide settings the binaries apply at start (the allocator's).
 //! - [`cli`]: the `tql_planner` command line.
 //! - `live` (feature `live`, on by default): the live view, a Foxglove WebSocket server.
 //! - `ros` (feature `ros`, on by default): the `tql_planner_node` ROS 2 node.
@@ -16,6 +17,7 @@ pub mod core;
 pub mod io;
 #[cfg(feature = "live")]
 pub mod live;
+pub mod process;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod settings;
