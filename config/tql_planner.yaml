@@ -78,6 +78,9 @@ tql_planner:
     # Between requests each cached goal's values are computed for the whole map (a search from
     # the goal, about one NavFn run), so that a later request from any start reads its path out.
     value_cache_complete: true
+    # Goals' floor layers (replan_floor_values) are built on the lowest state each cell has had
+    # since the map came, so people standing where a layer is built leave no floor to lower.
+    value_cache_floor_map: true
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free
     # cell of value v costs length * (1 + cost_travel_multiplier * v / 100), as Smac 2D.
     # occupied_threshold is left at its default, 65 (map_server's occupied_thresh 0.65), and not

@@ -6,7 +6,7 @@
 //! - [`core`]: the planner itself: grids, learners, transfer, episodes, A* reference, map parsers.
 //! - [`settings`]: every tunable by name, shared by the CLI's config files and the node's parameters.
 //! - [`io`]: reading maps and scenario files from disk.
-//! - [`process`]: process-wide settings the binaries apply at start (the allocator's).
+//! - [`process`]: process-wide memory housekeeping (free memory returned to the system).
 //! - [`cli`]: the `tql_planner` command line.
 //! - `live` (feature `live`, on by default): the live view, a Foxglove WebSocket server.
 //! - `ros` (feature `ros`, on by default): the `tql_planner_node` ROS 2 node.

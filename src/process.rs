@@ -1,28 +1,29 @@
-//! Process-wide settings the binaries apply when they start.
+//! Process-wide memory housekeeping for the binaries.
 //!
-//! **A fixed mmap threshold.** glibc serves an allocation of at least `M_MMAP_THRESHOLD`
-//! bytes (128 KiB at start) with its own mapping, returned to the system when freed, but by
-//! default it raises the threshold to the size of each such block freed (up to 32 MiB). The
-//! goal-value cache holds goals' layers of a megabyte or more and drops the least recently
-//! used one as new goals come: after the first drop, later layers came from the heap, whose
-//! freed holes are reused piecemeal and rarely returned, so a node's resident memory kept
-//! drifting for an hour after its cache was full (`soak.sh 60`: 7.2 MB over the last 50
-//! minutes, the cache's goal count flat). Setting the threshold once turns the adjustment
-//! off: every block of 256 KiB or more is its own mapping, and a dropped goal's memory goes
-//! back to the system as it is dropped. Smaller blocks (rows, messages, queues) are untouched.
+//! **Free memory handed back after the cache drops goals.** The goal-value cache holds goals'
+//! layers of a megabyte or more and, once full, drops the least recently used goal as each new
+//! one comes. glibc keeps what a program frees for its next allocations: blocks of
+//! `M_MMAP_THRESHOLD` or more are their own mappings at first, but each such block freed
+//! raises the threshold to its size, so later layers come from the heaps of the threads that
+//! allocate them (the executor's, the completions'), where freed holes are reused piecemeal
+//! and rarely returned. A node whose cache was full kept growing for the rest of an hour
+//! (`soak.sh 60`: 7.2 MB over the last 50 minutes, the cache's goal count flat). After a
+//! drop the node asks the allocator to return every whole free page (`malloc_trim`, which
+//! also walks the other threads' heaps), off its executor.
+//!
+//! Fixing the threshold instead (every block of 256 KiB its own mapping) was tried: the cold
+//! plan's p95 on the Nav2 depot's costmap went from 4.0-4.1x a tuned A* to 5.8-6.7x, as each
+//! plan's large buffers were mapped and faulted in afresh, and a goal's completion took 12%
+//! longer.
 
-/// The threshold: below the smallest goal layer of the bundled maps, above the buffers
-/// a message or a plan allocates.
-pub const MMAP_THRESHOLD_BYTES: i32 = 256 * 1024;
-
-/// Fixes glibc's mmap threshold at [`MMAP_THRESHOLD_BYTES`] (a no-op off glibc). Returns
-/// whether the allocator took the setting.
-pub fn fix_mmap_threshold() -> bool {
+/// Returns the allocator's whole free pages to the system (glibc's `malloc_trim(0)`; a no-op
+/// elsewhere). Returns whether any memory was released.
+pub fn release_free_memory() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
-        // SAFETY: `mallopt` only sets an allocator parameter; it is called at start, before
-        // the binaries spawn any thread, and with a documented parameter and value.
-        unsafe { libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1 }
+        // SAFETY: `malloc_trim` only returns free memory to the system; glibc documents it as
+        // safe to call from any thread at any time (it takes each arena's lock).
+        unsafe { libc::malloc_trim(0) == 1 }
     }
     #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
     {

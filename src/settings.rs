@@ -86,6 +86,10 @@ pub struct Settings {
     /// Between requests, each cached goal's values are computed for every cell (a search from
     /// the goal over the whole map), so that a later request from any start reads its path out.
     pub value_cache_complete: bool,
+    /// Floor layers (`replan_floor_values`) are built on the lowest state each cell has had
+    /// since the map came, not on the map of the moment ([`crate::core::value_cache`]'s floor
+    /// map): people standing where a goal's layer is built leave no floor to lower.
+    pub value_cache_floor_map: bool,
 }
 
 impl Settings {
@@ -114,6 +118,7 @@ impl Default for Settings {
             value_cache_bytes: crate::core::value_cache::DEFAULT_BYTES as u64,
             value_cache_goals: crate::core::value_cache::DEFAULT_GOALS as u64,
             value_cache_complete: true,
+            value_cache_floor_map: true,
         }
     }
 }
@@ -169,6 +174,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("value_cache_bytes", ParamType::Integer),
     ("value_cache_goals", ParamType::Integer),
     ("value_cache_complete", ParamType::Bool),
+    ("value_cache_floor_map", ParamType::Bool),
 ];
 
 impl Settings {
@@ -227,6 +233,7 @@ impl Settings {
             "value_cache_bytes" => Integer(self.value_cache_bytes.min(i64::MAX as u64) as i64),
             "value_cache_goals" => Integer(self.value_cache_goals.min(i64::MAX as u64) as i64),
             "value_cache_complete" => Bool(self.value_cache_complete),
+            "value_cache_floor_map" => Bool(self.value_cache_floor_map),
             _ => return None,
         })
     }
@@ -371,6 +378,7 @@ impl Settings {
             "value_cache_bytes" => self.value_cache_bytes = int(0, i64::MAX)? as u64,
             "value_cache_goals" => self.value_cache_goals = int(1, i64::MAX)? as u64,
             "value_cache_complete" => self.value_cache_complete = boolean()?,
+            "value_cache_floor_map" => self.value_cache_floor_map = boolean()?,
             _ => return Err(SettingsError::UnknownName(name.to_string())),
         }
         Ok(())

@@ -54,7 +54,7 @@ proptest! {
     #[test]
     fn a_cached_goal_answers_any_start_optimally_after_any_change(
         w in 6u32..40, h in 6u32..40, seed in any::<u64>(), complete in any::<bool>(),
-        layer in any::<bool>(), compacting in any::<bool>(),
+        layer in any::<bool>(), compacting in any::<bool>(), floor in 0u8..3,
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = (w * h) as usize;
@@ -70,8 +70,13 @@ proptest! {
         // off): both take the net change since the entry's plan from the recorded states.
         let mut settings = Settings { value_cache_complete: complete && layer, ..Settings::default() };
         settings.learning.replan_goal_values = layer;
+        settings.learning.replan_floor_values = floor > 0;
         let learning = &settings.learning;
         let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
+        // Floor layers (`replan_floor_values`) built on the map of the moment (1) or on the
+        // lowest state each cell has had (2, `value_cache_floor_map`, the default), or none (0).
+        cache.set_floor_values(floor > 0 && layer);
+        cache.set_floor_map(floor == 2);
         let mut scratch = astar::Scratch::default();
         let mut answered = 0;
         for step in 0..16 {

@@ -3,7 +3,6 @@
 use tql_planner::ros::{args, node};
 
 fn main() {
-    tql_planner::process::fix_mmap_threshold();
     let argv: Vec<String> = std::env::args().skip(1).collect();
     if argv.iter().any(|a| a == "-h" || a == "--help") {
         println!("usage: tql_planner_node [--ros-args [-r from:=to] [-p name:=value] [--params-file FILE] [--log-level LEVEL]]");

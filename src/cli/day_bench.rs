@@ -142,6 +142,7 @@ pub fn run(
     let mut cache = ValueCache::new(settings.value_cache_bytes as usize);
     cache.set_max_goals(settings.value_cache_goals as usize);
     cache.set_floor_values(settings.learning.replan_floor_values);
+    cache.set_floor_map(settings.value_cache_floor_map);
     let mut scratch = astar::Scratch::default();
     let mut grid = Arc::new(base.clone());
     grid.prepare();

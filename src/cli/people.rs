@@ -26,9 +26,11 @@ use crate::core::maps::OccupancyMap;
 use crate::core::path::Path;
 use crate::core::planner::{self, Kept, Query, KEEP_TOLERANCE};
 use crate::core::reference;
+use crate::core::value_cache::FloorMap;
 use crate::settings::Settings;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The numbers of people the bench runs with.
@@ -237,6 +239,10 @@ pub(super) fn run(
     let mut skipped = 0;
     let mut built = Vec::new();
     let mut completed = Vec::new();
+    // As the node's cache keeps it over a day (`value_cache_floor_map`): the lowest state each
+    // cell has had over every query's seconds, which floor layers are built on.
+    let keep_floor = settings.value_cache_floor_map && learning.replan_floor_values;
+    let mut floor: Option<FloorMap> = None;
     for (qi, &query) in queries.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ ((qi * 131 + k) as u64) << 24);
         let (Some(s0), Some(goal)) = (base.cell(query.start), base.cell(query.goal)) else {
@@ -244,10 +250,11 @@ pub(super) fn run(
             continue;
         };
         let mut world = World::new(base, resolution, settings, k, &[s0, goal], &mut rng);
-        let Some(mut grid) = world.stamp(base, &world.people) else {
+        let Some(grid) = world.stamp(base, &world.people) else {
             skipped += 1;
             continue;
         };
+        let mut grid = Arc::new(grid);
         grid.prepare();
         let mut learn_rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let mut deadline = Deadline::after(settings.time_budget_s);
@@ -257,7 +264,17 @@ pub(super) fn run(
             continue;
         };
         built.extend(prepare(&grid, query, settings, &mut plan, &mut scratch));
-        completed.extend(complete_between(&grid, settings, &mut plan));
+        let t0 = Instant::now();
+        if keep_floor {
+            match floor.as_mut() {
+                Some(f) => f.see(&grid, None),
+                None => floor = Some(FloorMap::new(&grid)),
+            }
+        }
+        let seen_ms = t0.elapsed().as_secs_f64() * 1e3;
+        completed.extend(
+            complete_between(&grid, settings, &mut plan, floor.as_ref()).map(|ms| ms + seen_ms),
+        );
         for _ in 0..SECONDS {
             let Some(path) = plan.learning.path.clone() else {
                 break;
@@ -286,6 +303,7 @@ pub(super) fn run(
             let Some(changed) = next else {
                 continue;
             };
+            let changed = Arc::new(changed);
             let t0 = Instant::now();
             let change = MapChange::between(&grid, &changed)
                 .map_err(|e| CliError::new("internal", e.to_string(), 1))?;
@@ -332,9 +350,18 @@ pub(super) fn run(
             replan.flip = kept_optimal == Some(true)
                 && kept_suffix.as_ref().map(Path::cells) != new_path.as_ref().map(Path::cells);
             out.push(replan);
+            // The floor map takes the change in as the node's cache does when a map comes
+            // (timed with the completion it serves).
+            let t0 = Instant::now();
+            if let Some(f) = floor.as_mut() {
+                f.see(&changed, Some((&grid, &change)));
+            }
+            let seen_ms = t0.elapsed().as_secs_f64() * 1e3;
             grid = changed;
             plan = transfer;
-            completed.extend(complete_between(&grid, settings, &mut plan));
+            completed.extend(
+                complete_between(&grid, settings, &mut plan, floor.as_ref()).map(|ms| ms + seen_ms),
+            );
         }
     }
     Ok(PeopleRun {

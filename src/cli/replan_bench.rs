@@ -59,7 +59,7 @@ pub fn run(
         };
         let previous = first.learning.converged().then(|| path.clone());
         prepared.extend(prepare(grid, query, settings, &mut first, &mut scratch));
-        completed.extend(complete_between(grid, settings, &mut first));
+        completed.extend(complete_between(grid, settings, &mut first, None));
         for (fi, &f) in FRACTIONS.iter().enumerate() {
             let at = (f * (path.cells().len() - 1) as f64).floor() as usize;
             for (ki, entry) in by_kind.iter_mut().enumerate() {

@@ -8,6 +8,7 @@ use crate::core::astar;
 use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::planner::{self, Kept, Plan, Query};
+use crate::core::value_cache::FloorMap;
 use crate::settings::Settings;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -157,13 +158,22 @@ pub(super) fn prepare(
 
 /// With `value_cache_complete` (the node's default), what the node does between a plan and the
 /// next request to its goal: the plan's layer completed for the whole map, off the request's
-/// path (the node runs it off its executor). Its time in ms, `None` when nothing was completed.
-pub(super) fn complete_between(grid: &Grid, settings: &Settings, plan: &mut Plan) -> Option<f64> {
+/// path (the node runs it off its executor); a floor layer on `floor`, the lowest states seen
+/// (`value_cache_floor_map`), when given. Its time in ms, `None` when nothing was completed.
+pub(super) fn complete_between(
+    grid: &Grid,
+    settings: &Settings,
+    plan: &mut Plan,
+    floor: Option<&FloorMap>,
+) -> Option<f64> {
     if !settings.value_cache_complete {
         return None;
     }
     let layer = plan.goal_values.as_mut()?;
     let t0 = Instant::now();
-    layer.complete(grid);
+    match floor {
+        Some(floor) => floor.complete(layer, grid),
+        None => layer.complete(grid),
+    };
     Some(t0.elapsed().as_secs_f64() * 1e3)
 }

@@ -47,7 +47,10 @@ use crate::core::grid::Grid;
 use crate::core::path::Path;
 use crate::core::planner::{FreshWork, Kept, Plan};
 use crate::core::qtable::QTable;
+pub use floor_map::FloorMap;
 use std::sync::Arc;
+
+pub mod floor_map;
 
 /// The default budget: 256 MiB.
 pub const DEFAULT_BYTES: usize = 256 << 20;
@@ -183,12 +186,13 @@ impl CachedGoal {
     /// the whole map yet: its values then come from a search over every cell anyway). `None`
     /// when the layer is complete already or the goal is not on the map.
     pub fn completion(&self) -> Option<Completion> {
-        self.completion_as(None)
+        self.completion_as(None, None)
     }
 
     /// [`CachedGoal::completion`], the layer made a floor layer when completed or not by
-    /// `floor` (`replan_floor_values`; `None`: as the layer asks, no floor for a new one).
-    fn completion_as(&self, floor: Option<bool>) -> Option<Completion> {
+    /// `floor` (`replan_floor_values`; `None`: as the layer asks, no floor for a new one), a
+    /// floor layer built on `lowest` (the floor map) when given and comparable.
+    fn completion_as(&self, floor: Option<bool>, lowest: Option<&Arc<Grid>>) -> Option<Completion> {
         let goal = self.grid.cell(self.goal)?;
         let layer = match &self.goal_values {
             // A compact layer answers on its own map; once the map changed, it starts over.
@@ -207,8 +211,13 @@ impl CachedGoal {
             Some(on) if !layer.is_floor() => layer.with_floor(on),
             _ => layer,
         };
+        // A layer to become a floor layer is built from nothing, on the grid it is given.
+        let grid = match lowest {
+            Some(l) if layer.floor_requested() && l.states_comparable(&self.grid) => l,
+            _ => &self.grid,
+        };
         Some(Completion {
-            grid: Arc::clone(&self.grid),
+            grid: Arc::clone(grid),
             goal: self.goal,
             layer,
         })
@@ -284,6 +293,11 @@ pub struct ValueCache {
     max_goals: usize,
     /// Completions make floor layers (`replan_floor_values`).
     floor_values: bool,
+    /// The lowest state each cell has had, which floor layers are built on
+    /// (`value_cache_floor_map`; kept while `floor_values`).
+    floor_map: Option<FloorMap>,
+    /// Whether floor layers are built on the floor map (else on the map of the moment).
+    use_floor_map: bool,
     slots: Vec<Slot>,
     clock: u64,
     dropped: u64,
@@ -297,6 +311,8 @@ impl ValueCache {
             budget,
             max_goals: DEFAULT_GOALS,
             floor_values: false,
+            floor_map: None,
+            use_floor_map: true,
             slots: Vec::new(),
             clock: 0,
             dropped: 0,
@@ -328,6 +344,31 @@ impl ValueCache {
     /// Whether its completions make floor layers (`replan_floor_values`; off when new).
     pub fn set_floor_values(&mut self, on: bool) {
         self.floor_values = on;
+    }
+
+    /// Whether its floor layers are built on the lowest state each cell has had since the map
+    /// came (`value_cache_floor_map`, on when new) or on the map of the moment.
+    pub fn set_floor_map(&mut self, on: bool) {
+        self.use_floor_map = on;
+        if !on {
+            self.floor_map = None;
+        }
+    }
+
+    /// The map the next floor layer would be built on, when it is not the map of the moment.
+    fn lowest(&self) -> Option<&Arc<Grid>> {
+        self.floor_map.as_ref().map(FloorMap::grid)
+    }
+
+    /// Takes `grid` into the floor map (`from`: the map before it and the change from it).
+    fn see(&mut self, grid: &Arc<Grid>, from: Option<(&Arc<Grid>, &MapChange)>) {
+        if !(self.floor_values && self.use_floor_map) {
+            return;
+        }
+        match self.floor_map.as_mut() {
+            Some(map) => map.see(grid, from),
+            None => self.floor_map = Some(FloorMap::new(grid)),
+        }
     }
 
     /// Bytes held by the entries.
@@ -381,6 +422,8 @@ impl ValueCache {
     /// layer complete for the very map of the new one is kept when the new one has none
     /// complete, so that the goal is not completed again for nothing.
     pub fn put(&mut self, mut entry: CachedGoal) -> usize {
+        let grid = Arc::clone(&entry.grid);
+        self.see(&grid, None);
         if let Some(at) = self.slots.iter().position(|s| s.entry.goal == entry.goal) {
             let old = self.slots.swap_remove(at).entry;
             let new_complete = entry
@@ -419,7 +462,7 @@ impl ValueCache {
             .iter()
             .find(|s| s.entry.goal == goal)?
             .entry
-            .completion_as(Some(self.floor_values));
+            .completion_as(Some(self.floor_values), self.lowest());
         let Some(mut job) = job else {
             return Some(0);
         };
@@ -435,7 +478,7 @@ impl ValueCache {
             .iter()
             .find(|s| s.entry.goal == goal)?
             .entry
-            .completion_as(Some(self.floor_values))
+            .completion_as(Some(self.floor_values), self.lowest())
     }
 
     /// Puts a completed layer into its goal's entry, when still cached: the maps that came
@@ -481,12 +524,14 @@ impl ValueCache {
             absorbed.is_ok()
         });
         self.dropped += (before - self.slots.len()) as u64;
+        self.see(grid, from);
         self.trim();
     }
 
-    /// Empties the cache.
+    /// Empties the cache (and forgets the floor map).
     pub fn clear(&mut self) {
         self.slots.clear();
+        self.floor_map = None;
     }
 
     /// Brings the bytes within the budget and the entries within the most goals, the most recent

@@ -96,3 +96,63 @@ impl Grid {
         Ok(Some((next, change)))
     }
 }
+
+impl Grid {
+    /// Whether a cell's state here can be compared with its state on `other`, as
+    /// [`Grid::lowest_with`] does: the same shape and connectivity, and the same costs (both
+    /// without, or both with the same factors).
+    pub fn states_comparable(&self, other: &Grid) -> bool {
+        self.width == other.width
+            && self.height == other.height
+            && self.connectivity == other.connectivity
+            && self.has_costs() == other.has_costs()
+            && self.cost_factor == other.cost_factor
+    }
+
+    /// This grid with each of `cells` whose state on `now` is lower (free where it is blocked
+    /// here, a cost value below this one) in `now`'s state: kept update after update, the
+    /// lowest state each cell has had (the goal-value cache's floor map,
+    /// [`crate::core::value_cache`]). `None` when no cell of `cells` is lower on `now`, or
+    /// when the two are not [`Grid::states_comparable`]. The move table is taken over,
+    /// patched around the cells freed.
+    pub fn lowest_with(&self, now: &Grid, cells: &[CellId]) -> Option<Grid> {
+        if !self.states_comparable(now) {
+            return None;
+        }
+        let state = |g: &Grid, i: usize| {
+            if g.blocked[i] {
+                u16::MAX
+            } else {
+                u16::from(g.cost_value.get(i).copied().unwrap_or(0))
+            }
+        };
+        let mut lower: Vec<usize> = cells
+            .iter()
+            .map(|c| c.index())
+            .filter(|&i| i < self.blocked.len() && state(now, i) < state(self, i))
+            .collect();
+        lower.sort_unstable();
+        lower.dedup();
+        if lower.is_empty() {
+            return None;
+        }
+        let mut next = Grid {
+            derived: Default::default(),
+            ..self.clone()
+        };
+        let mut values = self.has_costs().then(|| self.cost_value.to_vec());
+        for &i in &lower {
+            next.blocked[i] = false;
+            next.band.remove(i);
+            if let Some(values) = values.as_mut() {
+                values[i] = now.cost_value[i];
+            }
+        }
+        if let Some(values) = values {
+            next.cost_value = Arc::from(values);
+        }
+        let change = MapChange::between_over(self, &next, lower.iter().map(|&i| CellId(i as u32)));
+        next.inherit_derived(self, &change);
+        Some(next)
+    }
+}

@@ -77,6 +77,8 @@ impl NodeState {
             .set_max_goals(usize::try_from(settings.value_cache_goals).unwrap_or(usize::MAX));
         self.value_cache
             .set_floor_values(settings.learning.replan_floor_values);
+        self.value_cache
+            .set_floor_map(settings.value_cache_floor_map);
         let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         for mut entry in entries {
             if let Some(grid) = &current {
@@ -91,6 +93,9 @@ impl NodeState {
                     "value cache: {dropped} goals dropped; {}",
                     self.held()
                 ));
+                // The dropped goals' memory back to the system (`crate::process`), off the
+                // executor: the allocator walks every thread's heap.
+                tokio::task::spawn_blocking(crate::process::release_free_memory);
             }
             if !settings.value_cache_complete {
                 continue;
