@@ -492,7 +492,14 @@ impl ValueCache {
         let mut layer = job.layer;
         let now = &slot.entry.grid;
         if !Arc::ptr_eq(&job.grid, now) {
-            let Ok(change) = MapChange::between(&job.grid, now) else {
+            // Built on the floor map: the change from it is over the cells above their floor.
+            let from_floor = self
+                .floor_map
+                .as_ref()
+                .filter(|f| f.is_lowest(&job.grid))
+                .and_then(|f| f.change_to(now));
+            let Some(change) = from_floor.or_else(|| MapChange::between(&job.grid, now).ok())
+            else {
                 return false;
             };
             if !layer.fits(now) {

@@ -31,7 +31,10 @@
 //!
 //! - The floor is per cell and never rises while the layer lives: a wall that stays is
 //!   searched around by every replan (within the A* bound above), not learned. Building the
-//!   layer again (a new goal, a change of cost factors) takes the map as it is then.
+//!   layer again (a new goal, a change of cost factors) takes the map it is given: in the
+//!   goal-value cache, the lowest state each cell has had since the map came
+//!   (`value_cache_floor_map`, [`crate::core::value_cache::FloorMap`]), so that people standing
+//!   where the layer is built leave no floor to lower when they walk on.
 //! - The layer is built whole (a Dijkstra search from the goal over every cell that reaches
 //!   it) when it is first completed; until then the layer's replans are D* Lite's.
 

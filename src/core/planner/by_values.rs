@@ -132,7 +132,12 @@ pub(super) fn replan_by_values(
     // changed cell that holds a value: a layer that learned of many changes since it last
     // answered (people across the map, a goal not asked for a while) would cost more to
     // bring up to date than a fresh plan. Past the bound it is dropped, unread.
-    let changed = layer.changed_with_values(ahead) + layer.changed_with_values(change);
+    // (A floor layer is always kept: its changes are not counted.)
+    let changed = if layer.is_floor() {
+        0
+    } else {
+        layer.changed_with_values(ahead) + layer.changed_with_values(change)
+    };
     let intake = changed as f64 * INTAKE_PER_PROCESSED;
     // A dropped layer is built again later (a new one's arrays are the whole map's), so the
     // intake is weighed against the bound plus that.

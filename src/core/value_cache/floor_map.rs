@@ -24,6 +24,7 @@
 //! - **Memory:** one map (a byte a cell for blocked, one for the cost, two for the move table),
 //!   shared by every goal, and the last map seen (shared with the node).
 
+use crate::core::cell::CellId;
 use crate::core::goal_values::GoalValues;
 use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
@@ -34,6 +35,10 @@ use std::sync::Arc;
 pub struct FloorMap {
     lowest: Arc<Grid>,
     seen: Arc<Grid>,
+    /// The cells above their floor on `seen`, sorted: the change from the floor map to the
+    /// map seen is taken over these alone, not over the whole map (4.5 million cells on a 5 cm
+    /// warehouse, 18 ms a completion).
+    above: Vec<u32>,
 }
 
 impl FloorMap {
@@ -42,6 +47,7 @@ impl FloorMap {
         FloorMap {
             lowest: Arc::clone(grid),
             seen: Arc::clone(grid),
+            above: Vec::new(),
         }
     }
 
@@ -77,7 +83,36 @@ impl FloorMap {
         if let Some(lower) = self.lowest.lowest_with(grid, change.lowered()) {
             self.lowest = Arc::new(lower);
         }
+        // Only the changed cells can enter or leave the cells above their floor (the floor
+        // moves only where a cell went below it, which is a change too).
+        let changed = change.cells();
+        let mut above = Vec::with_capacity(self.above.len() + changed.len());
+        let mut kept = self.above.iter().copied().peekable();
+        for c in changed {
+            while let Some(a) = kept.next_if(|&a| a < c.0) {
+                above.push(a);
+            }
+            let _ = kept.next_if(|&a| a == c.0);
+            if state(grid, c) > state(&self.lowest, c) {
+                above.push(c.0);
+            }
+        }
+        above.extend(kept);
+        self.above = above;
         self.seen = Arc::clone(grid);
+    }
+
+    /// The change from the floor map to `grid` when `grid` is the map last seen, over the cells
+    /// above their floor; `None` for another map (compare the two whole).
+    pub fn change_to(&self, grid: &Grid) -> Option<MapChange> {
+        std::ptr::eq(Arc::as_ptr(&self.seen), grid).then(|| {
+            MapChange::between_over(&self.lowest, grid, self.above.iter().map(|&c| CellId(c)))
+        })
+    }
+
+    /// Whether `grid` is this floor map's map of lowest states.
+    pub fn is_lowest(&self, grid: &Arc<Grid>) -> bool {
+        Arc::ptr_eq(&self.lowest, grid)
     }
 
     /// Completes `layer` for `grid`, the map now, as the cache does
@@ -91,7 +126,10 @@ impl FloorMap {
         }
         let processed = layer.complete(&self.lowest);
         if !std::ptr::eq(Arc::as_ptr(&self.lowest), grid) {
-            if let Ok(change) = MapChange::between(&self.lowest, grid) {
+            let change = self
+                .change_to(grid)
+                .or_else(|| MapChange::between(&self.lowest, grid).ok());
+            if let Some(change) = change {
                 let at = layer.robot();
                 layer.absorb(grid, at, &change);
             }
@@ -100,11 +138,19 @@ impl FloorMap {
     }
 }
 
+/// A cell's state for the floor: a cost value, or above every one when blocked.
+fn state(grid: &Grid, cell: CellId) -> u16 {
+    if grid.is_blocked(cell) {
+        u16::MAX
+    } else {
+        u16::from(grid.cost_value(cell))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::core::actions::Connectivity;
-    use crate::core::cell::CellId;
 
     fn grid(blocked: &[bool], costs: &[u8]) -> Arc<Grid> {
         let g = Grid::from_blocked(4, 1, blocked.to_vec(), Connectivity::Eight).unwrap();
@@ -130,15 +176,29 @@ mod tests {
         assert_eq!(state(&lowest, 1), (false, 20));
         assert_eq!(state(&lowest, 2), (false, 10));
         assert_eq!(state(&lowest, 3), (false, 1));
+        // Above the floor on the map seen: cell 2 (90 over 10) and cell 3 (blocked over free).
+        assert_eq!(
+            floor.change_to(&second),
+            Some(MapChange::between(&lowest, &second).unwrap())
+        );
         // Back up everywhere: nothing lower, the same floor map.
         let third = grid(&[true, false, false, true], &[0, 60, 90, 1]);
         floor.see(&third, None);
         assert!(Arc::ptr_eq(floor.grid(), &lowest));
+        assert_eq!(
+            floor.change_to(&third),
+            Some(MapChange::between(&lowest, &third).unwrap())
+        );
+        assert_eq!(floor.change_to(&second), None);
         // Found without the change: cell 1 down to 5.
         let fourth = grid(&[true, false, false, true], &[0, 5, 90, 1]);
         floor.see(&fourth, None);
         assert_eq!(state(floor.grid(), 1), (false, 5));
         assert_eq!(state(floor.grid(), 0), (false, 30));
+        assert_eq!(
+            floor.change_to(&fourth),
+            Some(MapChange::between(floor.grid(), &fourth).unwrap())
+        );
         // Other cost factors: the floor map is that map.
         let other = Arc::new(Grid::from_blocked(4, 1, vec![true; 4], Connectivity::Eight).unwrap());
         floor.see(&other, None);
