@@ -206,9 +206,18 @@ class Tf2d:
 
 
 def stop_on_signals(event):
-    """Sets `event` on SIGINT and SIGTERM, so a part's main loop ends cleanly."""
+    """Sets `event` on SIGINT and SIGTERM, so a part's main loop ends cleanly.
+
+    Set from a thread of its own, not in the handler: a handler runs in the main thread between
+    two of its bytecodes, and `threading.Event` guards its flag with a plain lock that
+    `Event.wait` holds for a moment after each timeout. A signal landing there made `set` wait
+    for a lock its own thread held, for ever (the lifecycle manager, loaded, once hung so until
+    killed, its main loop polling `stop.wait(0.2)`)."""
+    def handler(*_):
+        threading.Thread(target=event.set, daemon=True).start()
+
     for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda *_: event.set())
+        signal.signal(s, handler)
 
 
 def clear_cells(grid, clearance_m, within=None):
