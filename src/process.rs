@@ -11,10 +11,10 @@
 //! drop the node asks the allocator to return every whole free page (`malloc_trim`, which
 //! also walks the other threads' heaps), off its executor.
 //!
-//! Fixing the threshold instead (every block of 256 KiB its own mapping) was tried: the cold
-//! plan's p95 on the Nav2 depot's costmap went from 4.0-4.1x a tuned A* to 5.8-6.7x, as each
-//! plan's large buffers were mapped and faulted in afresh, and a goal's completion took 12%
-//! longer.
+//! Fixing the threshold instead (every block of 256 KiB its own mapping) was tried. It held
+//! the soak's growth to 2.3 MB, but the cold plan's p95 on the Nav2 depot's costmap went from
+//! 4.0-4.1x a tuned A* to 5.8-6.7x, as each plan's large buffers were mapped and faulted in
+//! afresh, and a goal's completion took 15% longer.
 
 /// Returns the allocator's whole free pages to the system (glibc's `malloc_trim(0)`; a no-op
 /// elsewhere). Returns whether any memory was released.
