@@ -7,7 +7,9 @@ the last sample, one CSV row each; at the end a summary (JSON, printed) and a pl
                   [--settle-minutes 10]
 
 The summary's memory growth is taken after the first --settle-minutes (allocator and caches
-warm up), as the last sample's RSS minus the RSS at that point; fds and threads as min and max.
+warm up), as the last sample's RSS minus the RSS at that point, and, since single samples swing
+by several MB as goals come and go, as the rise of the least-squares line through every sample
+after that point over the same span; fds and threads as min and max.
 Stops at --for-seconds, on SIGINT/SIGTERM, or when the node process is gone (a crash: said so).
 """
 import argparse
@@ -33,6 +35,20 @@ def proc_sample(pid):
         return None
     fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
     return int(fields["VmRSS"].split()[0]), fds, int(fields["Threads"])
+
+
+def rss_trend_mb(rows):
+    """The rise, in MB, of the least-squares line through `rows`' RSS over their time span."""
+    pts = [(r["t_s"], r["rss_kb"] / 1024) for r in rows if r.get("rss_kb")]
+    if len(pts) < 2:
+        return 0.0
+    mt = sum(t for t, _ in pts) / len(pts)
+    mm = sum(m for _, m in pts) / len(pts)
+    var = sum((t - mt) ** 2 for t, _ in pts)
+    if var == 0:
+        return 0.0
+    slope = sum((t - mt) * (m - mm) for t, m in pts) / var
+    return round(slope * (pts[-1][0] - pts[0][0]), 2)
 
 
 class Record:
@@ -154,6 +170,9 @@ def main():
         rss_mb_at_settle=settled and round(settled[0]["rss_kb"] / 1024, 1),
         rss_mb_last=rows and round(rows[-1]["rss_kb"] / 1024, 1),
         rss_growth_after_settle_mb=settled and round((settled[-1]["rss_kb"] - settled[0]["rss_kb"]) / 1024, 2),
+        rss_trend_after_settle_mb=settled and rss_trend_mb(settled),
+        rss_mb_after_settle_min_max=settled and [round(min(r["rss_kb"] for r in settled) / 1024, 1),
+                                                 round(max(r["rss_kb"] for r in settled) / 1024, 1)],
         fds_min_max=rows and [min(r["fds"] for r in rows), max(r["fds"] for r in rows)],
         fds_after_settle_min_max=settled and [min(r["fds"] for r in settled), max(r["fds"] for r in settled)],
         threads_min_max=rows and [min(r["threads"] for r in rows), max(r["threads"] for r in rows)],

@@ -12,9 +12,12 @@
 //! also walks the other threads' heaps), off its executor.
 //!
 //! Fixing the threshold instead (every block of 256 KiB its own mapping) was tried. It held
-//! the soak's growth to 2.3 MB, but the cold plan's p95 on the Nav2 depot's costmap went from
-//! 4.0-4.1x a tuned A* to 5.8-6.7x, as each plan's large buffers were mapped and faulted in
-//! afresh, and a goal's completion took 15% longer.
+//! the soak flat (0.9 MB over the last 50 minutes, by the least-squares line), but slowed the
+//! short cold plans: on the Nav2 depot's costmap, 40 queries, the p95 over a tuned A* was
+//! 9.8-11.0x in three runs against 5.4-5.5x without it (and 21.8x once, one query), the
+//! slowest short plans (A* 0.02-0.04 ms) taking 1.7-2x as long and one 7x, with barely more
+//! system calls (27 mmap and 15 munmap for three queries, against 21 and 6); a goal's
+//! completion took 15% longer.
 
 /// Returns the allocator's whole free pages to the system (glibc's `malloc_trim(0)`; a no-op
 /// elsewhere). Returns whether any memory was released.
