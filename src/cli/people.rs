@@ -266,10 +266,7 @@ pub(super) fn run(
         built.extend(prepare(&grid, query, settings, &mut plan, &mut scratch));
         let t0 = Instant::now();
         if keep_floor {
-            match floor.as_mut() {
-                Some(f) => f.see(&grid, None),
-                None => floor = Some(FloorMap::new(&grid)),
-            }
+            FloorMap::see_into(&mut floor, &grid, None);
         }
         let seen_ms = t0.elapsed().as_secs_f64() * 1e3;
         completed.extend(
@@ -353,8 +350,8 @@ pub(super) fn run(
             // The floor map takes the change in as the node's cache does when a map comes
             // (timed with the completion it serves).
             let t0 = Instant::now();
-            if let Some(f) = floor.as_mut() {
-                f.see(&changed, Some((&grid, &change)));
+            if keep_floor {
+                FloorMap::see_into(&mut floor, &changed, Some((&grid, &change)));
             }
             let seen_ms = t0.elapsed().as_secs_f64() * 1e3;
             grid = changed;

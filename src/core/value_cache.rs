@@ -365,10 +365,7 @@ impl ValueCache {
         if !(self.floor_values && self.use_floor_map) {
             return;
         }
-        match self.floor_map.as_mut() {
-            Some(map) => map.see(grid, from),
-            None => self.floor_map = Some(FloorMap::new(grid)),
-        }
+        FloorMap::see_into(&mut self.floor_map, grid, from);
     }
 
     /// Bytes held by the entries.
@@ -422,8 +419,7 @@ impl ValueCache {
     /// layer complete for the very map of the new one is kept when the new one has none
     /// complete, so that the goal is not completed again for nothing.
     pub fn put(&mut self, mut entry: CachedGoal) -> usize {
-        let grid = Arc::clone(&entry.grid);
-        self.see(&grid, None);
+        self.see(&entry.grid, None);
         if let Some(at) = self.slots.iter().position(|s| s.entry.goal == entry.goal) {
             let old = self.slots.swap_remove(at).entry;
             let new_complete = entry
@@ -493,13 +489,11 @@ impl ValueCache {
         let now = &slot.entry.grid;
         if !Arc::ptr_eq(&job.grid, now) {
             // Built on the floor map: the change from it is over the cells above their floor.
-            let from_floor = self
-                .floor_map
-                .as_ref()
-                .filter(|f| f.is_lowest(&job.grid))
-                .and_then(|f| f.change_to(now));
-            let Some(change) = from_floor.or_else(|| MapChange::between(&job.grid, now).ok())
-            else {
+            let change = match &self.floor_map {
+                Some(floor) => floor.change_from(&job.grid, now),
+                None => MapChange::between(&job.grid, now).ok(),
+            };
+            let Some(change) = change else {
                 return false;
             };
             if !layer.fits(now) {

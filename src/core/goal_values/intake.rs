@@ -9,11 +9,7 @@ use crate::core::grid::Grid;
 /// What the layer's values assume of `c`: its cost value, or [`BLOCKED`].
 #[inline]
 pub(super) fn state_of(grid: &Grid, c: CellId) -> u8 {
-    if grid.is_blocked(c) {
-        BLOCKED
-    } else {
-        grid.cost_value(c)
-    }
+    grid.state(c)
 }
 
 impl GoalValues {

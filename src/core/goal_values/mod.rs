@@ -97,7 +97,7 @@ const UNIT: f64 = (1u64 << 24) as f64;
 const NONE: u64 = u64::MAX;
 
 /// A blocked cell's state in [`GoalValues`]'s `assumed` (cost values are 0..=100).
-const BLOCKED: u8 = u8::MAX;
+const BLOCKED: u8 = crate::core::grid::BLOCKED_STATE;
 
 /// `a + b`, [`NONE`] when either is.
 #[inline]

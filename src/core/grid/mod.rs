@@ -19,7 +19,7 @@ use std::sync::Arc;
 pub mod change;
 mod derived;
 mod update;
-pub use update::CellRect;
+pub use update::{CellRect, BLOCKED_STATE};
 
 /// How occupancy values become blocked or free cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -97,7 +97,21 @@ impl Grid {
     }
 }
 
+/// A cell's state in [`Grid::state`] when it is blocked: above every cost value (0..=100).
+pub const BLOCKED_STATE: u8 = u8::MAX;
+
 impl Grid {
+    /// `cell`'s state, ordered as the floor of a value layer orders them: its cost value when
+    /// free, [`BLOCKED_STATE`] when blocked (lower is cheaper to enter).
+    #[inline]
+    pub fn state(&self, cell: CellId) -> u8 {
+        if self.is_blocked(cell) {
+            BLOCKED_STATE
+        } else {
+            self.cost_value(cell)
+        }
+    }
+
     /// Whether a cell's state here can be compared with its state on `other`, as
     /// [`Grid::lowest_with`] does: the same shape and connectivity, and the same costs (both
     /// without, or both with the same factors).
@@ -119,17 +133,10 @@ impl Grid {
         if !self.states_comparable(now) {
             return None;
         }
-        let state = |g: &Grid, i: usize| {
-            if g.blocked[i] {
-                u16::MAX
-            } else {
-                u16::from(g.cost_value.get(i).copied().unwrap_or(0))
-            }
-        };
         let mut lower: Vec<usize> = cells
             .iter()
+            .filter(|c| c.index() < self.blocked.len() && now.state(**c) < self.state(**c))
             .map(|c| c.index())
-            .filter(|&i| i < self.blocked.len() && state(now, i) < state(self, i))
             .collect();
         lower.sort_unstable();
         lower.dedup();

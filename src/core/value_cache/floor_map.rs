@@ -93,7 +93,7 @@ impl FloorMap {
                 above.push(a);
             }
             let _ = kept.next_if(|&a| a == c.0);
-            if state(grid, c) > state(&self.lowest, c) {
+            if grid.state(c) > self.lowest.state(c) {
                 above.push(c.0);
             }
         }
@@ -110,9 +110,27 @@ impl FloorMap {
         })
     }
 
-    /// Whether `grid` is this floor map's map of lowest states.
-    pub fn is_lowest(&self, grid: &Arc<Grid>) -> bool {
-        Arc::ptr_eq(&self.lowest, grid)
+    /// The change from `from` to `to`: over the cells above their floor when `from` is this
+    /// floor map's map of lowest states and `to` the map last seen, else the two compared
+    /// whole; `None` for grids of other shapes.
+    pub fn change_from(&self, from: &Grid, to: &Grid) -> Option<MapChange> {
+        let over_above = std::ptr::eq(Arc::as_ptr(&self.lowest), from)
+            .then(|| self.change_to(to))
+            .flatten();
+        over_above.or_else(|| MapChange::between(from, to).ok())
+    }
+
+    /// Takes `grid` into `floor` ([`FloorMap::see`]), making it the floor map when there is
+    /// none yet.
+    pub fn see_into(
+        floor: &mut Option<FloorMap>,
+        grid: &Arc<Grid>,
+        from: Option<(&Arc<Grid>, &MapChange)>,
+    ) {
+        match floor.as_mut() {
+            Some(map) => map.see(grid, from),
+            None => *floor = Some(FloorMap::new(grid)),
+        }
     }
 
     /// Completes `layer` for `grid`, the map now, as the cache does
@@ -126,24 +144,12 @@ impl FloorMap {
         }
         let processed = layer.complete(&self.lowest);
         if !std::ptr::eq(Arc::as_ptr(&self.lowest), grid) {
-            let change = self
-                .change_to(grid)
-                .or_else(|| MapChange::between(&self.lowest, grid).ok());
-            if let Some(change) = change {
+            if let Some(change) = self.change_from(&self.lowest, grid) {
                 let at = layer.robot();
                 layer.absorb(grid, at, &change);
             }
         }
         processed
-    }
-}
-
-/// A cell's state for the floor: a cost value, or above every one when blocked.
-fn state(grid: &Grid, cell: CellId) -> u16 {
-    if grid.is_blocked(cell) {
-        u16::MAX
-    } else {
-        u16::from(grid.cost_value(cell))
     }
 }
 
