@@ -150,6 +150,15 @@ impl MoveTable {
         }
     }
 
+    /// The legal move from `from` to `to`, if any: one byte read, the action found by its
+    /// offset (two legal moves of a cell never share one: each reaches its own cell).
+    #[inline]
+    pub fn action_between(&self, from: CellId, to: CellId) -> Option<usize> {
+        let offset = i64::from(to.0) - i64::from(from.0);
+        let legal = self.legal[from.index()];
+        (0..self.actions).find(|&a| self.delta[a] == offset && legal & (1 << a) != 0)
+    }
+
     /// The legal moves of `cell`, a bit per action.
     #[inline]
     pub fn legal_mask(&self, cell: CellId) -> u8 {

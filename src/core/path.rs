@@ -3,6 +3,10 @@
 use crate::core::cell::CellId;
 use crate::core::grid::Grid;
 
+/// Relative cost difference within which a robot's kept path counts as still optimal (the
+/// replans return it unchanged, so that equally cheap paths do not flip, navigation2 #2381).
+pub const KEEP_TOLERANCE: f64 = 1e-6;
+
 /// A sequence of cells from start to goal, each one legal move from the last.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Path {
@@ -38,6 +42,17 @@ impl Path {
         Path { cells }
     }
 
+    /// The rest of the path from `start` when it runs to `goal` (the kept path of a robot at
+    /// `start`), in the path's own memory.
+    pub fn into_suffix(mut self, start: CellId, goal: CellId) -> Option<Path> {
+        let at = self.cells.iter().position(|&c| c == start)?;
+        if self.cells.last() != Some(&goal) {
+            return None;
+        }
+        self.cells.drain(..at);
+        Some(self)
+    }
+
     /// The cells, start first.
     pub fn cells(&self) -> &[CellId] {
         &self.cells
@@ -55,8 +70,8 @@ impl Path {
         self.cells
             .windows(2)
             .map(|pair| {
-                (0..moves.actions())
-                    .find(|&a| moves.get(pair[0], a) == pair[1].0)
+                moves
+                    .action_between(pair[0], pair[1])
                     .map_or(f64::INFINITY, |a| grid.move_cost(a, pair[1]))
             })
             .sum()

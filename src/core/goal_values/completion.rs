@@ -160,6 +160,7 @@ impl GoalValues {
         self.queue = BinaryHeap::new();
         self.known = super::known::KnownRuns::new(self.width as usize, 0);
         self.marks = super::known::CellMarks::new(0);
+        self.above = super::known::CellMarks::new(0);
         self.verified = None;
         true
     }

@@ -39,13 +39,13 @@
 //!   it) when it is first completed; until then the layer's replans are D* Lite's.
 
 use super::intake::state_of;
-use super::{add, GoalValues, BLOCKED, NONE, NO_MOVE};
+use super::{add, GoalValues, BLOCKED, NONE, NO_MOVE, UNIT};
 use crate::core::actions::{Connectivity, OPPOSITE};
 use crate::core::cell::CellId;
 use crate::core::grid::change::MapChange;
 use crate::core::grid::Grid;
 use crate::core::moves::REFUSED;
-use crate::core::path::Path;
+use crate::core::path::{Path, KEEP_TOLERANCE};
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -54,48 +54,69 @@ use std::collections::BinaryHeap;
 const NO_CELL: usize = usize::MAX;
 
 /// The forward search's per-cell memory, one per thread (a layer is held per goal; its search
-/// memory need not be), laid out as the tuned A*'s: a generation stamp, the cost from the robot
-/// and a byte for the move that reached the cell and two marks.
+/// memory need not be). The replan runs a second after the last, its memory cold, so what a
+/// cell costs is cache lines: the search's entries of a cell side by side (one line, not one
+/// an array), and the marks of the chain walks, which touch a path's length of cells the
+/// search never reaches, a bit a cell.
 #[derive(Default)]
 struct Forward {
-    stamp: Vec<u32>,
-    cost: Vec<u64>,
-    /// The move that reached the cell, [`CLOSED`] once expanded, [`DIRTY`] once its floor
-    /// chain was found not to be the truth.
-    reached: Vec<u8>,
+    cells: Vec<Seen>,
     generation: u32,
     open: BinaryHeap<(Reverse<u64>, u64, u32)>,
+    /// The cells of the last floor chain walked, from the cell asked about on.
     walked: Vec<u32>,
+    /// A bit a cell: its floor chain was found not to be the truth in this search.
+    dirty: super::known::CellMarks,
+    /// The cells `dirty` marks, to clear them for the next search.
+    dirtied: Vec<u32>,
+}
+
+/// One cell of [`Forward`].
+#[derive(Clone, Copy, Default)]
+struct Seen {
+    /// The cost from the robot, when `stamp` is the search's generation.
+    cost: u64,
+    stamp: u32,
+    /// The move that reached the cell, [`CLOSED`] once expanded.
+    reached: u8,
 }
 
 const CLOSED: u8 = 0x80;
-const DIRTY: u8 = 0x40;
 const MOVE: u8 = 0x0f;
 
 impl Forward {
     fn begin(&mut self, cells: usize) {
-        if self.stamp.len() != cells {
-            self.stamp = touched(cells);
-            self.cost = touched(cells);
-            self.reached = touched(cells);
+        if self.cells.len() != cells {
+            self.cells = touched(cells);
+            self.dirty = super::known::CellMarks::new(cells);
+            self.dirtied.clear();
             self.generation = 0;
         }
+        for &c in &self.dirtied {
+            self.dirty.set(c as usize, false);
+        }
+        self.dirtied.clear();
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
-            self.stamp.fill(0);
+            self.cells.fill(Seen::default());
             self.generation = 1;
         }
         self.open.clear();
     }
 
-    /// Marks `cell` seen by this search (unreached: no cost yet) if it was not.
+    /// `cell`, marked seen by this search (unreached: no cost yet) if it was not.
     #[inline]
-    fn see(&mut self, cell: usize) {
-        if self.stamp[cell] != self.generation {
-            self.stamp[cell] = self.generation;
-            self.cost[cell] = u64::MAX;
-            self.reached[cell] = 0;
+    fn see(&mut self, cell: usize) -> &mut Seen {
+        let generation = self.generation;
+        let seen = &mut self.cells[cell];
+        if seen.stamp != generation {
+            *seen = Seen {
+                cost: u64::MAX,
+                stamp: generation,
+                reached: 0,
+            };
         }
+        seen
     }
 }
 
@@ -167,7 +188,24 @@ impl GoalValues {
         self.rhs = Vec::new();
         self.floor = true;
         self.floor_exact = true;
+        self.above = super::known::CellMarks::new(self.g.len());
+        self.above_count = 0;
         self.verified = None;
+    }
+
+    /// Marks `cell` above its floor or not (`on`), keeping the count and whether the floor is
+    /// the map.
+    #[inline]
+    fn mark_above(&mut self, cell: usize, on: bool) {
+        if self.above.get(cell) != on {
+            self.above.set(cell, on);
+            if on {
+                self.above_count += 1;
+            } else {
+                self.above_count -= 1;
+            }
+            self.floor_exact = self.above_count == 0;
+        }
     }
 
     /// Takes `change` (now `grid`) into a floor layer: a state below a cell's floor lowers it
@@ -201,9 +239,8 @@ impl GoalValues {
             if now < floor {
                 self.assumed[c.index()] = now;
                 lowered.push((c.0, floor));
-            } else if now > floor {
-                self.floor_exact = false;
             }
+            self.mark_above(c.index(), now > floor);
         }
         if !lowered.is_empty() {
             if let Some(record) = self.verified.as_mut() {
@@ -275,10 +312,11 @@ impl GoalValues {
     /// robot's floor value. A floor still the map reads its recorded moves; a kept path
     /// (`prefer`, from `start`) costing the robot's floor value (a suffix of the last such
     /// answer, nothing near it changed since, or read along) costs the least any path can and
-    /// comes back as it is; otherwise an A* guided by the
-    /// values, stopping at the goal or at a cell whose floor chain is the truth now, and among
-    /// the cheapest paths the kept one. Not bounded: it expands no cell a fresh A* would not,
-    /// and the fresh plan a bound would fall back to is a search that knows less.
+    /// comes back as it is; otherwise an A* guided by the values, stopping at the goal or at a
+    /// cell whose floor chain is the truth now, and the kept path when it costs as little (to
+    /// [`KEEP_TOLERANCE`] relative, as the planner keeps a kept path). Not bounded: it expands
+    /// no cell a fresh A* would not, and the fresh plan a bound would fall back to is a search
+    /// that knows less.
     pub(super) fn answer_floor(
         &self,
         grid: &Grid,
@@ -288,11 +326,19 @@ impl GoalValues {
         if self.floor_exact && prefer.is_none() {
             return (self.recorded_path(grid, start), 0, true);
         }
-        if let Some(kept) = prefer.filter(|k| k.first() == Some(&start)) {
-            let recorded = self.verified.as_ref().is_some_and(|r| r.answers(kept));
-            if recorded || self.costs_the_value(grid, kept) {
+        let prefer = prefer.filter(|k| k.first() == Some(&start));
+        // The kept path's cost, read once for both of its uses.
+        let mut kept_cost = None;
+        if let Some(kept) = prefer {
+            if self.verified.as_ref().is_some_and(|r| r.answers(kept)) {
                 return (Some(Path::new(kept.to_vec())), 0, true);
             }
+            let cost = self.fixed_cost(grid, kept);
+            let value = self.g[start.index()];
+            if value != NONE && cost == Some(value) {
+                return (Some(Path::new(kept.to_vec())), 0, true);
+            }
+            kept_cost = Some(cost);
         }
         if self.g[start.index()] == NONE || grid.is_blocked(self.goal) {
             // No way on the floor map, whose moves include every move legal now.
@@ -304,8 +350,15 @@ impl GoalValues {
             .as_ref()
             .is_some_and(|(_, cost)| *cost == self.g[start.index()]);
         let path = found.map(|(found, cost)| match prefer {
-            Some(kept) if self.fixed_cost(grid, kept) == Some(cost) => Path::new(kept.to_vec()),
-            _ => found,
+            Some(kept) => {
+                let kept_cost = kept_cost.unwrap_or_else(|| self.fixed_cost(grid, kept));
+                let slack = (KEEP_TOLERANCE * cost.max(UNIT as u64) as f64) as u64;
+                match kept_cost {
+                    Some(k) if k <= cost.saturating_add(slack) => Path::new(kept.to_vec()),
+                    _ => found,
+                }
+            }
+            None => found,
         });
         (path, expanded, tight)
     }
@@ -315,18 +368,24 @@ impl GoalValues {
         s.begin(self.g.len());
         let moves = grid.moves();
         let si = start.index();
-        s.see(si);
-        s.cost[si] = 0;
+        s.see(si).cost = 0;
         s.open.push((Reverse(self.g[si]), 0, start.0));
         let mut expanded = 0u64;
         while let Some((_, cost, u)) = s.open.pop() {
             let ui = u as usize;
-            if s.reached[ui] & CLOSED != 0 || cost > s.cost[ui] {
+            let at = &mut s.cells[ui];
+            if at.reached & CLOSED != 0 || cost > at.cost {
                 continue;
             }
-            s.reached[ui] |= CLOSED;
+            at.reached |= CLOSED;
             expanded += 1;
-            if ui == self.goal.index() || self.chain_clean(grid, ui, s) {
+            let done = if ui == self.goal.index() {
+                s.walked.clear();
+                true
+            } else {
+                self.chain_clean(grid, ui, s)
+            };
+            if done {
                 let found = self.splice(grid, start, ui, s);
                 return (Some((found, cost + self.g[ui])), expanded);
             }
@@ -341,12 +400,12 @@ impl GoalValues {
                     continue;
                 }
                 let via = cost + self.costs.get(grid, a, CellId(n));
-                s.see(ni);
-                if s.reached[ni] & CLOSED != 0 || via >= s.cost[ni] {
+                let next = s.see(ni);
+                if next.reached & CLOSED != 0 || via >= next.cost {
                     continue;
                 }
-                s.cost[ni] = via;
-                s.reached[ni] = (s.reached[ni] & DIRTY) | a as u8;
+                next.cost = via;
+                next.reached = a as u8;
                 s.open.push((Reverse(via + h), via, n));
             }
         }
@@ -354,18 +413,31 @@ impl GoalValues {
     }
 
     /// Whether the floor chain from `cell` (its floor-cheapest moves to the goal) is the
-    /// truth now: every move on it legal and every cell at its floor state, so that it costs
-    /// exactly the cell's value. A chain found dirty is marked along its cells for the search.
+    /// truth now: no cell it enters above its floor, nor a cell a diagonal of it passes
+    /// blocked, so that every move on it is legal and costs its floor cost, and the chain
+    /// exactly the cell's value. The chain walked is left in the scratch's `walked` (for
+    /// [`GoalValues::splice`]); a chain found dirty is marked along its cells for the search.
+    ///
+    /// A floor chain's moves were legal on the floor map (floors only fall, so they stay so),
+    /// and a cell at its floor is as free as it was there: the walk reads a cell's move and
+    /// bits of the marks, not the move table and the map (a cell beside a diagonal above its
+    /// floor, rare, is asked of the move table).
     fn chain_clean(&self, grid: &Grid, cell: usize, s: &mut Forward) -> bool {
-        let moves = grid.moves();
         let goal = self.goal.index();
+        let mut step = [0i64; 8];
+        let mut beside = [(0i64, 0i64); 8];
+        for (a, &(dx, dy)) in grid.connectivity().offsets().iter().enumerate() {
+            step[a] = dx + dy * self.width;
+            beside[a] = (dx, dy * self.width);
+        }
         s.walked.clear();
         let mut at = cell;
         let clean = loop {
             if at == goal {
                 break true;
             }
-            if s.stamp[at] == s.generation && s.reached[at] & DIRTY != 0 {
+            // Nothing is dirty until a walk failed: the first walk (from the robot) reads no mark.
+            if !s.dirtied.is_empty() && s.dirty.get(at) {
                 break false;
             }
             s.walked.push(at as u32);
@@ -373,39 +445,54 @@ impl GoalValues {
             if a == NO_MOVE {
                 break false;
             }
-            let n = moves.get(CellId(at as u32), usize::from(a));
-            if n >= REFUSED || state_of(grid, CellId(n)) != self.assumed[n as usize] {
+            let a = usize::from(a);
+            let n = (at as i64 + step[a]) as usize;
+            let above = self.above.get(n);
+            debug_assert_eq!(
+                above,
+                state_of(grid, CellId(n as u32)) != self.assumed[n],
+                "a floor layer's marks are its cells' states against their floors"
+            );
+            if above {
                 break false;
             }
-            at = n as usize;
+            let (bx, by) = beside[a];
+            if bx != 0
+                && by != 0
+                && (self.above.get((at as i64 + bx) as usize)
+                    || self.above.get((at as i64 + by) as usize))
+                && grid.moves().get(CellId(at as u32), a) >= REFUSED
+            {
+                break false;
+            }
+            at = n;
         };
         // A clean chain ends the search: only a dirty one is asked about again.
         if !clean {
-            for i in 0..s.walked.len() {
-                let w = s.walked[i] as usize;
-                s.see(w);
-                s.reached[w] |= DIRTY;
+            for &w in &s.walked {
+                if !s.dirty.get(w as usize) {
+                    s.dirty.set(w as usize, true);
+                    s.dirtied.push(w);
+                }
             }
         }
         clean
     }
 
-    /// The search's way from `start` to `cell`, then `cell`'s floor chain to the goal.
+    /// The search's way from `start` to `cell`, then `cell`'s floor chain to the goal, as the
+    /// last [`GoalValues::chain_clean`] walked it (none when `cell` is the goal).
     fn splice(&self, grid: &Grid, start: CellId, cell: usize, s: &Forward) -> Path {
         let moves = grid.moves();
-        let mut cells = vec![CellId(cell as u32)];
+        let mut cells = Vec::with_capacity(s.walked.len() + 64);
         let mut at = CellId(cell as u32);
         while at != start {
-            let a = usize::from(s.reached[at.index()] & MOVE);
+            let a = usize::from(s.cells[at.index()].reached & MOVE);
             at = CellId(moves.get(at, OPPOSITE[a]));
             cells.push(at);
         }
         cells.reverse();
-        let mut at = cell;
-        while at != self.goal.index() {
-            at = moves.get(CellId(at as u32), usize::from(self.next[at])) as usize;
-            cells.push(CellId(at as u32));
-        }
+        cells.extend(s.walked.iter().map(|&c| CellId(c)));
+        cells.push(self.goal);
         Path::new(cells)
     }
 }

@@ -163,8 +163,14 @@ pub struct GoalValues {
     /// The values are floor values: `assumed` is each cell's floor, `g` the exact cost to the
     /// goal on the floor map, `next` its cheapest moves; `rhs` and the queue are unused.
     floor: bool,
-    /// A floor layer whose floor is still the map (no state rose above it since).
+    /// A floor layer whose floor is the map: no cell's state is above its floor.
     floor_exact: bool,
+    /// A floor layer's cells whose state is above their floor now (`assumed`), a bit a cell,
+    /// set and cleared as changes are taken in: a floor chain is the truth where none of its
+    /// cells is marked, one bit read a cell instead of the cell's state and floor.
+    above: known::CellMarks,
+    /// How many cells `above` marks.
+    above_count: usize,
     /// The last floor answer that cost the robot's value, while nothing near it changed
     /// (the `verified` module): the next replan along it answers without reading it.
     verified: Option<verified::Verified>,
@@ -241,6 +247,8 @@ impl GoalValues {
             floor_requested: false,
             floor: false,
             floor_exact: false,
+            above: known::CellMarks::new(0),
+            above_count: 0,
             verified: None,
         };
         layer.rhs[goal.index()] = 0;
@@ -316,6 +324,7 @@ impl GoalValues {
             + self.assumed.capacity()
             + self.known.bytes()
             + self.marks.bytes()
+            + self.above.bytes()
             + self.verified.as_ref().map_or(0, verified::Verified::bytes)
     }
 

@@ -94,7 +94,7 @@ impl GoalValues {
         let mut sum = 0u64;
         for step in cells.windows(2) {
             let (at, next) = (step[0], step[1]);
-            let a = (0..self.actions).find(|&a| moves.get(at, a) == next.0)?;
+            let a = moves.action_between(at, next)?;
             sum += self.costs.get(grid, a, next);
         }
         Some(sum)

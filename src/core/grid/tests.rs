@@ -97,7 +97,9 @@ fn an_inherited_move_table_and_labels_are_the_grids_own() {
     assert!(relabelled > 5, "{relabelled}");
 }
 
-/// Pins the move table to the grid's own rule, border and interior, both connectivities.
+/// Pins the move table to the grid's own rule, border and interior, both connectivities; and
+/// the legal move between two cells found by its offset to the move whose target they are
+/// (narrow maps, where two actions' offsets are the same number, among them).
 #[test]
 fn the_move_table_gives_can_moves_answer_for_every_move() {
     use crate::core::moves::{OFF_MAP, REFUSED};
@@ -115,6 +117,15 @@ fn the_move_table_gives_can_moves_answer_for_every_move() {
                             Some(_) => g.can_move(c, a).map_or(REFUSED, |n| n.0),
                         };
                         assert_eq!(g.moves().get(c, a), want, "{w}x{h} cell {c:?} action {a}");
+                    }
+                    for to in (0..g.len() as u32).map(CellId) {
+                        let want =
+                            (0..connectivity.action_count()).find(|&a| g.moves().get(c, a) == to.0);
+                        assert_eq!(
+                            g.moves().action_between(c, to),
+                            want,
+                            "{w}x{h} {c:?}->{to:?}"
+                        );
                     }
                 }
             }

@@ -3,8 +3,8 @@
 //! cell; past its bound the replan plans afresh.
 
 use super::{
-    finish, fresh, fresh_estimate, resolve_escaping, suffix_from, work_bound, Plan, PlanError,
-    Query, KEEP_TOLERANCE,
+    finish, fresh, fresh_estimate, resolve_escaping, work_bound, Plan, PlanError, Query,
+    KEEP_TOLERANCE,
 };
 use crate::core::cell::CellId;
 use crate::core::episodes::{Learning, Monitor, StopReason};
@@ -85,7 +85,7 @@ pub(super) fn replan_by_values(
         kept.change.new_obstacles(),
         params.r_b,
     );
-    let suffix = suffix_from(kept.previous.as_ref(), start, goal);
+    let suffix = kept.previous.and_then(|p| p.into_suffix(start, goal));
     let fresh_layer = MapChange::default();
     let mut repair = Repair {
         bound,
@@ -102,7 +102,8 @@ pub(super) fn replan_by_values(
     if kept.change.is_empty() {
         let compact = kept.goal_values.as_ref().filter(|l| l.goal() == goal);
         if let Some(found) = compact.and_then(|l| l.compact_path(grid, start)) {
-            let plan = answered(grid, params, found, suffix, q, repair, fresh_work);
+            let found = prefer_kept(grid, params, found, suffix);
+            let plan = answered(found, q, repair, fresh_work);
             return plan.map(|p| Plan {
                 goal_values: kept.goal_values,
                 ..p
@@ -158,7 +159,15 @@ pub(super) fn replan_by_values(
         Ok((Some(found), work)) => {
             repair.work = work.processed;
             repair.floor_values = layer.is_floor();
-            let mut plan = answered(grid, params, found, suffix, q, repair, fresh_work)?;
+            let found = if layer.is_floor() {
+                // A floor layer answers with the kept path wherever that costs as little (both
+                // costs read in fixed point): neither is read again.
+                let keep = prefer.is_some_and(|k| k == found.cells());
+                (found, keep)
+            } else {
+                prefer_kept(grid, params, found, suffix)
+            };
+            let mut plan = answered(found, q, repair, fresh_work)?;
             plan.goal_values = Some(layer);
             Ok(plan)
         }
@@ -178,19 +187,15 @@ pub(super) fn replan_by_values(
     }
 }
 
-/// The plan of a replan the value layer answered with `found` (no episode run): among equally
-/// cheap paths the robot keeps the one it drives (the values' ties prefer it already; this
-/// catches ties the values' rounding split).
+/// The plan of a replan the value layer answered with `path` (no episode run), `keep` when it
+/// is the kept one ([`prefer_kept`]: among equally cheap paths the robot keeps the one it
+/// drives; the values' ties prefer it already, and this catches ties the values' rounding split).
 fn answered(
-    grid: &Grid,
-    params: &LearningParams,
-    found: Path,
-    suffix: Option<Path>,
+    (path, keep): (Path, bool),
     q: QTable,
     mut repair: Repair,
     fresh_work: Option<FreshWork>,
 ) -> Result<Plan, PlanError> {
-    let (path, keep) = prefer_kept(grid, params, found, suffix);
     repair.kept_path = keep;
     let learning = Learning {
         episodes: 0,

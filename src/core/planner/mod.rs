@@ -8,6 +8,7 @@ use crate::core::grid::Grid;
 pub use crate::core::kept::{FreshWork, Kept};
 use crate::core::params::{LearningParams, ParamError};
 use crate::core::path::Path;
+pub use crate::core::path::KEEP_TOLERANCE;
 use crate::core::qtable::QTable;
 use crate::core::reference;
 use crate::core::relax;
@@ -445,9 +446,6 @@ fn keep_unchanged(
     plan.learning.path = Some(suffix);
     repair.kept_path = true;
 }
-
-/// Relative cost difference within which the kept path counts as still optimal.
-pub const KEEP_TOLERANCE: f64 = 1e-6;
 
 fn finish(learning: Learning, q_table: QTable) -> Result<Plan, PlanError> {
     if learning.path.is_none() {
