@@ -81,6 +81,9 @@ tql_planner:
     # Goals' floor layers (replan_floor_values) are built on the lowest state each cell has had
     # since the map came, so people standing where a layer is built leave no floor to lower.
     value_cache_floor_map: true
+    # Each map change is taken into the cached goals as it comes (formula 5, their floor layers'
+    # intake) instead of at the next request to each: a request pays no change since.
+    value_cache_take_in: true
     # Grid: 8-connected octile moves (diagonals sqrt(2), no corner cutting); a move into a free
     # cell of value v costs length * (1 + cost_travel_multiplier * v / 100), as Smac 2D.
     # occupied_threshold is left at its default, 65 (map_server's occupied_thresh 0.65), and not

@@ -90,6 +90,10 @@ pub struct Settings {
     /// since the map came, not on the map of the moment ([`crate::core::value_cache`]'s floor
     /// map): people standing where a goal's layer is built leave no floor to lower.
     pub value_cache_floor_map: bool,
+    /// Each map change is taken into the cached goals it can be when it comes (formula 5 on
+    /// their tables, their floor layers' intake), not recorded for the next request to each:
+    /// a request then pays no net change since its goal was last asked.
+    pub value_cache_take_in: bool,
 }
 
 impl Settings {
@@ -119,6 +123,7 @@ impl Default for Settings {
             value_cache_goals: crate::core::value_cache::DEFAULT_GOALS as u64,
             value_cache_complete: true,
             value_cache_floor_map: true,
+            value_cache_take_in: true,
         }
     }
 }
@@ -175,6 +180,7 @@ pub const PARAMETERS: &[(&str, ParamType)] = &[
     ("value_cache_goals", ParamType::Integer),
     ("value_cache_complete", ParamType::Bool),
     ("value_cache_floor_map", ParamType::Bool),
+    ("value_cache_take_in", ParamType::Bool),
 ];
 
 impl Settings {
@@ -234,6 +240,7 @@ impl Settings {
             "value_cache_goals" => Integer(self.value_cache_goals.min(i64::MAX as u64) as i64),
             "value_cache_complete" => Bool(self.value_cache_complete),
             "value_cache_floor_map" => Bool(self.value_cache_floor_map),
+            "value_cache_take_in" => Bool(self.value_cache_take_in),
             _ => return None,
         })
     }
@@ -379,6 +386,7 @@ impl Settings {
             "value_cache_goals" => self.value_cache_goals = int(1, i64::MAX)? as u64,
             "value_cache_complete" => self.value_cache_complete = boolean()?,
             "value_cache_floor_map" => self.value_cache_floor_map = boolean()?,
+            "value_cache_take_in" => self.value_cache_take_in = boolean()?,
             _ => return Err(SettingsError::UnknownName(name.to_string())),
         }
         Ok(())

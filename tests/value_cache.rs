@@ -1,7 +1,8 @@
 //! The goal-value cache (`core::value_cache`) as a planner uses it: requests from random starts
 //! to a few goals, the map changing between them both ways (costs raised and lowered, cells
-//! blocked and freed), entries completed or not between requests, taken into each change as it
-//! comes, with the value layer or with the kept table's repair. Every request to a cached goal costs the tuned A*'s optimum on the map of the moment,
+//! blocked and freed), entries completed or not between requests, changes recorded for the next
+//! request or taken into the entries as they come, with the value layer or with the kept
+//! table's repair. Every request to a cached goal costs the tuned A*'s optimum on the map of the moment,
 //! and the cache keeps to its budget without dropping the goal in use.
 
 use proptest::prelude::*;
@@ -55,6 +56,7 @@ proptest! {
     fn a_cached_goal_answers_any_start_optimally_after_any_change(
         w in 6u32..40, h in 6u32..40, seed in any::<u64>(), complete in any::<bool>(),
         layer in any::<bool>(), compacting in any::<bool>(), floor in 0u8..3,
+        take_in in any::<bool>(),
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = (w * h) as usize;
@@ -77,6 +79,9 @@ proptest! {
         // lowest state each cell has had (2, `value_cache_floor_map`, the default), or none (0).
         cache.set_floor_values(floor > 0 && layer);
         cache.set_floor_map(floor == 2);
+        // Changes taken into the entries up to date with their map as they come
+        // (`value_cache_take_in`, the default), or all recorded for the next request.
+        cache.set_take_in(take_in.then_some(learning.r_b));
         let mut scratch = astar::Scratch::default();
         let mut answered = 0;
         for step in 0..16 {

@@ -143,6 +143,7 @@ pub fn run(
     cache.set_max_goals(settings.value_cache_goals as usize);
     cache.set_floor_values(settings.learning.replan_floor_values);
     cache.set_floor_map(settings.value_cache_floor_map);
+    cache.set_take_in(settings.value_cache_take_in.then_some(learning.r_b));
     let mut scratch = astar::Scratch::default();
     let mut grid = Arc::new(base.clone());
     grid.prepare();

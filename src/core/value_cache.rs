@@ -30,6 +30,18 @@
 //!   change (formula 5, the repair, the layer's D* Lite update). So no entry holds a map the
 //!   node no longer does (the grid is shared, not counted), and the recorded states (16 bytes a
 //!   cell) are counted. A map of another shape empties the cache.
+//! - **Or taken in as they come** (`value_cache_take_in`, [`ValueCache::set_take_in`]). With
+//!   people walking, the net change since a goal was last asked is about ten people's
+//!   inflation rings (7-10 thousand cells on the Nav2 depot's costmap), and taking it in at the
+//!   request (recovering it from the recorded states, formula 5, the layer's intake) cost about
+//!   what a fresh A* does. An entry up to date with its map and holding a floor layer takes each
+//!   change in when it comes instead, as a held goal does: formula 5 on its table's moves into
+//!   the new obstacles, the floor layer's intake (one comparison a changed cell), and nothing
+//!   recorded. The work moves off the request and grows with the changes (every change into
+//!   every such entry, not the net one into the goal asked). Formula 5 then adds `r_b` to the
+//!   moves into a cell each time it becomes an obstacle, as a held goal's table does, where the
+//!   net change since the request saw it once or not at all. Any other entry records the change
+//!   as above until its next request.
 //! - **Completed apart.** With `value_cache_complete` the layer is completed for the whole map
 //!   between requests on a copy ([`Completion`]) while the entry keeps answering; the completed
 //!   layer, exact for its map, replaces the entry's, taking in the maps that came meanwhile.
@@ -159,6 +171,31 @@ impl CachedGoal {
         let change = MapChange::between(&self.grid, grid)?;
         self.absorb_change(grid, &change);
         Ok(())
+    }
+
+    /// Takes `change` (from the entry's map to `grid`) into the entry's table and layer now, as
+    /// the next request would (formula 5 with `r_b` on the moves into its new obstacles, the
+    /// layer's intake), instead of recording the old states: when the entry is up to date with
+    /// its map (nothing recorded, its layer a floor layer for that map). Returns whether it did;
+    /// otherwise nothing changed ([`CachedGoal::absorb_change`] records the change instead).
+    pub fn take_in_change(&mut self, grid: &Arc<Grid>, change: &MapChange, r_b: f64) -> bool {
+        let up_to_date = self.before.is_empty() && !self.layer_ahead;
+        let floor = self
+            .goal_values
+            .as_ref()
+            .is_some_and(|l| l.is_floor() && l.fits(grid));
+        if !(up_to_date && floor) {
+            return false;
+        }
+        crate::core::kept::take_in(
+            grid,
+            &mut self.q_table,
+            self.goal_values.as_mut(),
+            change,
+            r_b,
+        );
+        self.grid = Arc::clone(grid);
+        true
     }
 
     /// [`CachedGoal::absorb`] with the change from the entry's map to `grid` already known.
@@ -298,6 +335,9 @@ pub struct ValueCache {
     floor_map: Option<FloorMap>,
     /// Whether floor layers are built on the floor map (else on the map of the moment).
     use_floor_map: bool,
+    /// Formula 5's `r_b` when changes are taken into the entries as they come
+    /// (`value_cache_take_in`).
+    take_in: Option<f64>,
     slots: Vec<Slot>,
     clock: u64,
     dropped: u64,
@@ -313,6 +353,7 @@ impl ValueCache {
             floor_values: false,
             floor_map: None,
             use_floor_map: true,
+            take_in: None,
             slots: Vec::new(),
             clock: 0,
             dropped: 0,
@@ -344,6 +385,13 @@ impl ValueCache {
     /// Whether its completions make floor layers (`replan_floor_values`; off when new).
     pub fn set_floor_values(&mut self, on: bool) {
         self.floor_values = on;
+    }
+
+    /// Whether each change is taken into the entries it can be as it comes
+    /// (`value_cache_take_in`; `Some(r_b)`, formula 5's addition) or recorded for the next
+    /// request to each goal (`None`, when new).
+    pub fn set_take_in(&mut self, r_b: Option<f64>) {
+        self.take_in = r_b;
     }
 
     /// Whether its floor layers are built on the lowest state each cell has had since the map
@@ -509,14 +557,20 @@ impl ValueCache {
     }
 
     /// Moves every entry to the map `grid` ([`CachedGoal::absorb`]); `change` is the change
-    /// from `from` (the map before it), computed once for the entries on that map. Entries
-    /// learned on a map of another shape are dropped.
+    /// from `from` (the map before it), computed once for the entries on that map, and taken
+    /// into those up to date with it when changes are taken in as they come
+    /// ([`CachedGoal::take_in_change`]). Entries learned on a map of another shape are dropped.
     pub fn absorb(&mut self, grid: &Arc<Grid>, from: Option<(&Arc<Grid>, &MapChange)>) {
         let before = self.slots.len();
+        let take_in = self.take_in;
         self.slots.retain_mut(|s| {
             let absorbed = match from {
                 Some((old, change)) if Arc::ptr_eq(&s.entry.grid, old) => {
-                    s.entry.absorb_change(grid, change);
+                    let taken =
+                        take_in.is_some_and(|r_b| s.entry.take_in_change(grid, change, r_b));
+                    if !taken {
+                        s.entry.absorb_change(grid, change);
+                    }
                     Ok(())
                 }
                 _ => s.entry.absorb(grid),

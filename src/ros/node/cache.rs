@@ -79,6 +79,11 @@ impl NodeState {
             .set_floor_values(settings.learning.replan_floor_values);
         self.value_cache
             .set_floor_map(settings.value_cache_floor_map);
+        self.value_cache.set_take_in(
+            settings
+                .value_cache_take_in
+                .then_some(settings.learning.r_b),
+        );
         let current = self.map.as_ref().map(|m| Arc::clone(&m.grid));
         for mut entry in entries {
             if let Some(grid) = &current {
