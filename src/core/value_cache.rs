@@ -96,6 +96,21 @@ pub struct CachedGoal {
     layer_before: Vec<CellBefore>,
     /// The layer is for a later map than the plan's (a completion put it in after a change).
     layer_ahead: bool,
+    /// The changes taken in since the plan ([`CachedGoal::take_in_change`]).
+    taken_in: TakenIn,
+}
+
+/// What the map changes taken into an entry since its plan held, summed over the changes
+/// ([`CachedGoal::take_in_change`]): the request that takes the entry out replans after them,
+/// though it finds nothing left to take in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TakenIn {
+    /// Changes taken in.
+    pub changes: usize,
+    /// Cells that became obstacles, over the changes.
+    pub new_obstacles: usize,
+    /// Cells that became cheaper or free, over the changes.
+    pub lowered: usize,
 }
 
 impl CachedGoal {
@@ -112,7 +127,13 @@ impl CachedGoal {
             before: Vec::new(),
             layer_before: Vec::new(),
             layer_ahead: false,
+            taken_in: TakenIn::default(),
         }
+    }
+
+    /// The changes taken in since the plan, as they came.
+    pub fn taken_in(&self) -> TakenIn {
+        self.taken_in
     }
 
     /// Puts in `layer`, completed for the entry's map as it is now.
@@ -195,6 +216,9 @@ impl CachedGoal {
             r_b,
         );
         self.grid = Arc::clone(grid);
+        self.taken_in.changes += 1;
+        self.taken_in.new_obstacles += change.new_obstacles().len();
+        self.taken_in.lowered += change.lowered().len();
         true
     }
 

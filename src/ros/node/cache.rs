@@ -30,23 +30,22 @@ impl NodeState {
     /// learned on a map of another shape).
     pub(super) fn warm_from_cache(&mut self, input: &JobInput) -> Option<Warm> {
         let entry = self.value_cache.take(input.query.goal)?;
+        // Changes taken in as they came (`value_cache_take_in`) count as the net change does.
+        let taken = entry.taken_in();
         let kept = entry.into_kept(&input.grid).ok()?;
         let change = &kept.change;
-        let why = if change.is_empty() {
+        let new_obstacles = change.new_obstacles().len() + taken.new_obstacles;
+        let lowered = change.lowered().len() + taken.lowered;
+        let changed = !change.is_empty() || taken.changes > 0;
+        let why = if !changed {
             "same goal and map".to_string()
-        } else if change.lowered().is_empty() {
-            format!(
-                "{} new obstacle cells, formula 5 applied",
-                change.new_obstacles().len()
-            )
+        } else if lowered == 0 {
+            format!("{new_obstacles} new obstacle cells, formula 5 applied")
         } else {
             format!(
-                "{} new obstacle cells, formula 5 applied, {} cells cheaper",
-                change.new_obstacles().len(),
-                change.lowered().len()
+                "{new_obstacles} new obstacle cells, formula 5 applied, {lowered} cells cheaper"
             )
         };
-        let changed = !change.is_empty();
         Some(Warm { kept, why, changed })
     }
 
