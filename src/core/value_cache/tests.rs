@@ -2,6 +2,9 @@
 
 use super::*;
 use crate::core::actions::Connectivity;
+use crate::core::goal_values::GoalValues;
+use crate::core::grid::Grid;
+use crate::core::qtable::QTable;
 
 fn entry(grid: &Arc<Grid>, goal: Coord) -> CachedGoal {
     CachedGoal {
