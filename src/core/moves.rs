@@ -150,6 +150,12 @@ impl MoveTable {
         }
     }
 
+    /// Action `action`'s target as an offset of the cell's index (where the move is legal).
+    #[inline]
+    pub fn offset(&self, action: usize) -> i64 {
+        self.delta[action]
+    }
+
     /// The legal move from `from` to `to`, if any: one byte read, the action found by its
     /// offset (two legal moves of a cell never share one: each reaches its own cell).
     #[inline]

@@ -149,7 +149,7 @@ impl GoalValues {
     /// again. Returns whether it was compacted (a layer not complete, or with no moves recorded,
     /// is left as it is).
     pub fn compact(&mut self) -> bool {
-        let floor_gone = self.floor && !self.floor_exact;
+        let floor_gone = self.floor && !self.floor_exact();
         if self.is_compact() || !self.is_complete() || floor_gone || self.next.len() != self.g.len()
         {
             return false;

@@ -187,14 +187,17 @@ impl GoalValues {
         self.queue.clear();
         self.rhs = Vec::new();
         self.floor = true;
-        self.floor_exact = true;
         self.above = super::known::CellMarks::new(self.g.len());
         self.above_count = 0;
         self.verified = None;
     }
 
-    /// Marks `cell` above its floor or not (`on`), keeping the count and whether the floor is
-    /// the map.
+    /// A floor layer whose floor is the map: no cell's state is above its floor.
+    pub(super) fn floor_exact(&self) -> bool {
+        self.floor && self.above_count == 0
+    }
+
+    /// Marks `cell` above its floor or not (`on`), keeping the count.
     #[inline]
     fn mark_above(&mut self, cell: usize, on: bool) {
         if self.above.get(cell) != on {
@@ -204,7 +207,6 @@ impl GoalValues {
             } else {
                 self.above_count -= 1;
             }
-            self.floor_exact = self.above_count == 0;
         }
     }
 
@@ -323,7 +325,7 @@ impl GoalValues {
         start: CellId,
         prefer: Option<&[CellId]>,
     ) -> (Option<Path>, u64, bool) {
-        if self.floor_exact && prefer.is_none() {
+        if self.floor_exact() && prefer.is_none() {
             return (self.recorded_path(grid, start), 0, true);
         }
         let prefer = prefer.filter(|k| k.first() == Some(&start));
@@ -424,12 +426,8 @@ impl GoalValues {
     /// floor, rare, is asked of the move table).
     fn chain_clean(&self, grid: &Grid, cell: usize, s: &mut Forward) -> bool {
         let goal = self.goal.index();
-        let mut step = [0i64; 8];
-        let mut beside = [(0i64, 0i64); 8];
-        for (a, &(dx, dy)) in grid.connectivity().offsets().iter().enumerate() {
-            step[a] = dx + dy * self.width;
-            beside[a] = (dx, dy * self.width);
-        }
+        let moves = grid.moves();
+        let offsets = grid.connectivity().offsets();
         s.walked.clear();
         let mut at = cell;
         let clean = loop {
@@ -446,7 +444,7 @@ impl GoalValues {
                 break false;
             }
             let a = usize::from(a);
-            let n = (at as i64 + step[a]) as usize;
+            let n = (at as i64 + moves.offset(a)) as usize;
             let above = self.above.get(n);
             debug_assert_eq!(
                 above,
@@ -456,12 +454,12 @@ impl GoalValues {
             if above {
                 break false;
             }
-            let (bx, by) = beside[a];
-            if bx != 0
-                && by != 0
-                && (self.above.get((at as i64 + bx) as usize)
-                    || self.above.get((at as i64 + by) as usize))
-                && grid.moves().get(CellId(at as u32), a) >= REFUSED
+            let (dx, dy) = offsets[a];
+            if dx != 0
+                && dy != 0
+                && (self.above.get((at as i64 + dx) as usize)
+                    || self.above.get((at as i64 + dy * self.width) as usize))
+                && moves.get(CellId(at as u32), a) >= REFUSED
             {
                 break false;
             }
@@ -469,12 +467,11 @@ impl GoalValues {
         };
         // A clean chain ends the search: only a dirty one is asked about again.
         if !clean {
+            // The walk stopped at the first dirty cell: none of its cells is marked yet.
             for &w in &s.walked {
-                if !s.dirty.get(w as usize) {
-                    s.dirty.set(w as usize, true);
-                    s.dirtied.push(w);
-                }
+                s.dirty.set(w as usize, true);
             }
+            s.dirtied.extend_from_slice(&s.walked);
         }
         clean
     }

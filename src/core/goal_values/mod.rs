@@ -163,13 +163,12 @@ pub struct GoalValues {
     /// The values are floor values: `assumed` is each cell's floor, `g` the exact cost to the
     /// goal on the floor map, `next` its cheapest moves; `rhs` and the queue are unused.
     floor: bool,
-    /// A floor layer whose floor is the map: no cell's state is above its floor.
-    floor_exact: bool,
     /// A floor layer's cells whose state is above their floor now (`assumed`), a bit a cell,
     /// set and cleared as changes are taken in: a floor chain is the truth where none of its
     /// cells is marked, one bit read a cell instead of the cell's state and floor.
     above: known::CellMarks,
-    /// How many cells `above` marks.
+    /// How many cells `above` marks: none, and a floor layer's floor is the map
+    /// ([`GoalValues::floor_exact`]).
     above_count: usize,
     /// The last floor answer that cost the robot's value, while nothing near it changed
     /// (the `verified` module): the next replan along it answers without reading it.
@@ -246,7 +245,6 @@ impl GoalValues {
             marks: known::CellMarks::new(n),
             floor_requested: false,
             floor: false,
-            floor_exact: false,
             above: known::CellMarks::new(0),
             above_count: 0,
             verified: None,

@@ -105,10 +105,7 @@ impl GoalValues {
     pub(super) fn recorded_path(&self, grid: &Grid, start: CellId) -> Option<Path> {
         // The recorded moves were legal on this map (they are dropped on any change), so a
         // move's target is the cell's index plus the move's offset: one read a cell, not two.
-        let mut step = [0i64; 8];
-        for (s, &(dx, dy)) in step.iter_mut().zip(grid.connectivity().offsets()) {
-            *s = dx + dy * self.width;
-        }
+        let moves = grid.moves();
         let mut cells =
             Vec::with_capacity(self.heuristic(start, self.goal) as usize / UNIT as usize + 2);
         cells.push(start);
@@ -120,7 +117,7 @@ impl GoalValues {
             if a == NO_MOVE || cells.len() > self.next.len() {
                 return None;
             }
-            let s = step[a as usize];
+            let s = moves.offset(usize::from(a));
             ahead ^= self.read_ahead(at, s, len);
             at += s;
             cells.push(CellId(at as u32));

@@ -376,9 +376,7 @@ fn replan_between(
 
 /// The part of `previous` from `start` on, when it passes `start` and ends at `goal`.
 fn suffix_from(previous: Option<&Path>, start: CellId, goal: CellId) -> Option<Path> {
-    let cells = previous?.cells();
-    let at = cells.iter().position(|&c| c == start)?;
-    (cells.last() == Some(&goal)).then(|| Path::new(cells[at..].to_vec()))
+    previous?.clone().into_suffix(start, goal)
 }
 
 /// Puts the kept path in place of the plan's when it is as cheap on `grid` (to
